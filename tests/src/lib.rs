@@ -1,0 +1,1 @@
+//! Shared helpers for the cross-crate tests live in `tests/tests/`; this library is empty on purpose.
