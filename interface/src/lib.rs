@@ -1,10 +1,20 @@
 //! The contract between the gleb coordinator and its participants (the DEM and beam solvers),
 //! the wire types that carry it, and its two transports: iceoryx2 shared memory between
-//! processes, and plain calls inside one process (the monolithic mode).
+//! processes ([`ipc`]), and plain calls inside one process ([`client::LocalLink`], the monolithic
+//! mode).
+//!
+//! Layers depend one way: [`contract`] (what a solver implements) <- [`wire`] (its encoding) <-
+//! [`serve`] (participant side) and [`client`] (coordinator side) <- [`ipc`] (the transport).
 
+pub mod client;
 pub mod contract;
+pub mod dummy;
+pub mod ipc;
 pub mod scene;
+pub mod serve;
 pub mod snapshot;
+pub mod wire;
 
+pub use client::{CallError, Client, Link, LinkError, LocalLink};
 pub use contract::{Declaration, Field, FieldSet, Participant, ParticipantError, StepOutcome};
 pub use scene::{FieldError, SceneError};

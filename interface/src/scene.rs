@@ -45,7 +45,10 @@ pub fn positive(field: &str, value: f64) -> Result<(), FieldError> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(FieldError::new(field, format!("must be positive and finite, got {value}")))
+        Err(FieldError::new(
+            field,
+            format!("must be positive and finite, got {value}"),
+        ))
     }
 }
 
@@ -54,7 +57,10 @@ pub fn non_negative(field: &str, value: f64) -> Result<(), FieldError> {
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
-        Err(FieldError::new(field, format!("must be non-negative and finite, got {value}")))
+        Err(FieldError::new(
+            field,
+            format!("must be non-negative and finite, got {value}"),
+        ))
     }
 }
 
@@ -63,7 +69,10 @@ pub fn in_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), FieldEr
     if value.is_finite() && (lo..=hi).contains(&value) {
         Ok(())
     } else {
-        Err(FieldError::new(field, format!("must lie in [{lo}, {hi}], got {value}")))
+        Err(FieldError::new(
+            field,
+            format!("must lie in [{lo}, {hi}], got {value}"),
+        ))
     }
 }
 
@@ -120,7 +129,10 @@ pub fn load_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, Scene
 }
 
 /// Parse TOML text into `T`; `source` names the text in errors.
-pub fn parse_toml<T: serde::de::DeserializeOwned>(source: &str, text: &str) -> Result<T, SceneError> {
+pub fn parse_toml<T: serde::de::DeserializeOwned>(
+    source: &str,
+    text: &str,
+) -> Result<T, SceneError> {
     toml::from_str(text).map_err(|e| SceneError {
         source: source.to_string(),
         kind: SceneErrorKind::Parse(e.to_string()),

@@ -67,7 +67,11 @@ mod tests {
 
     #[test]
     fn round_trip_is_bit_identical() {
-        let v = (vec![0.1_f64, -0.0, f64::MIN_POSITIVE, 1e300], 7_u64, String::from("x"));
+        let v = (
+            vec![0.1_f64, -0.0, f64::MIN_POSITIVE, 1e300],
+            7_u64,
+            String::from("x"),
+        );
         let b = encode(&v);
         let w: (Vec<f64>, u64, String) = decode(&b).unwrap();
         assert_eq!(

@@ -1,0 +1,411 @@
+//! The coordinator side of the protocol: a typed handle on one participant over any [`Link`].
+
+use std::fmt;
+use std::time::{Duration, Instant};
+
+use crate::Participant;
+use crate::contract::{Declaration, Field, FieldSet};
+use crate::serve::{Server, reply_field, reply_observables};
+use crate::wire::{ADOPT_VERTICES, Header, Kind, PROTOCOL_VERSION, field_range};
+
+/// Why a link to a participant failed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LinkError {
+    /// The participant's process ended (exited or was killed).
+    Died {
+        /// How it ended, e.g. `killed by signal 9`.
+        status: String,
+    },
+    /// The participant did not answer in time.
+    Timeout {
+        /// What was awaited.
+        waiting_for: String,
+        /// How long.
+        after: Duration,
+    },
+    /// The run was interrupted (Ctrl-C).
+    Interrupted,
+    /// The transport itself failed.
+    Transport(String),
+}
+
+impl fmt::Display for LinkError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            LinkError::Died { status } => write!(f, "its process died ({status})"),
+            LinkError::Timeout { waiting_for, after } => {
+                write!(f, "no answer to {waiting_for} within {after:?}")
+            }
+            LinkError::Interrupted => f.write_str("interrupted"),
+            LinkError::Transport(m) => write!(f, "transport failure: {m}"),
+        }
+    }
+}
+
+/// One direction-pair channel to a participant: send a command, then receive its reply.
+pub trait Link {
+    /// Send a command with its payload.
+    fn send(&mut self, header: &Header, data: &[f64]) -> Result<(), LinkError>;
+    /// Wait for the reply to the last command and copy it into `header` and `data`.
+    fn receive(&mut self, header: &mut Header, data: &mut Vec<f64>) -> Result<(), LinkError>;
+}
+
+/// The in-process transport of the monolithic mode: the command is handled at once by a
+/// [`Server`] owning the participant, exactly as the participant process would handle it.
+pub struct LocalLink<P: Participant> {
+    server: Server<P>,
+    reply: Header,
+    reply_data: Vec<f64>,
+}
+
+impl<P: Participant> LocalLink<P> {
+    /// A link owning `participant`.
+    pub fn new(participant: P) -> Self {
+        LocalLink {
+            server: Server::new(participant),
+            reply: Header::default(),
+            reply_data: Vec::new(),
+        }
+    }
+
+    /// The participant behind the link.
+    pub fn participant(&self) -> &P {
+        self.server.participant()
+    }
+}
+
+impl<P: Participant> Link for LocalLink<P> {
+    fn send(&mut self, header: &Header, data: &[f64]) -> Result<(), LinkError> {
+        self.reply = self.server.reply_header(header);
+        self.reply_data.clear();
+        self.reply_data.resize(self.reply.reply_len(), 0.0);
+        self.server
+            .handle(header, data, &mut self.reply, &mut self.reply_data);
+        Ok(())
+    }
+
+    fn receive(&mut self, header: &mut Header, data: &mut Vec<f64>) -> Result<(), LinkError> {
+        *header = self.reply;
+        std::mem::swap(data, &mut self.reply_data);
+        Ok(())
+    }
+}
+
+/// A call to a participant that did not succeed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CallError {
+    /// The link failed (the participant died, timed out, or the run was interrupted).
+    Link {
+        /// The participant.
+        who: String,
+        /// What happened.
+        error: LinkError,
+    },
+    /// The participant reported an error.
+    Failed {
+        /// The participant.
+        who: String,
+        /// Its message.
+        message: String,
+    },
+    /// The participant discarded a step; its state is unchanged.
+    Discarded {
+        /// The participant.
+        who: String,
+        /// Its reason.
+        reason: String,
+    },
+    /// The reply does not fit the command (version, sequence or size mismatch).
+    Protocol {
+        /// The participant.
+        who: String,
+        /// What does not fit.
+        message: String,
+    },
+}
+
+impl CallError {
+    /// The participant the error is about.
+    pub fn who(&self) -> &str {
+        match self {
+            CallError::Link { who, .. }
+            | CallError::Failed { who, .. }
+            | CallError::Discarded { who, .. }
+            | CallError::Protocol { who, .. } => who,
+        }
+    }
+}
+
+impl fmt::Display for CallError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            CallError::Link { who, error } => write!(f, "participant `{who}`: {error}"),
+            CallError::Failed { who, message } => {
+                write!(f, "participant `{who}` failed: {message}")
+            }
+            CallError::Discarded { who, reason } => {
+                write!(f, "participant `{who}` discarded the step: {reason}")
+            }
+            CallError::Protocol { who, message } => {
+                write!(f, "participant `{who}`: protocol error: {message}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for CallError {}
+
+/// What a participant told in the handshake.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Handshake {
+    /// Its name.
+    pub name: String,
+    /// Its declaration.
+    pub declaration: Declaration,
+}
+
+/// A typed handle on one participant.
+pub struct Client<L: Link> {
+    label: String,
+    link: L,
+    seq: u64,
+    vertices: usize,
+    command: Header,
+    command_data: Vec<f64>,
+    reply: Header,
+    reply_data: Vec<f64>,
+    sent_at: Option<Instant>,
+    /// Time the participant reported computing, summed over calls.
+    pub compute_time: Duration,
+    /// Time the coordinator spent between sending a command and holding its reply, summed.
+    pub round_trip_time: Duration,
+    /// Number of commands sent.
+    pub exchanges: u64,
+}
+
+impl<L: Link> Client<L> {
+    /// A handle on the participant behind `link`, called `label` in messages until the
+    /// handshake tells its own name.
+    pub fn new(label: impl Into<String>, link: L) -> Self {
+        Client {
+            label: label.into(),
+            link,
+            seq: 0,
+            vertices: 0,
+            command: Header::default(),
+            command_data: Vec::new(),
+            reply: Header::default(),
+            reply_data: Vec::new(),
+            sent_at: None,
+            compute_time: Duration::ZERO,
+            round_trip_time: Duration::ZERO,
+            exchanges: 0,
+        }
+    }
+
+    /// The participant's name.
+    pub fn label(&self) -> &str {
+        &self.label
+    }
+
+    /// The link (to reach transport-specific state such as the child process).
+    pub fn link_mut(&mut self) -> &mut L {
+        &mut self.link
+    }
+
+    fn link_error(&self, error: LinkError) -> CallError {
+        CallError::Link {
+            who: self.label.clone(),
+            error,
+        }
+    }
+
+    fn protocol_error(&self, message: String) -> CallError {
+        CallError::Protocol {
+            who: self.label.clone(),
+            message,
+        }
+    }
+
+    fn send_command(&mut self, mut header: Header) -> Result<(), CallError> {
+        self.seq += 1;
+        header.seq = self.seq;
+        header.protocol = PROTOCOL_VERSION;
+        self.command = header;
+        self.sent_at = Some(Instant::now());
+        self.exchanges += 1;
+        self.link
+            .send(&self.command, &self.command_data)
+            .map_err(|e| self.link_error(e))
+    }
+
+    fn finish_command(&mut self) -> Result<(), CallError> {
+        let sent = self.sent_at.take();
+        let mut reply = std::mem::take(&mut self.reply);
+        let mut data = std::mem::take(&mut self.reply_data);
+        let received = self.link.receive(&mut reply, &mut data);
+        self.reply = reply;
+        self.reply_data = data;
+        received.map_err(|e| self.link_error(e))?;
+        if let Some(sent) = sent {
+            self.round_trip_time += sent.elapsed();
+        }
+        self.compute_time += Duration::from_nanos(self.reply.compute_ns);
+        if self.reply.protocol != PROTOCOL_VERSION {
+            return Err(self.protocol_error(format!(
+                "it speaks protocol version {}, the coordinator {PROTOCOL_VERSION}",
+                self.reply.protocol
+            )));
+        }
+        if self.reply.seq != self.command.seq {
+            return Err(self.protocol_error(format!(
+                "reply to command {} while waiting for {}",
+                self.reply.seq, self.command.seq
+            )));
+        }
+        if self.reply_data.len() != self.reply.reply_len() {
+            return Err(self.protocol_error(format!(
+                "reply payload of {} values, its header announces {}",
+                self.reply_data.len(),
+                self.reply.reply_len()
+            )));
+        }
+        match self.reply.kind() {
+            Some(Kind::Ok) => Ok(()),
+            Some(Kind::Discard) => Err(CallError::Discarded {
+                who: self.label.clone(),
+                reason: self.reply.text(),
+            }),
+            Some(Kind::Error) => Err(CallError::Failed {
+                who: self.label.clone(),
+                message: self.reply.text(),
+            }),
+            _ => Err(self.protocol_error(format!("unexpected reply kind {}", self.reply.kind))),
+        }
+    }
+
+    fn call(&mut self, header: Header) -> Result<(), CallError> {
+        self.command_data.clear();
+        self.send_command(header)?;
+        self.finish_command()
+    }
+
+    /// Ask for the participant's declaration; checks the protocol version.
+    pub fn handshake(&mut self) -> Result<Handshake, CallError> {
+        self.call(Header::new(Kind::Handshake))?;
+        let r = &self.reply;
+        if r.arg != u64::from(PROTOCOL_VERSION) {
+            return Err(self.protocol_error(format!(
+                "participant speaks protocol version {}, the coordinator {PROTOCOL_VERSION}",
+                r.arg
+            )));
+        }
+        let text = r.text();
+        let mut lines = text.split('\n');
+        let name = lines.next().unwrap_or_default().to_string();
+        let observables: Vec<String> = lines.map(str::to_string).collect();
+        if observables.len() != r.observables as usize {
+            return Err(self.protocol_error(format!(
+                "handshake names {} observables but announces {}",
+                observables.len(),
+                r.observables
+            )));
+        }
+        let declaration = Declaration {
+            vertices: (r.vertices != ADOPT_VERTICES).then_some(r.vertices as usize),
+            provides: FieldSet(r.outputs),
+            needs: FieldSet(r.inputs),
+            observables,
+        };
+        self.label = name.clone();
+        Ok(Handshake { name, declaration })
+    }
+
+    /// Initialize with `vertices` interface vertices.
+    pub fn initialize(&mut self, vertices: usize) -> Result<(), CallError> {
+        let mut h = Header::new(Kind::Initialize);
+        h.arg = vertices as u64;
+        self.vertices = vertices;
+        self.call(h)
+    }
+
+    /// Send the fields in `inputs`, and ask for a step of `dt` from `t` (if `step`) and for the
+    /// `outputs`. Collect the reply with [`Client::finish`]; in between, the participant computes
+    /// while the caller may drive another one.
+    pub fn start(
+        &mut self,
+        step: bool,
+        t: f64,
+        dt: f64,
+        inputs: &[(Field, &[[f64; 2]])],
+        outputs: FieldSet,
+    ) -> Result<(), CallError> {
+        let set = FieldSet::of(&inputs.iter().map(|(f, _)| *f).collect::<Vec<_>>());
+        let n = self.vertices;
+        self.command_data.clear();
+        self.command_data.resize(set.len() * 2 * n, 0.0);
+        for (field, values) in inputs {
+            if values.len() != n {
+                return Err(self.protocol_error(format!(
+                    "field `{field}` has {} values for {n} interface vertices",
+                    values.len()
+                )));
+            }
+            let range = field_range(set, *field, n).expect("field is in the set");
+            for (dst, src) in self.command_data[range]
+                .chunks_exact_mut(2)
+                .zip(values.iter())
+            {
+                dst.copy_from_slice(src);
+            }
+        }
+        let mut h = Header::new(if step { Kind::Advance } else { Kind::Sample });
+        h.t = t;
+        h.dt = dt;
+        h.inputs = set.0;
+        h.outputs = outputs.0;
+        h.vertices = n as u32;
+        self.send_command(h)
+    }
+
+    /// Wait for the reply to [`Client::start`].
+    pub fn finish(&mut self) -> Result<(), CallError> {
+        self.finish_command()
+    }
+
+    /// A field of the last reply.
+    pub fn field(&self, field: Field) -> Option<&[[f64; 2]]> {
+        reply_field(&self.reply, &self.reply_data, field)
+    }
+
+    /// The observables of the last reply.
+    pub fn observables(&self) -> &[f64] {
+        reply_observables(&self.reply, &self.reply_data)
+    }
+
+    /// Save the full state to `path` (written by the participant).
+    pub fn save(&mut self, path: &std::path::Path) -> Result<(), CallError> {
+        let mut h = Header::new(Kind::Save);
+        h.set_text(&path.display().to_string());
+        self.call(h)
+    }
+
+    /// Restore the full state from `path`.
+    pub fn restore(&mut self, path: &std::path::Path) -> Result<(), CallError> {
+        let mut h = Header::new(Kind::Restore);
+        h.set_text(&path.display().to_string());
+        self.call(h)
+    }
+
+    /// Write ParaView frame `index`.
+    pub fn frame(&mut self, index: u64) -> Result<(), CallError> {
+        let mut h = Header::new(Kind::Frame);
+        h.arg = index;
+        self.call(h)
+    }
+
+    /// Finish the participant.
+    pub fn terminate(&mut self) -> Result<(), CallError> {
+        self.call(Header::new(Kind::Terminate))
+    }
+}

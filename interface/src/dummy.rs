@@ -1,0 +1,338 @@
+//! Solver dummies: two tiny participants that speak the full contract, so the coupling loop and
+//! the transports can be tested without the real solvers (as preCICE tests with fake partners).
+//!
+//! Together they form a two-mass oscillator with a closed form: a [`DummyLayer`] (mass `m`,
+//! contact spring `kc` to the boundary, gravity) resting on a [`DummyBeam`] (a rigid plate of
+//! mass `M` on a spring `K`). Its undamped frequencies are the roots of
+//! `(K + kc - M w^2)(kc - m w^2) = kc^2`.
+
+use crate::contract::{Declaration, Field, FieldSet, Participant, ParticipantError, StepOutcome};
+use crate::snapshot;
+
+/// A rigid plate of mass `mass` on a spring `stiffness`, seen through `vertices` surface
+/// samples spread over `[0, width]` at height `y`. Integrated with the average-acceleration
+/// (trapezoidal) rule, which conserves energy for a constant force over the step.
+#[derive(Debug, Clone)]
+pub struct DummyBeam {
+    /// Plate mass, kg.
+    pub mass: f64,
+    /// Support spring, N/m.
+    pub stiffness: f64,
+    /// Plate width, m.
+    pub width: f64,
+    /// Number of surface samples.
+    pub vertices: usize,
+    state: BeamState,
+    force: Vec<[f64; 2]>,
+}
+
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
+struct BeamState {
+    y: f64,
+    v: f64,
+    interface_work: f64,
+}
+
+impl DummyBeam {
+    /// A plate at rest at `y = 0`.
+    pub fn new(mass: f64, stiffness: f64, width: f64, vertices: usize) -> Self {
+        DummyBeam {
+            mass,
+            stiffness,
+            width,
+            vertices,
+            state: BeamState {
+                y: 0.0,
+                v: 0.0,
+                interface_work: 0.0,
+            },
+            force: vec![[0.0; 2]; vertices],
+        }
+    }
+
+    /// Current plate displacement, m.
+    pub fn displacement(&self) -> f64 {
+        self.state.y
+    }
+}
+
+impl Participant for DummyBeam {
+    fn name(&self) -> &str {
+        "dummy-beam"
+    }
+
+    fn declare(&self) -> Declaration {
+        Declaration {
+            vertices: Some(self.vertices),
+            provides: FieldSet::of(&[Field::Position, Field::Velocity]),
+            needs: FieldSet::of(&[Field::Force]),
+            observables: vec![
+                "kinetic_energy".into(),
+                "elastic_energy".into(),
+                "interface_work".into(),
+                "w_mid".into(),
+            ],
+        }
+    }
+
+    fn initialize(&mut self, vertices: usize) -> Result<(), ParticipantError> {
+        if vertices != self.vertices {
+            return Err(ParticipantError::new("vertex count mismatch"));
+        }
+        Ok(())
+    }
+
+    fn read(&mut self, field: Field, data: &[[f64; 2]]) -> Result<(), ParticipantError> {
+        match field {
+            Field::Force => {
+                self.force.copy_from_slice(data);
+                Ok(())
+            }
+            other => Err(ParticipantError::new(format!("cannot read {other}"))),
+        }
+    }
+
+    fn do_step(&mut self, _t: f64, dt: f64) -> Result<StepOutcome, ParticipantError> {
+        if dt.is_nan() || dt <= 0.0 {
+            return Ok(StepOutcome::Discard(format!("step {dt} is not positive")));
+        }
+        let f: f64 = self.force.iter().map(|p| p[1]).sum();
+        let (m, k) = (self.mass, self.stiffness);
+        let s = &mut self.state;
+        // Trapezoidal rule for m y'' + k y = f with f constant over the step.
+        let a0 = (f - k * s.y) / m;
+        let y1 = (s.y + dt * s.v + dt * dt / 4.0 * (a0 + f / m)) / (1.0 + k * dt * dt / (4.0 * m));
+        let a1 = (f - k * y1) / m;
+        let v1 = s.v + dt / 2.0 * (a0 + a1);
+        s.interface_work += f * (y1 - s.y);
+        s.y = y1;
+        s.v = v1;
+        if !s.y.is_finite() {
+            return Err(ParticipantError::new("non-finite displacement"));
+        }
+        Ok(StepOutcome::Ok)
+    }
+
+    fn write(&self, field: Field, out: &mut [[f64; 2]]) -> Result<(), ParticipantError> {
+        let n = self.vertices.max(2) - 1;
+        for (i, p) in out.iter_mut().enumerate() {
+            *p = match field {
+                Field::Position => [self.width * i as f64 / n as f64, self.state.y],
+                Field::Velocity => [0.0, self.state.v],
+                other => return Err(ParticipantError::new(format!("cannot write {other}"))),
+            };
+        }
+        Ok(())
+    }
+
+    fn observe(&self, out: &mut [f64]) {
+        let s = &self.state;
+        out.copy_from_slice(&[
+            0.5 * self.mass * s.v * s.v,
+            0.5 * self.stiffness * s.y * s.y,
+            s.interface_work,
+            s.y,
+        ]);
+    }
+
+    fn save_state(&self) -> Vec<u8> {
+        snapshot::encode(&(self.state, &self.force))
+    }
+
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ParticipantError> {
+        let (state, force): (BeamState, Vec<[f64; 2]>) =
+            snapshot::decode(bytes).map_err(|e| ParticipantError::new(e.to_string()))?;
+        if force.len() != self.vertices {
+            return Err(ParticipantError::new("snapshot of another vertex count"));
+        }
+        self.state = state;
+        self.force = force;
+        Ok(())
+    }
+
+    fn write_frame(&mut self, _index: u64) -> Result<(), ParticipantError> {
+        Ok(())
+    }
+
+    fn terminate(&mut self) -> Result<(), ParticipantError> {
+        Ok(())
+    }
+}
+
+/// A lumped mass `mass` under gravity `g` resting on the boundary through a linear contact
+/// spring `stiffness` (compression only) acting on the mean height of the boundary vertices.
+/// Integrated with velocity Verlet over `substeps` substeps per window; its force on the
+/// boundary is averaged over the window and shared equally among the vertices.
+#[derive(Debug, Clone)]
+pub struct DummyLayer {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Contact spring, N/m.
+    pub stiffness: f64,
+    /// Gravity (negative is down), m/s^2.
+    pub gravity: f64,
+    /// Substeps per window.
+    pub substeps: usize,
+    state: LayerState,
+    start: Vec<[f64; 2]>,
+    end: Vec<[f64; 2]>,
+    vertices: usize,
+}
+
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
+struct LayerState {
+    /// Height of the mass above the boundary's rest height, m.
+    y: f64,
+    v: f64,
+    /// Window-averaged force on the boundary (total), N.
+    force: f64,
+    boundary_work: f64,
+    gravity_work: f64,
+}
+
+impl DummyLayer {
+    /// A mass at height `y0` (relative to the boundary at rest), at rest.
+    pub fn new(mass: f64, stiffness: f64, gravity: f64, substeps: usize, y0: f64) -> Self {
+        DummyLayer {
+            mass,
+            stiffness,
+            gravity,
+            substeps,
+            state: LayerState {
+                y: y0,
+                v: 0.0,
+                force: 0.0,
+                boundary_work: 0.0,
+                gravity_work: 0.0,
+            },
+            start: Vec::new(),
+            end: Vec::new(),
+            vertices: 0,
+        }
+    }
+
+    fn contact_force(&self, y: f64, boundary: f64) -> f64 {
+        let overlap = boundary - y;
+        if overlap > 0.0 {
+            self.stiffness * overlap
+        } else {
+            0.0
+        }
+    }
+}
+
+fn mean_height(p: &[[f64; 2]]) -> f64 {
+    p.iter().map(|q| q[1]).sum::<f64>() / p.len().max(1) as f64
+}
+
+impl Participant for DummyLayer {
+    fn name(&self) -> &str {
+        "dummy-layer"
+    }
+
+    fn declare(&self) -> Declaration {
+        Declaration {
+            vertices: None,
+            provides: FieldSet::of(&[Field::Force]),
+            needs: FieldSet::of(&[Field::WindowStart, Field::WindowEnd]),
+            observables: vec![
+                "kinetic_energy".into(),
+                "stored_energy".into(),
+                "gravity_work".into(),
+                "boundary_work".into(),
+                "height".into(),
+            ],
+        }
+    }
+
+    fn initialize(&mut self, vertices: usize) -> Result<(), ParticipantError> {
+        self.vertices = vertices;
+        self.start = vec![[0.0; 2]; vertices];
+        self.end = vec![[0.0; 2]; vertices];
+        Ok(())
+    }
+
+    fn read(&mut self, field: Field, data: &[[f64; 2]]) -> Result<(), ParticipantError> {
+        match field {
+            Field::WindowStart => self.start.copy_from_slice(data),
+            Field::WindowEnd => self.end.copy_from_slice(data),
+            other => return Err(ParticipantError::new(format!("cannot read {other}"))),
+        }
+        Ok(())
+    }
+
+    fn do_step(&mut self, _t: f64, dt: f64) -> Result<StepOutcome, ParticipantError> {
+        let n = self.substeps.max(1);
+        let h = dt / n as f64;
+        let (b0, b1) = (mean_height(&self.start), mean_height(&self.end));
+        let vb = (b1 - b0) / dt;
+        let mut s = self.state;
+        let mut impulse = 0.0;
+        let mut f = self.contact_force(s.y, b0);
+        for k in 0..n {
+            let a = f / self.mass + self.gravity;
+            let v_half = s.v + 0.5 * h * a;
+            let y1 = s.y + h * v_half;
+            let b_end = b0 + vb * h * (k + 1) as f64;
+            let f1 = self.contact_force(y1, b_end);
+            // The boundary force over the substep, trapezoidal like the kick it gives the mass.
+            let f_avg = 0.5 * (f + f1);
+            impulse += f_avg * h;
+            s.boundary_work += f_avg * vb * h;
+            s.gravity_work += self.mass * self.gravity * (y1 - s.y);
+            s.v = v_half + 0.5 * h * (f1 / self.mass + self.gravity);
+            s.y = y1;
+            f = f1;
+        }
+        if !s.y.is_finite() {
+            return Err(ParticipantError::new("non-finite height"));
+        }
+        // Equal and opposite: the mass pushes the boundary down.
+        s.force = -impulse / dt;
+        self.state = s;
+        Ok(StepOutcome::Ok)
+    }
+
+    fn write(&self, field: Field, out: &mut [[f64; 2]]) -> Result<(), ParticipantError> {
+        if field != Field::Force {
+            return Err(ParticipantError::new(format!("cannot write {field}")));
+        }
+        let share = self.state.force / out.len().max(1) as f64;
+        out.fill([0.0, share]);
+        Ok(())
+    }
+
+    fn observe(&self, out: &mut [f64]) {
+        let s = &self.state;
+        let overlap = (mean_height(&self.end) - s.y).max(0.0);
+        out.copy_from_slice(&[
+            0.5 * self.mass * s.v * s.v,
+            0.5 * self.stiffness * overlap * overlap,
+            s.gravity_work,
+            s.boundary_work,
+            s.y,
+        ]);
+    }
+
+    fn save_state(&self) -> Vec<u8> {
+        snapshot::encode(&(self.state, &self.start, &self.end))
+    }
+
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ParticipantError> {
+        type Saved = (LayerState, Vec<[f64; 2]>, Vec<[f64; 2]>);
+        let (state, start, end): Saved =
+            snapshot::decode(bytes).map_err(|e| ParticipantError::new(e.to_string()))?;
+        self.state = state;
+        self.start = start;
+        self.end = end;
+        Ok(())
+    }
+
+    fn write_frame(&mut self, _index: u64) -> Result<(), ParticipantError> {
+        Ok(())
+    }
+
+    fn terminate(&mut self) -> Result<(), ParticipantError> {
+        Ok(())
+    }
+}

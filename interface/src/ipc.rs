@@ -1,0 +1,400 @@
+//! The iceoryx2 transport between the coordinator and a participant process.
+//!
+//! Per participant there are two publish-subscribe services carrying `[f64]` with a [`Header`]
+//! as user header (`<name>/command`, `<name>/reply`) and two event services that wake a blocked
+//! receiver. All services of one run live under a unique file prefix (a [`Domain`]), so
+//! concurrent runs and parallel tests never see each other.
+//!
+//! Waiting spins briefly and then blocks on the event with a short timeout, checking between
+//! timeouts that the partner is still alive: the coordinator asks the operating system about its
+//! child, the participant watches its parent. A dead partner is noticed within
+//! [`LIVENESS_PERIOD`].
+//!
+//! Writes go straight into the loaned sample and reads come straight from the received sample
+//! (zero-copy); only the coordinator's routing of a field from one participant to another copies.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2_bb_system_types::file_name::FileName;
+
+use crate::Participant;
+use crate::client::{Link, LinkError};
+use crate::serve::Server;
+use crate::wire::Header;
+
+/// How often a blocked waiter checks that its partner is alive.
+pub const LIVENESS_PERIOD: Duration = Duration::from_millis(20);
+
+/// How long a participant may take to connect after its process starts.
+pub const CONNECT_TIMEOUT: Duration = Duration::from_secs(20);
+
+/// Initial slice capacity of a publisher, in `f64`; it grows by powers of two.
+const INITIAL_SLICE: usize = 4096;
+
+type Pub = Publisher<ipc::Service, [f64], Header>;
+type Sub = Subscriber<ipc::Service, [f64], Header>;
+
+/// The isolated namespace of one run: a unique iceoryx2 file prefix.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Domain {
+    /// The prefix of every shared-memory file of the run (letters, digits and `_`).
+    pub prefix: String,
+}
+
+impl Domain {
+    /// A fresh domain, unique to this process and moment.
+    pub fn unique() -> Domain {
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos());
+        static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+        let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        Domain {
+            prefix: format!("gleb_{}_{:x}_{n}_", std::process::id(), nanos % (1 << 48)),
+        }
+    }
+
+    /// The iceoryx2 configuration of this domain.
+    pub fn config(&self) -> Result<Config, LinkError> {
+        let mut cfg = Config::default();
+        cfg.global.prefix = FileName::new(self.prefix.as_bytes()).map_err(|e| {
+            LinkError::Transport(format!("bad domain prefix {}: {e:?}", self.prefix))
+        })?;
+        Ok(cfg)
+    }
+
+    /// Shared-memory files of this domain that still exist (in `/dev/shm` and the iceoryx2
+    /// root directory). Empty after a clean run and [`Domain::remove_leftovers`].
+    pub fn leftovers(&self) -> Vec<PathBuf> {
+        let mut found = Vec::new();
+        for dir in [PathBuf::from("/dev/shm"), PathBuf::from("/tmp/iceoryx2")] {
+            collect_with_prefix(&dir, &self.prefix, &mut found);
+        }
+        found
+    }
+
+    /// Remove what iceoryx2 keeps by design after a clean exit (one small management segment per
+    /// prefix) and anything a killed process left. Only call once no process of this domain is
+    /// running.
+    pub fn remove_leftovers(&self) {
+        for path in self.leftovers() {
+            let _ = if path.is_dir() {
+                std::fs::remove_dir_all(&path)
+            } else {
+                std::fs::remove_file(&path)
+            };
+        }
+    }
+}
+
+fn collect_with_prefix(dir: &std::path::Path, prefix: &str, found: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let path = entry.path();
+        let name = entry.file_name();
+        if name.to_string_lossy().starts_with(prefix) {
+            found.push(path);
+        } else if path.is_dir() {
+            collect_with_prefix(&path, prefix, found);
+        }
+    }
+}
+
+fn transport<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> LinkError + '_ {
+    move |e| LinkError::Transport(format!("{what}: {e:?}"))
+}
+
+fn service_name(participant: &str, what: &str) -> Result<ServiceName, LinkError> {
+    ServiceName::new(&format!("gleb/{participant}/{what}")).map_err(transport("service name"))
+}
+
+/// The four ports one side of a link needs.
+struct Ports {
+    publisher: Pub,
+    subscriber: Sub,
+    notifier: Notifier<ipc::Service>,
+    listener: Listener<ipc::Service>,
+}
+
+/// The services of one participant's link.
+struct Services {
+    command: iceoryx2::service::port_factory::publish_subscribe::PortFactory<
+        ipc::Service,
+        [f64],
+        Header,
+    >,
+    reply: iceoryx2::service::port_factory::publish_subscribe::PortFactory<
+        ipc::Service,
+        [f64],
+        Header,
+    >,
+    command_event: iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
+    reply_event: iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
+}
+
+fn services(
+    node: &Node<ipc::Service>,
+    participant: &str,
+    create: bool,
+) -> Result<Services, LinkError> {
+    let pubsub = |what: &str| -> Result<_, LinkError> {
+        let b = node
+            .service_builder(&service_name(participant, what)?)
+            .publish_subscribe::<[f64]>()
+            .user_header::<Header>()
+            .max_publishers(1)
+            .max_subscribers(1)
+            .history_size(0)
+            .subscriber_max_buffer_size(2)
+            .enable_safe_overflow(true);
+        if create {
+            b.create().map_err(transport("create service"))
+        } else {
+            b.open().map_err(transport("open service"))
+        }
+    };
+    let event = |what: &str| -> Result<_, LinkError> {
+        let b = node
+            .service_builder(&service_name(participant, what)?)
+            .event();
+        if create {
+            b.create().map_err(transport("create event"))
+        } else {
+            b.open().map_err(transport("open event"))
+        }
+    };
+    Ok(Services {
+        command: pubsub("command")?,
+        reply: pubsub("reply")?,
+        command_event: event("command-event")?,
+        reply_event: event("reply-event")?,
+    })
+}
+
+fn node(domain: &Domain, name: &str) -> Result<Node<ipc::Service>, LinkError> {
+    let cfg = domain.config()?;
+    NodeBuilder::new()
+        .name(&NodeName::new(name).map_err(transport("node name"))?)
+        .config(&cfg)
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(transport("create node"))
+}
+
+impl Ports {
+    fn new(s: &Services, coordinator_side: bool) -> Result<Ports, LinkError> {
+        let (out, inn, out_ev, in_ev) = if coordinator_side {
+            (&s.command, &s.reply, &s.command_event, &s.reply_event)
+        } else {
+            (&s.reply, &s.command, &s.reply_event, &s.command_event)
+        };
+        Ok(Ports {
+            publisher: out
+                .publisher_builder()
+                .initial_max_slice_len(INITIAL_SLICE)
+                .allocation_strategy(AllocationStrategy::PowerOfTwo)
+                .create()
+                .map_err(transport("create publisher"))?,
+            subscriber: inn
+                .subscriber_builder()
+                .create()
+                .map_err(transport("create subscriber"))?,
+            notifier: out_ev
+                .notifier_builder()
+                .create()
+                .map_err(transport("create notifier"))?,
+            listener: in_ev
+                .listener_builder()
+                .create()
+                .map_err(transport("create listener"))?,
+        })
+    }
+
+    /// Publish a message whose payload is written in place by `fill`.
+    fn publish(
+        &self,
+        header: &Header,
+        len: usize,
+        fill: impl FnOnce(&mut [f64]),
+    ) -> Result<(), LinkError> {
+        let uninit = self
+            .publisher
+            .loan_slice_uninit(len)
+            .map_err(transport("loan sample"))?;
+        let mut sample = uninit.write_from_fn(|_| 0.0);
+        *sample.user_header_mut() = *header;
+        fill(sample.payload_mut());
+        sample.send().map_err(transport("send"))?;
+        self.notifier.notify().map_err(transport("notify"))?;
+        Ok(())
+    }
+
+    /// Wait for a message, spinning for `spin` and then blocking in slices of
+    /// [`LIVENESS_PERIOD`], calling `alive` between slices.
+    fn wait(
+        &self,
+        spin: Duration,
+        timeout: Option<Duration>,
+        waiting_for: &str,
+        mut alive: impl FnMut() -> Result<(), LinkError>,
+    ) -> Result<iceoryx2::sample::Sample<ipc::Service, [f64], Header>, LinkError> {
+        let start = Instant::now();
+        loop {
+            if let Some(sample) = self.subscriber.receive().map_err(transport("receive"))? {
+                return Ok(sample);
+            }
+            let waited = start.elapsed();
+            if waited < spin {
+                std::hint::spin_loop();
+                continue;
+            }
+            if let Some(limit) = timeout
+                && waited > limit
+            {
+                return Err(LinkError::Timeout {
+                    waiting_for: waiting_for.to_string(),
+                    after: limit,
+                });
+            }
+            alive()?;
+            // Drain the notification, then loop to receive: a pending notification must not be
+            // mistaken for a message, and a message may arrive before its notification.
+            self.listener
+                .timed_wait(|_| {}, LIVENESS_PERIOD)
+                .map_err(transport("wait"))?;
+        }
+    }
+}
+
+/// How a waiting side decides its partner is gone.
+pub type Liveness = Box<dyn FnMut() -> Result<(), LinkError>>;
+
+/// The coordinator's end of the link to one participant process.
+pub struct IpcLink {
+    ports: Ports,
+    _services: Services,
+    _node: Node<ipc::Service>,
+    alive: Liveness,
+    spin: Duration,
+}
+
+impl IpcLink {
+    /// Create the services for participant `name` in `domain` (before its process starts).
+    ///
+    /// `alive` is called while waiting and returns an error once the participant is gone;
+    /// `spin` is how long a wait busy-polls before it blocks.
+    pub fn create(
+        domain: &Domain,
+        name: &str,
+        spin: Duration,
+        alive: Liveness,
+    ) -> Result<IpcLink, LinkError> {
+        let node = node(domain, &format!("coordinator-{name}"))?;
+        let services = services(&node, name, true)?;
+        let ports = Ports::new(&services, true)?;
+        Ok(IpcLink {
+            ports,
+            _services: services,
+            _node: node,
+            alive,
+            spin,
+        })
+    }
+
+    /// Wait until the participant's ports exist (it has started and opened the services).
+    pub fn connect(&mut self, timeout: Duration) -> Result<(), LinkError> {
+        let start = Instant::now();
+        loop {
+            let subs = self
+                ._services
+                .command
+                .dynamic_config()
+                .number_of_subscribers();
+            let pubs = self._services.reply.dynamic_config().number_of_publishers();
+            if subs >= 1 && pubs >= 1 {
+                return Ok(());
+            }
+            (self.alive)()?;
+            if start.elapsed() > timeout {
+                return Err(LinkError::Timeout {
+                    waiting_for: "the participant to connect".into(),
+                    after: timeout,
+                });
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+
+    /// Replace the liveness check (e.g. once the child process handle exists).
+    pub fn set_liveness(&mut self, alive: Liveness) {
+        self.alive = alive;
+    }
+}
+
+impl Link for IpcLink {
+    fn send(&mut self, header: &Header, data: &[f64]) -> Result<(), LinkError> {
+        self.ports
+            .publish(header, data.len(), |dst| dst.copy_from_slice(data))
+    }
+
+    fn receive(&mut self, header: &mut Header, data: &mut Vec<f64>) -> Result<(), LinkError> {
+        let sample = self
+            .ports
+            .wait(self.spin, None, "a reply", &mut self.alive)?;
+        *header = *sample.user_header();
+        data.clear();
+        data.extend_from_slice(sample.payload());
+        Ok(())
+    }
+}
+
+/// Run `participant` as the process `name` of `domain` until the coordinator sends `Terminate`
+/// or goes away. Returns an error if the coordinator disappears mid-run.
+pub fn serve<P: Participant>(
+    participant: P,
+    domain: &Domain,
+    name: &str,
+    spin: Duration,
+) -> Result<(), LinkError> {
+    let node = node(domain, &format!("participant-{name}"))?;
+    let services = services(&node, name, false)?;
+    let ports = Ports::new(&services, false)?;
+    let mut server = Server::new(participant);
+    let parent = std::os::unix::process::parent_id();
+    let mut coordinator_alive = || {
+        if std::os::unix::process::parent_id() == parent {
+            Ok(())
+        } else {
+            Err(LinkError::Died {
+                status: "the coordinator is gone".into(),
+            })
+        }
+    };
+    while !server.terminated() {
+        let command = ports.wait(spin, None, "a command", &mut coordinator_alive)?;
+        let header = *command.user_header();
+        let mut reply = server.reply_header(&header);
+        let len = reply.reply_len();
+        // The reply header is finished inside `fill`; publish copies it afterwards, so build
+        // the payload first into the loaned sample, then write the final header.
+        let uninit = ports
+            .publisher
+            .loan_slice_uninit(len)
+            .map_err(transport("loan sample"))?;
+        let mut sample = uninit.write_from_fn(|_| 0.0);
+        server.handle(&header, command.payload(), &mut reply, sample.payload_mut());
+        drop(command);
+        *sample.user_header_mut() = reply;
+        sample.send().map_err(transport("send"))?;
+        ports.notifier.notify().map_err(transport("notify"))?;
+    }
+    Ok(())
+}

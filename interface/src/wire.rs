@@ -1,0 +1,239 @@
+//! The wire form of the contract: one fixed `#[repr(C)]` header plus a slice of `f64`.
+//!
+//! Every call of [`crate::Participant`] travels as a command (coordinator to participant) and comes
+//! back as a reply. The header says what the payload holds; the payload is the interface fields in
+//! [`Field`] order, one `[x, y]` pair per vertex, followed by the observables in a reply. The same
+//! bytes are used in shared memory (zero-copy: written into and read from the loaned sample) and in
+//! the in-process transport, so the two modes decode identical data.
+//!
+//! Both sides check the protocol version and the payload length against the header before they
+//! touch the data: a mismatch is a clear error, not garbage.
+
+use iceoryx2::prelude::ZeroCopySend;
+
+use crate::contract::{Field, FieldSet};
+
+/// Version of this wire protocol; both sides must agree (checked in the handshake).
+pub const PROTOCOL_VERSION: u32 = 1;
+
+/// Bytes of text a header can carry (reasons, file paths, observable names).
+pub const TEXT_CAPACITY: usize = 4096;
+
+/// Marker for "this participant adopts its partner's vertex count" in a handshake reply.
+pub const ADOPT_VERTICES: u32 = u32::MAX;
+
+/// What a message asks for or reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum Kind {
+    /// Command: report the declaration (reply text: name, then one observable per line).
+    Handshake = 1,
+    /// Command: initialize with `arg` interface vertices.
+    Initialize = 2,
+    /// Command: read the `inputs`, step from `t` by `dt`, write the `outputs` and observables.
+    Advance = 3,
+    /// Command: read the `inputs`, write the `outputs` and observables, without stepping.
+    Sample = 4,
+    /// Command: write the full state to the file named in the text.
+    Save = 5,
+    /// Command: restore the full state from the file named in the text.
+    Restore = 6,
+    /// Command: write ParaView frame number `arg`.
+    Frame = 7,
+    /// Command: finish and write figures; the participant process exits after replying.
+    Terminate = 8,
+    /// Reply: done.
+    Ok = 100,
+    /// Reply: the step was discarded (state unchanged); the text says why.
+    Discard = 101,
+    /// Reply: the participant failed; the text says why.
+    Error = 102,
+}
+
+impl Kind {
+    /// Decode a wire value.
+    pub fn from_u32(v: u32) -> Option<Kind> {
+        use Kind::*;
+        Some(match v {
+            1 => Handshake,
+            2 => Initialize,
+            3 => Advance,
+            4 => Sample,
+            5 => Save,
+            6 => Restore,
+            7 => Frame,
+            8 => Terminate,
+            100 => Ok,
+            101 => Discard,
+            102 => Error,
+            _ => return None,
+        })
+    }
+}
+
+/// The fixed part of every message.
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[repr(C)]
+pub struct Header {
+    /// [`PROTOCOL_VERSION`] of the sender.
+    pub protocol: u32,
+    /// A [`Kind`] as `u32`.
+    pub kind: u32,
+    /// Sequence number of the command; the reply repeats it.
+    pub seq: u64,
+    /// Start of the step, s.
+    pub t: f64,
+    /// Step size, s.
+    pub dt: f64,
+    /// Fields present in the payload of a command (or, in a handshake reply, the fields needed).
+    pub inputs: u32,
+    /// Fields requested by a command and present in its reply (in a handshake reply, provided).
+    pub outputs: u32,
+    /// Interface vertices per field in the payload.
+    pub vertices: u32,
+    /// Observables appended to a reply's payload.
+    pub observables: u32,
+    /// Frame index, vertex count for `Initialize`.
+    pub arg: u64,
+    /// Time the participant spent inside the call, ns (replies).
+    pub compute_ns: u64,
+    /// Bytes of `text` in use.
+    pub text_len: u32,
+    /// Keeps `text` 8-byte aligned.
+    pub reserved: u32,
+    /// UTF-8 text: a reason, a path, or observable names.
+    pub text: [u8; TEXT_CAPACITY],
+}
+
+impl Default for Header {
+    fn default() -> Self {
+        Header {
+            protocol: PROTOCOL_VERSION,
+            kind: 0,
+            seq: 0,
+            t: 0.0,
+            dt: 0.0,
+            inputs: 0,
+            outputs: 0,
+            vertices: 0,
+            observables: 0,
+            arg: 0,
+            compute_ns: 0,
+            text_len: 0,
+            reserved: 0,
+            text: [0; TEXT_CAPACITY],
+        }
+    }
+}
+
+impl Header {
+    /// A command or reply header of `kind`.
+    pub fn new(kind: Kind) -> Self {
+        Header {
+            kind: kind as u32,
+            ..Header::default()
+        }
+    }
+
+    /// The message kind, if it is a known one.
+    pub fn kind(&self) -> Option<Kind> {
+        Kind::from_u32(self.kind)
+    }
+
+    /// Set the text, truncated to [`TEXT_CAPACITY`] at a character boundary.
+    pub fn set_text(&mut self, s: &str) {
+        let mut n = s.len().min(TEXT_CAPACITY);
+        while !s.is_char_boundary(n) {
+            n -= 1;
+        }
+        self.text[..n].copy_from_slice(&s.as_bytes()[..n]);
+        self.text_len = n as u32;
+    }
+
+    /// The text (lossy if a sender wrote invalid UTF-8).
+    pub fn text(&self) -> String {
+        let n = (self.text_len as usize).min(TEXT_CAPACITY);
+        String::from_utf8_lossy(&self.text[..n]).into_owned()
+    }
+
+    /// Fields carried in a command's payload.
+    pub fn input_fields(&self) -> FieldSet {
+        FieldSet(self.inputs)
+    }
+
+    /// Fields requested by a command / carried in a reply.
+    pub fn output_fields(&self) -> FieldSet {
+        FieldSet(self.outputs)
+    }
+
+    /// Length in `f64` of a command's payload.
+    pub fn command_len(&self) -> usize {
+        match self.kind() {
+            Some(Kind::Advance | Kind::Sample) => {
+                FieldSet(self.inputs).len() * 2 * self.vertices as usize
+            }
+            _ => 0,
+        }
+    }
+
+    /// Length in `f64` of a reply's payload.
+    pub fn reply_len(&self) -> usize {
+        FieldSet(self.outputs).len() * 2 * self.vertices as usize + self.observables as usize
+    }
+}
+
+/// Where `field` lies in a payload holding `set` for `vertices` vertices, in `f64` units.
+pub fn field_range(set: FieldSet, field: Field, vertices: usize) -> Option<std::ops::Range<usize>> {
+    if !set.contains(field) {
+        return None;
+    }
+    let before = set.iter().take_while(|f| *f != field).count();
+    let start = before * 2 * vertices;
+    Some(start..start + 2 * vertices)
+}
+
+/// View a flat `f64` slice as `[x, y]` pairs (its length must be even).
+pub fn as_pairs(data: &[f64]) -> &[[f64; 2]] {
+    let (pairs, rest) = data.as_chunks::<2>();
+    debug_assert!(rest.is_empty());
+    pairs
+}
+
+/// View a flat mutable `f64` slice as `[x, y]` pairs (its length must be even).
+pub fn as_pairs_mut(data: &mut [f64]) -> &mut [[f64; 2]] {
+    let (pairs, rest) = data.as_chunks_mut::<2>();
+    debug_assert!(rest.is_empty());
+    pairs
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn field_ranges_follow_wire_order() {
+        let set = FieldSet::of(&[Field::Force, Field::Position]);
+        assert_eq!(field_range(set, Field::Position, 3), Some(0..6));
+        assert_eq!(field_range(set, Field::Force, 3), Some(6..12));
+        assert_eq!(field_range(set, Field::Velocity, 3), None);
+    }
+
+    #[test]
+    fn text_is_truncated_at_a_char_boundary() {
+        let mut h = Header::new(Kind::Error);
+        let long = "é".repeat(TEXT_CAPACITY);
+        h.set_text(&long);
+        assert!(h.text_len as usize <= TEXT_CAPACITY);
+        assert!(h.text().chars().all(|c| c == 'é'));
+        h.set_text("short");
+        assert_eq!(h.text(), "short");
+    }
+
+    #[test]
+    fn kinds_round_trip() {
+        for v in [1, 2, 3, 4, 5, 6, 7, 8, 100, 101, 102] {
+            assert_eq!(Kind::from_u32(v).map(|k| k as u32), Some(v));
+        }
+        assert_eq!(Kind::from_u32(9), None);
+    }
+}
