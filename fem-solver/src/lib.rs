@@ -1,1 +1,31 @@
-//! fem-solver (being written).
+//! The beam of gleb: a 2D Euler-Bernoulli frame FEM (axial bar plus cubic Hermite bending,
+//! 3 DOFs per node) with static, modal and transient analyses, and the coupling participant
+//! that exposes the beam's top surface to the granular solver.
+//!
+//! Library map: [`config`] parses and validates the `[beam]` and `[analysis]` tables; [`Beam`]
+//! assembles the global matrices ([`element`] blocks into [`assembly`]'s sparse matrices);
+//! [`loads`] maps loads with the element shape functions; [`static_analysis`], [`modal`] and
+//! [`transient`] solve; [`surface`] samples the top surface; [`participant`] implements
+//! [`interface::Participant`]; [`output`] writes JSON and VTK; [`scenes`] holds the built-in
+//! scenes of the command line.
+
+pub mod analysis;
+pub mod assembly;
+pub mod beam;
+pub mod config;
+pub mod element;
+pub mod error;
+pub mod loads;
+pub mod modal;
+pub mod output;
+pub mod participant;
+pub mod scenes;
+pub mod static_analysis;
+pub mod surface;
+pub mod transient;
+
+pub use beam::Beam;
+pub use config::{BeamConfig, SceneFile};
+pub use error::SolveError;
+
+pub use transient::{Integrator, Scheme, State};

@@ -1,0 +1,55 @@
+//! Failures of an analysis that are not scene-file errors.
+
+use std::fmt;
+
+/// Why an analysis or a step could not be carried out.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SolveError {
+    /// The stiffness (or effective) matrix is not positive definite: the supports leave a
+    /// rigid-body motion free.
+    Mechanism {
+        /// Which analysis needed the factorization.
+        analysis: &'static str,
+    },
+    /// An explicit step above the stability limit.
+    StepTooLarge {
+        /// The requested step, s.
+        dt: f64,
+        /// The critical step, s.
+        limit: f64,
+    },
+    /// The state became NaN or infinite.
+    NonFinite {
+        /// Time at which it was detected, s.
+        t: f64,
+    },
+    /// An eigen solver that did not converge.
+    NoConvergence(String),
+}
+
+impl fmt::Display for SolveError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SolveError::Mechanism { analysis } => write!(
+                f,
+                "{analysis}: the stiffness matrix is singular because the supports leave a \
+                 rigid-body motion free; clamp or pin an end (beam.ends) or add \
+                 beam.prescribed entries"
+            ),
+            SolveError::StepTooLarge { dt, limit } => write!(
+                f,
+                "central differences are unstable at dt = {dt:e} s: the critical step of this \
+                 mesh is {limit:e} s (2 / omega_max); use dt <= {limit:e} s, fewer elements, \
+                 lumped mass, or an implicit scheme (newmark, generalized-alpha)"
+            ),
+            SolveError::NonFinite { t } => write!(
+                f,
+                "the beam's state became non-finite at t = {t:e} s; check the loads and the \
+                 time step"
+            ),
+            SolveError::NoConvergence(m) => f.write_str(m),
+        }
+    }
+}
+
+impl std::error::Error for SolveError {}

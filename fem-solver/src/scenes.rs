@@ -1,0 +1,104 @@
+//! Built-in scenes of the command line (`fem-solver scenes`, `fem-solver builtin NAME`): the
+//! CalculiX reference strip of `tests/data/README.md` in its three analyses.
+
+/// A built-in scene: name, one-line description and TOML text.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct BuiltinScene {
+    /// The name on the command line.
+    pub name: &'static str,
+    /// What it shows.
+    pub description: &'static str,
+    /// The scene file.
+    pub toml: &'static str,
+}
+
+/// Every built-in scene.
+pub const SCENES: [BuiltinScene; 3] = [
+    BuiltinScene {
+        name: "cc-free-vibration",
+        description: "clamped-clamped strip released from its deflection under 10 N at midspan; \
+                      midspan w(t) over 0.08 s (compare transient_EB_modal_cc.csv)",
+        toml: r#"[beam]
+length = 0.5
+width = 0.05
+thickness = 0.003
+youngs_modulus = 70e9
+density = 2700.0
+elements = 40
+ends = ["clamped", "clamped"]
+
+[[beam.loads]]
+kind = "point"
+x = 0.25
+fy = 10.0
+
+[analysis]
+kind = "transient"
+probes = [0.25]
+duration = 0.08
+dt = 2e-5
+scheme = "newmark"
+output_interval = 4e-4
+start = "static"
+"#,
+    },
+    BuiltinScene {
+        name: "cc-static-point",
+        description: "clamped-clamped strip, 10 N up at midspan: w = PL^3/192EI = 0.8267 mm",
+        toml: r#"[beam]
+length = 0.5
+width = 0.05
+thickness = 0.003
+youngs_modulus = 70e9
+density = 2700.0
+elements = 40
+ends = ["clamped", "clamped"]
+
+[[beam.loads]]
+kind = "point"
+x = 0.25
+fy = 10.0
+
+[analysis]
+kind = "static"
+probes = [0.125, 0.25]
+"#,
+    },
+    BuiltinScene {
+        name: "cc-modal",
+        description: "clamped-clamped strip, first five bending frequencies (62.81, 173.1, 339.4, \
+                      561.1, 838.1 Hz in Euler-Bernoulli theory)",
+        toml: r#"[beam]
+length = 0.5
+width = 0.05
+thickness = 0.003
+youngs_modulus = 70e9
+density = 2700.0
+elements = 40
+ends = ["clamped", "clamped"]
+
+[analysis]
+kind = "modal"
+modes = 5
+"#,
+    },
+];
+
+/// The scene named `name`.
+pub fn find(name: &str) -> Option<&'static BuiltinScene> {
+    SCENES.iter().find(|s| s.name == name)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::SceneFile;
+
+    #[test]
+    fn every_builtin_scene_parses_and_validates() {
+        for s in &SCENES {
+            let scene: SceneFile = interface::scene::parse_toml(s.name, s.toml).unwrap();
+            scene.validate().unwrap();
+        }
+    }
+}
