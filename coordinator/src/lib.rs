@@ -1,1 +1,15 @@
-//! coordinator (being written).
+//! The gleb coordinator: it owns the co-simulation time loop of a DEM granular layer on a beam,
+//! enforces the common coupling step and the DEM subcycling, and runs the participants either as
+//! separate processes over iceoryx2 shared memory (coupled) or in this process (monolithic).
+
+pub mod builtin;
+pub mod check;
+pub mod launch;
+pub mod output;
+pub mod participants;
+pub mod run;
+pub mod scene;
+pub mod scheme;
+
+pub use run::{Mode, RunError, RunOptions, RunReport, run};
+pub use scene::{Scene, Scheme};

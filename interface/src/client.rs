@@ -25,6 +25,8 @@ pub enum LinkError {
     },
     /// The run was interrupted (Ctrl-C).
     Interrupted,
+    /// The coordinator's process is gone (seen from a participant).
+    CoordinatorGone,
     /// The transport itself failed.
     Transport(String),
 }
@@ -36,7 +38,10 @@ impl fmt::Display for LinkError {
             LinkError::Timeout { waiting_for, after } => {
                 write!(f, "no answer to {waiting_for} within {after:?}")
             }
-            LinkError::Interrupted => f.write_str("interrupted"),
+            LinkError::Interrupted => {
+                f.write_str("run interrupted (Ctrl-C); all participants stopped")
+            }
+            LinkError::CoordinatorGone => f.write_str("the coordinator process is gone; stopping"),
             LinkError::Transport(m) => write!(f, "transport failure: {m}"),
         }
     }
@@ -263,11 +268,19 @@ impl<L: Link> Client<L> {
                 self.reply.seq, self.command.seq
             )));
         }
-        if self.reply_data.len() != self.reply.reply_len() {
+        // Only stepping and sampling replies carry a payload; a handshake reply reuses the
+        // header's field counts for the declaration.
+        let carries_payload = matches!(self.command.kind(), Some(Kind::Advance | Kind::Sample));
+        let expected = if carries_payload {
+            self.reply.reply_len()
+        } else {
+            0
+        };
+        if self.reply_data.len() != expected {
             return Err(self.protocol_error(format!(
                 "reply payload of {} values, its header announces {}",
                 self.reply_data.len(),
-                self.reply.reply_len()
+                expected
             )));
         }
         match self.reply.kind() {

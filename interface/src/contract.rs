@@ -193,3 +193,40 @@ pub trait Participant {
     /// output folder (if it has one).
     fn terminate(&mut self) -> Result<(), ParticipantError>;
 }
+
+/// A boxed participant is a participant, so drivers can hold any solver behind one type.
+impl<P: Participant + ?Sized> Participant for Box<P> {
+    fn name(&self) -> &str {
+        (**self).name()
+    }
+    fn declare(&self) -> Declaration {
+        (**self).declare()
+    }
+    fn initialize(&mut self, vertices: usize) -> Result<(), ParticipantError> {
+        (**self).initialize(vertices)
+    }
+    fn read(&mut self, field: Field, data: &[[f64; 2]]) -> Result<(), ParticipantError> {
+        (**self).read(field, data)
+    }
+    fn do_step(&mut self, t: f64, dt: f64) -> Result<StepOutcome, ParticipantError> {
+        (**self).do_step(t, dt)
+    }
+    fn write(&self, field: Field, out: &mut [[f64; 2]]) -> Result<(), ParticipantError> {
+        (**self).write(field, out)
+    }
+    fn observe(&self, out: &mut [f64]) {
+        (**self).observe(out)
+    }
+    fn save_state(&self) -> Vec<u8> {
+        (**self).save_state()
+    }
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ParticipantError> {
+        (**self).restore_state(bytes)
+    }
+    fn write_frame(&mut self, index: u64) -> Result<(), ParticipantError> {
+        (**self).write_frame(index)
+    }
+    fn terminate(&mut self) -> Result<(), ParticipantError> {
+        (**self).terminate()
+    }
+}

@@ -83,12 +83,28 @@ impl Domain {
     /// prefix) and anything a killed process left. Only call once no process of this domain is
     /// running.
     pub fn remove_leftovers(&self) {
+        // First the proper way: iceoryx2 removes the resources of nodes whose process is dead.
+        if let Ok(cfg) = self.config() {
+            let _ = Node::<ipc::Service>::list(&cfg, |state| {
+                if let NodeState::Dead(view) = state {
+                    let _ = view.try_remove_stale_resources();
+                }
+                CallbackProgression::Continue
+            });
+        }
+        // Then what is left by design (the management segment) or by a cleanup that failed;
+        // a node directory emptied here goes too.
         for path in self.leftovers() {
             let _ = if path.is_dir() {
                 std::fs::remove_dir_all(&path)
             } else {
                 std::fs::remove_file(&path)
             };
+            if let Some(parent) = path.parent()
+                && parent.parent().and_then(|p| p.file_name()) == Some("nodes".as_ref())
+            {
+                let _ = std::fs::remove_dir(parent);
+            }
         }
     }
 }
@@ -373,13 +389,29 @@ pub fn serve<P: Participant>(
         if std::os::unix::process::parent_id() == parent {
             Ok(())
         } else {
-            Err(LinkError::Died {
-                status: "the coordinator is gone".into(),
-            })
+            Err(LinkError::CoordinatorGone)
         }
     };
+    let served = serve_loop(&mut server, &ports, spin, &mut coordinator_alive);
+    if served == Err(LinkError::CoordinatorGone) {
+        // Nobody else will clean up after a coordinator that was killed: the participants close
+        // their own ports and remove what is left of the run's domain on the way out.
+        drop(ports);
+        drop(services);
+        drop(node);
+        domain.remove_leftovers();
+    }
+    served
+}
+
+fn serve_loop<P: Participant>(
+    server: &mut Server<P>,
+    ports: &Ports,
+    spin: Duration,
+    coordinator_alive: &mut impl FnMut() -> Result<(), LinkError>,
+) -> Result<(), LinkError> {
     while !server.terminated() {
-        let command = ports.wait(spin, None, "a command", &mut coordinator_alive)?;
+        let command = ports.wait(spin, None, "a command", &mut *coordinator_alive)?;
         let header = *command.user_header();
         let mut reply = server.reply_header(&header);
         let len = reply.reply_len();

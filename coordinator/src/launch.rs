@@ -1,0 +1,211 @@
+//! Starting participant processes, watching them, and leaving nothing behind.
+//!
+//! Each participant runs in its own process group, so a Ctrl-C at the terminal reaches only the
+//! coordinator, which then stops the children itself. A [`Fleet`] owns the children and the run's
+//! shared-memory domain: dropping it kills whatever still runs, reaps it, and removes every file of
+//! the domain, on success and on every error path alike.
+
+use std::cell::RefCell;
+use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::rc::Rc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use interface::LinkError;
+use interface::ipc::{CONNECT_TIMEOUT, Domain, IpcLink};
+
+use crate::participants::{Role, is_builtin};
+
+/// Set by the Ctrl-C handler; every wait checks it.
+pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// Install the Ctrl-C handler (once per process).
+pub fn install_interrupt_handler() {
+    let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
+}
+
+/// Describe how a process ended.
+pub fn describe(status: ExitStatus) -> String {
+    match (status.code(), status.signal()) {
+        (Some(code), _) => format!("exited with status {code}"),
+        (None, Some(9)) => "killed by signal 9 (SIGKILL)".into(),
+        (None, Some(15)) => "killed by signal 15 (SIGTERM)".into(),
+        (None, Some(sig)) => format!("killed by signal {sig}"),
+        (None, None) => "ended".into(),
+    }
+}
+
+/// Where the executable of a built-in solver lives: beside the running program, or one level up
+/// (test binaries live in `target/<profile>/deps`), or in `$GLEB_BIN_DIR`.
+pub fn find_executable(name: &str) -> Result<PathBuf, String> {
+    let mut dirs = Vec::new();
+    if let Ok(dir) = std::env::var("GLEB_BIN_DIR") {
+        dirs.push(PathBuf::from(dir));
+    }
+    if let Ok(exe) = std::env::current_exe()
+        && let Some(dir) = exe.parent()
+    {
+        dirs.push(dir.to_path_buf());
+        if let Some(up) = dir.parent() {
+            dirs.push(up.to_path_buf());
+        }
+    }
+    dirs.iter()
+        .map(|d| d.join(name))
+        .find(|p| p.is_file())
+        .ok_or_else(|| {
+            format!(
+                "cannot find the `{name}` executable beside this program (looked in {}); build \
+                 the workspace binaries (cargo build --workspace) or set GLEB_BIN_DIR",
+                dirs.iter()
+                    .map(|d| d.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })
+}
+
+/// The program and leading arguments that run `solver` as a participant.
+fn participant_command(solver: &str) -> Result<(PathBuf, Vec<String>), String> {
+    match solver {
+        "fem-solver" | "dem-solver" => Ok((find_executable(solver)?, vec!["participant".into()])),
+        "dummy-beam" | "dummy-layer" => Ok((
+            find_executable("coordinator")?,
+            vec!["participant".into(), "--kind".into(), solver.into()],
+        )),
+        path => {
+            debug_assert!(!is_builtin(path));
+            let p = PathBuf::from(path);
+            if p.is_file() {
+                Ok((p, vec!["participant".into()]))
+            } else {
+                Err(format!("participant executable `{path}` does not exist"))
+            }
+        }
+    }
+}
+
+/// The participant processes of one coupled run and their shared-memory domain.
+pub struct Fleet {
+    /// The run's isolated iceoryx2 namespace.
+    pub domain: Domain,
+    children: Vec<(Role, Rc<RefCell<Child>>)>,
+}
+
+impl Fleet {
+    /// An empty fleet in a fresh domain.
+    pub fn new() -> Fleet {
+        Fleet {
+            domain: Domain::unique(),
+            children: Vec::new(),
+        }
+    }
+
+    /// Start the participant for `role` running `solver` on the resolved scene file, and return
+    /// the connected link to it.
+    pub fn launch(
+        &mut self,
+        role: Role,
+        solver: &str,
+        scene_file: &Path,
+        out: &Path,
+        spin: Duration,
+    ) -> Result<IpcLink, LinkError> {
+        let (program, mut args) = participant_command(solver).map_err(LinkError::Transport)?;
+        // The services exist before the child starts, so it only has to open them.
+        let mut link = IpcLink::create(&self.domain, role.name(), spin, Box::new(|| Ok(())))?;
+        args.extend([
+            "--scene".into(),
+            scene_file.display().to_string(),
+            "--domain".into(),
+            self.domain.prefix.clone(),
+            "--name".into(),
+            role.name().into(),
+            "--out".into(),
+            out.display().to_string(),
+            "--spin-us".into(),
+            format!("{}", spin.as_secs_f64() * 1e6),
+        ]);
+        let child = Command::new(&program)
+            .args(&args)
+            .process_group(0)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .map_err(|e| {
+                LinkError::Transport(format!("cannot start {}: {e}", program.display()))
+            })?;
+        let child = Rc::new(RefCell::new(child));
+        self.children.push((role, child.clone()));
+        link.set_liveness(Box::new(move || {
+            if INTERRUPTED.load(Ordering::SeqCst) {
+                return Err(LinkError::Interrupted);
+            }
+            match child.borrow_mut().try_wait() {
+                Ok(Some(status)) => Err(LinkError::Died {
+                    status: describe(status),
+                }),
+                Ok(None) => Ok(()),
+                Err(e) => Err(LinkError::Transport(format!(
+                    "cannot query the process: {e}"
+                ))),
+            }
+        }));
+        link.connect(CONNECT_TIMEOUT)?;
+        Ok(link)
+    }
+
+    /// Process ids of the running children (for tests and messages).
+    pub fn pids(&self) -> Vec<(Role, u32)> {
+        self.children
+            .iter()
+            .map(|(r, c)| (*r, c.borrow().id()))
+            .collect()
+    }
+
+    /// Wait up to `grace` for the children to exit by themselves (after `Terminate`), then kill
+    /// any that remain. Returns how each ended.
+    pub fn wait_all(&mut self, grace: Duration) -> Vec<(Role, ExitStatus)> {
+        let deadline = std::time::Instant::now() + grace;
+        let mut ended = Vec::new();
+        for (role, child) in self.children.drain(..) {
+            let mut child = child.borrow_mut();
+            let status = loop {
+                match child.try_wait() {
+                    Ok(Some(s)) => break Some(s),
+                    Ok(None) if std::time::Instant::now() < deadline => {
+                        std::thread::sleep(Duration::from_millis(2));
+                    }
+                    _ => {
+                        let _ = child.kill();
+                        break child.wait().ok();
+                    }
+                }
+            };
+            if let Some(s) = status {
+                ended.push((role, s));
+            }
+        }
+        ended
+    }
+}
+
+impl Default for Fleet {
+    fn default() -> Self {
+        Fleet::new()
+    }
+}
+
+impl Drop for Fleet {
+    fn drop(&mut self) {
+        for (_, child) in self.children.drain(..) {
+            let mut child = child.borrow_mut();
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+        self.domain.remove_leftovers();
+    }
+}

@@ -1,0 +1,201 @@
+//! `coordinator`: run, check and list gleb scenes.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use coordinator::participants::{self, Role};
+use coordinator::{Mode, RunOptions, Scene, builtin, launch};
+use interface::ipc::{self, Domain};
+
+#[derive(Parser)]
+#[command(
+    name = "coordinator",
+    version,
+    about = "Co-simulation of a granular layer on an elastic beam"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ModeArg {
+    /// Each solver in its own process, exchanging over iceoryx2 shared memory.
+    Coupled,
+    /// Both solvers in this process (for verifying the coupling).
+    Monolithic,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scene (a TOML file or a built-in name).
+    Run {
+        /// Scene file or built-in scene name (see `coordinator scenes`).
+        scene: String,
+        /// Where the participants run.
+        #[arg(long, value_enum, default_value = "coupled")]
+        mode: ModeArg,
+        /// Output folder (default: out/<scene name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a scene value, e.g. --set coupling.dt=1e-5 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Resume from a checkpoint folder written by an earlier run.
+        #[arg(long)]
+        restart: Option<PathBuf>,
+        /// Do not show a progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// List the built-in scenes.
+    Scenes,
+    /// Validate a scene and print what follows from it.
+    Check {
+        /// Scene file or built-in scene name.
+        scene: String,
+        /// Override a scene value (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// Serve a built-in dummy participant (started by the coordinator itself).
+    #[command(hide = true)]
+    Participant {
+        #[arg(long)]
+        kind: String,
+        #[arg(long)]
+        scene: PathBuf,
+        #[arg(long)]
+        domain: String,
+        #[arg(long)]
+        name: String,
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[arg(long, default_value_t = 30.0)]
+        spin_us: f64,
+    },
+}
+
+fn stem(scene: &str) -> String {
+    std::path::Path::new(scene)
+        .file_stem()
+        .map_or_else(|| scene.to_string(), |s| s.to_string_lossy().into_owned())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run {
+            scene,
+            mode,
+            out,
+            set,
+            restart,
+            quiet,
+        } => {
+            let loaded = match Scene::load(&scene, &set) {
+                Ok(s) => s,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(2);
+                }
+            };
+            launch::install_interrupt_handler();
+            let opts = RunOptions {
+                mode: match mode {
+                    ModeArg::Coupled => Mode::Coupled,
+                    ModeArg::Monolithic => Mode::Monolithic,
+                },
+                out: out.unwrap_or_else(|| PathBuf::from("out").join(stem(&scene))),
+                progress: !quiet,
+                restart,
+            };
+            match coordinator::run(&loaded, &opts) {
+                Ok(report) => {
+                    let s = &report.summary;
+                    println!(
+                        "{} run of {} finished: {} coupling steps in {:.2} s wall; results in {}",
+                        s["mode"].as_str().unwrap_or("?"),
+                        loaded.source,
+                        s["steps"],
+                        s["wall_time_s"].as_f64().unwrap_or(0.0),
+                        report.out.display()
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
+        Command::Scenes => {
+            for s in builtin::SCENES {
+                println!("{:<24} {}", s.name, s.about);
+            }
+            ExitCode::SUCCESS
+        }
+        Command::Check { scene, set } => match Scene::load(&scene, &set) {
+            Ok(s) => match coordinator::check::report(&s) {
+                Ok(text) => {
+                    print!("{text}");
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(2)
+                }
+            },
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(2)
+            }
+        },
+        Command::Participant {
+            kind,
+            scene,
+            domain,
+            name,
+            out,
+            spin_us,
+        } => {
+            let text = std::fs::read_to_string(&scene).unwrap_or_default();
+            let mut loaded = match Scene::from_text(&scene.display().to_string(), &text, &[]) {
+                Ok(s) => s,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(2);
+                }
+            };
+            let role = match kind.as_str() {
+                "dummy-beam" => Role::Beam,
+                "dummy-layer" => Role::Dem,
+                other => {
+                    eprintln!("error: unknown participant kind `{other}`");
+                    return ExitCode::from(2);
+                }
+            };
+            match role {
+                Role::Beam => loaded.coupling.beam_solver = kind.clone(),
+                Role::Dem => loaded.coupling.dem_solver = kind.clone(),
+            }
+            let p = match participants::build(role, &loaded, out.as_deref()) {
+                Ok(p) => p,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(2);
+                }
+            };
+            let domain = Domain { prefix: domain };
+            match ipc::serve(p, &domain, &name, Duration::from_secs_f64(spin_us * 1e-6)) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("error: participant {name}: {e}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
+    }
+}

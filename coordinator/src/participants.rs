@@ -1,0 +1,153 @@
+//! Which participant serves each side of a scene, and how to build it in this process.
+//!
+//! The monolithic mode builds participants here and calls them directly; the coupled mode starts
+//! a process per participant, which builds itself from the same resolved scene file with the same
+//! function. Either way one builder per solver decides how a scene becomes a participant.
+
+use std::path::{Path, PathBuf};
+
+use interface::Participant;
+use interface::dummy::{DummyBeam, DummyLayer};
+use interface::scene::{FieldError, SceneError, positive};
+use serde::Deserialize;
+
+use crate::scene::Scene;
+
+/// The two sides of the interface.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// The structure: provides surface kinematics, needs forces.
+    Beam,
+    /// The granular layer: needs the boundary window, provides forces.
+    Dem,
+}
+
+impl Role {
+    /// The role's name: the participant's service name and its column prefix.
+    pub fn name(self) -> &'static str {
+        match self {
+            Role::Beam => "beam",
+            Role::Dem => "dem",
+        }
+    }
+
+    /// The scene's choice of solver for this role.
+    pub fn solver(self, scene: &Scene) -> &str {
+        match self {
+            Role::Beam => &scene.coupling.beam_solver,
+            Role::Dem => &scene.coupling.dem_solver,
+        }
+    }
+}
+
+/// `[dummy]`: parameters of the solver dummies (a two-mass oscillator with a closed form).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DummyConfig {
+    /// Mass of the rigid plate standing in for the beam, kg.
+    pub plate_mass: f64,
+    /// Spring supporting the plate, N/m.
+    pub plate_stiffness: f64,
+    /// Width of the plate, m.
+    #[serde(default = "one")]
+    pub width: f64,
+    /// Interface vertices.
+    #[serde(default = "five")]
+    pub vertices: usize,
+    /// Mass of the lumped layer, kg.
+    pub layer_mass: f64,
+    /// Contact spring between layer and plate, N/m.
+    pub contact_stiffness: f64,
+    /// Gravity on the layer, m/s^2 (negative is down).
+    #[serde(default)]
+    pub gravity: f64,
+    /// Initial height of the layer relative to the plate at rest, m (negative: pressed in).
+    #[serde(default)]
+    pub height: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+fn five() -> usize {
+    5
+}
+
+impl DummyConfig {
+    fn from_scene(scene: &Scene) -> Result<DummyConfig, SceneError> {
+        let table = scene.table.get("dummy").cloned().ok_or_else(|| {
+            SceneError::field(
+                &scene.source,
+                FieldError::new("dummy", "the dummy participants need a [dummy] table"),
+            )
+        })?;
+        let c: DummyConfig = table.try_into().map_err(|e: toml::de::Error| SceneError {
+            source: scene.source.clone(),
+            kind: interface::scene::SceneErrorKind::Parse(format!("[dummy]: {e}")),
+        })?;
+        let check = || -> Result<(), FieldError> {
+            positive("dummy.plate_mass", c.plate_mass)?;
+            positive("dummy.plate_stiffness", c.plate_stiffness)?;
+            positive("dummy.width", c.width)?;
+            positive("dummy.layer_mass", c.layer_mass)?;
+            positive("dummy.contact_stiffness", c.contact_stiffness)?;
+            if c.vertices < 2 {
+                return Err(FieldError::new("dummy.vertices", "must be at least 2"));
+            }
+            Ok(())
+        };
+        check().map_err(|e| SceneError::field(&scene.source, e))?;
+        Ok(c)
+    }
+}
+
+/// Build the participant for `role` in this process, as the scene asks.
+pub fn build(
+    role: Role,
+    scene: &Scene,
+    out: Option<&Path>,
+) -> Result<Box<dyn Participant>, SceneError> {
+    let out: Option<PathBuf> = out.map(Path::to_path_buf);
+    let solver = role.solver(scene);
+    match (role, solver) {
+        (Role::Beam, "dummy-beam") => {
+            let c = DummyConfig::from_scene(scene)?;
+            Ok(Box::new(DummyBeam::new(
+                c.plate_mass,
+                c.plate_stiffness,
+                c.width,
+                c.vertices,
+            )))
+        }
+        (Role::Dem, "dummy-layer") => {
+            let c = DummyConfig::from_scene(scene)?;
+            Ok(Box::new(DummyLayer::new(
+                c.layer_mass,
+                c.contact_stiffness,
+                c.gravity,
+                scene.coupling.dem_substeps,
+                c.height,
+            )))
+        }
+        // SOLVERS-PENDING
+        (role, other) => Err(SceneError::field(
+            &scene.source,
+            FieldError::new(
+                format!("coupling.{}_solver", role.name()),
+                format!(
+                    "`{other}` cannot run in one process; the monolithic mode runs the built-in \
+                     solvers (fem-solver, dem-solver, dummy-beam, dummy-layer); run an external \
+                     participant with --mode coupled"
+                ),
+            ),
+        )),
+    }
+}
+
+/// Whether `solver` is one this program knows by name (rather than an external executable).
+pub fn is_builtin(solver: &str) -> bool {
+    matches!(
+        solver,
+        "fem-solver" | "dem-solver" | "dummy-beam" | "dummy-layer"
+    )
+}

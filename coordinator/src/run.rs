@@ -1,0 +1,489 @@
+//! The time loop the coordinator owns: coupled (participants in processes over iceoryx2) or
+//! monolithic (the same participants called in this process). Everything but the transport is
+//! shared, so the two modes produce the same bits.
+
+use std::fmt;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
+
+use interface::{CallError, Client, Declaration, Field, Link, LocalLink, SceneError, snapshot};
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+
+use crate::launch::{Fleet, INTERRUPTED};
+use crate::output::{FrameIndex, TimeSeries, participant_figures};
+use crate::participants::{self, Role};
+use crate::scene::Scene;
+use crate::scheme::{self, InterfaceState, Scratch};
+
+/// Where the participants run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// Each participant in its own process, exchanging over iceoryx2 shared memory.
+    Coupled,
+    /// Both participants in this process, called directly.
+    Monolithic,
+}
+
+impl Mode {
+    /// The mode's name in summaries.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Coupled => "coupled",
+            Mode::Monolithic => "monolithic",
+        }
+    }
+}
+
+/// How to run a scene.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Coupled or monolithic.
+    pub mode: Mode,
+    /// The output folder (created if missing).
+    pub out: PathBuf,
+    /// Show a progress bar (only honoured on a terminal).
+    pub progress: bool,
+    /// Resume from the checkpoint folder of an earlier run.
+    pub restart: Option<PathBuf>,
+}
+
+/// Why a run stopped early.
+#[derive(Debug)]
+pub enum RunError {
+    /// The scene cannot be used.
+    Scene(SceneError),
+    /// The output folder could not be written.
+    Output(String),
+    /// A participant failed, died, discarded a step or misbehaved.
+    Participant {
+        /// What happened.
+        error: CallError,
+        /// Simulated time at the start of the step in progress, s.
+        t: f64,
+        /// Index of the coupling step in progress.
+        step: u64,
+        /// Steps in the run.
+        steps: u64,
+    },
+    /// The participants' interfaces do not fit together.
+    Mismatch(String),
+}
+
+impl fmt::Display for RunError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RunError::Scene(e) => write!(f, "{e}"),
+            RunError::Output(m) => write!(f, "output: {m}"),
+            RunError::Participant {
+                error,
+                t,
+                step,
+                steps,
+            } => write!(
+                f,
+                "{error}, at simulated time t = {t:.6e} s (coupling step {step} of {steps})"
+            ),
+            RunError::Mismatch(m) => write!(f, "interface mismatch: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for RunError {}
+
+fn io(what: &str) -> impl FnOnce(std::io::Error) -> RunError + '_ {
+    move |e| RunError::Output(format!("{what}: {e}"))
+}
+
+/// What a finished run reports (also written as `summary.json`).
+#[derive(Debug, Clone)]
+pub struct RunReport {
+    /// The summary as JSON.
+    pub summary: serde_json::Value,
+    /// The output folder.
+    pub out: PathBuf,
+}
+
+/// The coordinator's part of a checkpoint.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct CoordinatorState {
+    step: u64,
+    interface: InterfaceState,
+    frame: u64,
+}
+
+/// Run `scene` as `opts` says.
+pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError> {
+    std::fs::create_dir_all(&opts.out).map_err(io("cannot create the output folder"))?;
+    let scene_file = scene
+        .write_to(&opts.out)
+        .map_err(io("cannot write scene.toml"))?;
+    match opts.mode {
+        Mode::Monolithic => {
+            let beam =
+                participants::build(Role::Beam, scene, Some(&opts.out)).map_err(RunError::Scene)?;
+            let dem =
+                participants::build(Role::Dem, scene, Some(&opts.out)).map_err(RunError::Scene)?;
+            let beam = Client::new(Role::Beam.name(), LocalLink::new(beam));
+            let dem = Client::new(Role::Dem.name(), LocalLink::new(dem));
+            drive(scene, opts, beam, dem)
+        }
+        Mode::Coupled => {
+            // Declared first so it is dropped last: the links close before the domain's files
+            // are removed and any surviving child is killed.
+            let mut fleet = Fleet::new();
+            let spin = Duration::from_secs_f64(scene.coupling.spin_us * 1e-6);
+            let launch_error = |role: Role, error| RunError::Participant {
+                error: CallError::Link {
+                    who: role.name().into(),
+                    error,
+                },
+                t: 0.0,
+                step: 0,
+                steps: scene.steps(),
+            };
+            let beam_link = fleet
+                .launch(
+                    Role::Beam,
+                    &scene.coupling.beam_solver,
+                    &scene_file,
+                    &opts.out,
+                    spin,
+                )
+                .map_err(|e| launch_error(Role::Beam, e))?;
+            let dem_link = fleet
+                .launch(
+                    Role::Dem,
+                    &scene.coupling.dem_solver,
+                    &scene_file,
+                    &opts.out,
+                    spin,
+                )
+                .map_err(|e| launch_error(Role::Dem, e))?;
+            let beam = Client::new(Role::Beam.name(), beam_link);
+            let dem = Client::new(Role::Dem.name(), dem_link);
+            let report = drive(scene, opts, beam, dem)?;
+            fleet.wait_all(Duration::from_secs(5));
+            Ok(report)
+        }
+    }
+}
+
+fn check_declarations(beam: &Declaration, dem: &Declaration) -> Result<usize, RunError> {
+    use Field::*;
+    let need = |d: &Declaration, who: &str, provides: &[Field], needs: &[Field]| {
+        for f in provides {
+            if !d.provides.contains(*f) {
+                return Err(RunError::Mismatch(format!(
+                    "the {who} side must provide `{f}`"
+                )));
+            }
+        }
+        for f in needs {
+            if !d.needs.contains(*f) {
+                return Err(RunError::Mismatch(format!(
+                    "the {who} side must need `{f}`"
+                )));
+            }
+        }
+        Ok(())
+    };
+    need(beam, "beam", &[Position, Velocity], &[Force])?;
+    need(dem, "granular", &[Force], &[WindowStart, WindowEnd])?;
+    match (beam.vertices, dem.vertices) {
+        (Some(b), Some(d)) if b != d => Err(RunError::Mismatch(format!(
+            "the beam defines {b} interface vertices, the granular side {d}"
+        ))),
+        (Some(b), _) => Ok(b),
+        (None, Some(d)) => Ok(d),
+        (None, None) => Err(RunError::Mismatch(
+            "neither side defines the interface vertices".into(),
+        )),
+    }
+}
+
+/// Every how many steps an event with `interval` seconds happens (0: never).
+fn every(interval: f64, dt: f64) -> Option<u64> {
+    (interval > 0.0).then(|| ((interval / dt).round() as u64).max(1))
+}
+
+fn drive<B: Link, D: Link>(
+    scene: &Scene,
+    opts: &RunOptions,
+    mut beam: Client<B>,
+    mut dem: Client<D>,
+) -> Result<RunReport, RunError> {
+    let wall = Instant::now();
+    let steps = scene.steps();
+    let dt = scene.coupling.dt;
+    let fail = |error: CallError, step: u64| RunError::Participant {
+        error,
+        t: step as f64 * dt,
+        step,
+        steps,
+    };
+
+    let beam_hs = beam.handshake().map_err(|e| fail(e, 0))?;
+    let dem_hs = dem.handshake().map_err(|e| fail(e, 0))?;
+    let n = check_declarations(&beam_hs.declaration, &dem_hs.declaration)?;
+    beam.initialize(n).map_err(|e| fail(e, 0))?;
+    dem.initialize(n).map_err(|e| fail(e, 0))?;
+
+    let mut state = InterfaceState::new(n);
+    let mut first_step = 0;
+    let mut frame = 0;
+    if let Some(dir) = &opts.restart {
+        let saved: CoordinatorState = snapshot::decode(
+            &std::fs::read(dir.join("coordinator.state")).map_err(io("cannot read checkpoint"))?,
+        )
+        .map_err(|e| RunError::Output(format!("checkpoint {}: {e}", dir.display())))?;
+        beam.restore(&dir.join("beam.state"))
+            .map_err(|e| fail(e, saved.step))?;
+        dem.restore(&dir.join("dem.state"))
+            .map_err(|e| fail(e, saved.step))?;
+        if saved.interface.position.len() != n {
+            return Err(RunError::Mismatch(format!(
+                "the checkpoint has {} interface vertices, the scene {n}",
+                saved.interface.position.len()
+            )));
+        }
+        state = saved.interface;
+        first_step = saved.step;
+        frame = saved.frame;
+    } else {
+        scheme::sample_beam(&mut beam, &mut state).map_err(|e| fail(e, 0))?;
+    }
+
+    let mut columns = vec!["step".to_string(), "t".to_string()];
+    for (role, hs) in [(Role::Beam, &beam_hs), (Role::Dem, &dem_hs)] {
+        columns.extend(
+            hs.declaration
+                .observables
+                .iter()
+                .map(|o| format!("{}.{o}", role.name())),
+        );
+    }
+    columns.extend(
+        [
+            "impulse_to_beam_x",
+            "impulse_to_beam_y",
+            "impulse_from_dem_x",
+            "impulse_from_dem_y",
+        ]
+        .map(String::from),
+    );
+    let mut series = TimeSeries::create(&opts.out.join("timeseries.csv"), &columns)
+        .map_err(io("cannot create timeseries.csv"))?;
+    let mut row = Vec::with_capacity(columns.len());
+    let mut write_row = |step: u64, beam_obs: &[f64], dem_obs: &[f64], s: &InterfaceState| {
+        row.clear();
+        row.push(step as f64);
+        row.push(step as f64 * dt);
+        row.extend_from_slice(beam_obs);
+        row.extend_from_slice(dem_obs);
+        row.extend_from_slice(&s.impulse_to_beam);
+        row.extend_from_slice(&s.impulse_from_dem);
+        series.row(&row).map_err(io("cannot write timeseries.csv"))
+    };
+
+    let row_every = every(scene.output.interval, dt).unwrap_or(1);
+    let frame_every = every(scene.output.frame_interval, dt);
+    let checkpoint_every = every(scene.output.checkpoint_interval, dt);
+    let mut frames = FrameIndex::default();
+    let mut take_frame = |beam: &mut Client<B>, dem: &mut Client<D>, step: u64, frame: &mut u64| {
+        beam.frame(*frame).map_err(|e| fail(e, step))?;
+        dem.frame(*frame).map_err(|e| fail(e, step))?;
+        frames.add(&opts.out, *frame, step as f64 * dt);
+        *frame += 1;
+        Ok::<(), RunError>(())
+    };
+    if frame_every.is_some() && opts.restart.is_none() {
+        take_frame(&mut beam, &mut dem, 0, &mut frame)?;
+    }
+
+    let bar = progress_bar(opts.progress, steps, first_step, scene.duration);
+    let mut scratch = Scratch::default();
+    let mut last_beam_obs = Vec::new();
+    let mut last_dem_obs = Vec::new();
+    for step in first_step..steps {
+        if INTERRUPTED.load(Ordering::SeqCst) {
+            return Err(fail(
+                CallError::Link {
+                    who: "coordinator".into(),
+                    error: interface::LinkError::Interrupted,
+                },
+                step,
+            ));
+        }
+        let t = step as f64 * dt;
+        scheme::step(
+            scene.coupling.scheme,
+            &mut beam,
+            &mut dem,
+            &mut state,
+            &mut scratch,
+            t,
+            dt,
+        )
+        .map_err(|e| fail(e, step))?;
+        let done = step + 1;
+        last_beam_obs.clear();
+        last_beam_obs.extend_from_slice(beam.observables());
+        last_dem_obs.clear();
+        last_dem_obs.extend_from_slice(dem.observables());
+        if done % row_every == 0 || done == steps {
+            write_row(done, &last_beam_obs, &last_dem_obs, &state)?;
+        }
+        if let Some(k) = frame_every
+            && (done % k == 0 || done == steps)
+        {
+            take_frame(&mut beam, &mut dem, done, &mut frame)?;
+        }
+        if let Some(k) = checkpoint_every
+            && (done % k == 0 || done == steps)
+        {
+            let saved = CoordinatorState {
+                step: done,
+                interface: state.clone(),
+                frame,
+            };
+            write_checkpoint(&opts.out, &saved, &mut beam, &mut dem).map_err(|e| match e {
+                CheckpointError::Call(c) => fail(c, done),
+                CheckpointError::Io(m) => RunError::Output(m),
+            })?;
+        }
+        if let Some(bar) = &bar
+            && done % 64 == 0
+        {
+            bar.set_position(done);
+            bar.set_message(format!("t = {:.4e} s", done as f64 * dt));
+        }
+    }
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    beam.terminate().map_err(|e| fail(e, steps))?;
+    dem.terminate().map_err(|e| fail(e, steps))?;
+    if frame_every.is_some() {
+        frames
+            .write(&opts.out)
+            .map_err(io("cannot write frames.pvd"))?;
+    }
+
+    let wall_time = wall.elapsed();
+    let observables = |hs: &interface::client::Handshake, values: &[f64]| {
+        hs.declaration
+            .observables
+            .iter()
+            .zip(values)
+            .map(|(k, v)| (k.clone(), json!(v)))
+            .collect::<serde_json::Map<_, _>>()
+    };
+    let timing = |c_compute: Duration, c_round: Duration, exchanges: u64, name: &str| {
+        json!({
+            "solver": name,
+            "compute_time_s": c_compute.as_secs_f64(),
+            "wait_time_s": (c_round.saturating_sub(c_compute)).as_secs_f64(),
+            "exchanges": exchanges,
+        })
+    };
+    let beam_final = observables(&beam_hs, &last_beam_obs);
+    let dem_final = observables(&dem_hs, &last_dem_obs);
+    let summary = json!({
+        "mode": opts.mode.name(),
+        "scheme": scene.coupling.scheme.name(),
+        "scene": scene.source,
+        "duration_s": scene.duration,
+        "coupling_dt_s": dt,
+        "dem_substeps": scene.coupling.dem_substeps,
+        "steps": steps,
+        "first_step": first_step,
+        "interface_vertices": n,
+        "wall_time_s": wall_time.as_secs_f64(),
+        "exchanges": beam.exchanges + dem.exchanges,
+        "participants": {
+            "beam": timing(beam.compute_time, beam.round_trip_time, beam.exchanges, &beam_hs.name),
+            "dem": timing(dem.compute_time, dem.round_trip_time, dem.exchanges, &dem_hs.name),
+        },
+        "impulse_to_beam_ns": state.impulse_to_beam,
+        "impulse_from_dem_ns": state.impulse_from_dem,
+        "energy": energy_summary(&beam_final, &dem_final),
+        "final": { "beam": beam_final, "dem": dem_final },
+        "figures": {
+            "beam": participant_figures(&opts.out, &beam_hs.name),
+            "dem": participant_figures(&opts.out, &dem_hs.name),
+        },
+    });
+    let text = serde_json::to_string_pretty(&summary).expect("JSON values serialize");
+    std::fs::write(opts.out.join("summary.json"), text).map_err(io("cannot write summary.json"))?;
+    Ok(RunReport {
+        summary,
+        out: opts.out.clone(),
+    })
+}
+
+/// The energy terms of both sides at the end, and how well the interface conserved energy:
+/// the work the boundary did on the disks plus the work the disks did on the beam should vanish.
+fn energy_summary(
+    beam: &serde_json::Map<String, serde_json::Value>,
+    dem: &serde_json::Map<String, serde_json::Value>,
+) -> serde_json::Value {
+    let get = |m: &serde_json::Map<String, serde_json::Value>, k: &str| {
+        m.get(k).and_then(serde_json::Value::as_f64)
+    };
+    match (get(dem, "boundary_work"), get(beam, "interface_work")) {
+        (Some(b), Some(i)) => json!({
+            "dem_boundary_work_j": b,
+            "beam_interface_work_j": i,
+            "interface_energy_error_j": b + i,
+        }),
+        _ => json!(null),
+    }
+}
+
+enum CheckpointError {
+    Call(CallError),
+    Io(String),
+}
+
+/// Write `out/checkpoint` atomically: into a fresh folder, then renamed over the old one.
+fn write_checkpoint<B: Link, D: Link>(
+    out: &Path,
+    saved: &CoordinatorState,
+    beam: &mut Client<B>,
+    dem: &mut Client<D>,
+) -> Result<(), CheckpointError> {
+    let io = |e: std::io::Error| CheckpointError::Io(format!("checkpoint: {e}"));
+    let tmp = out.join("checkpoint.partial");
+    let _ = std::fs::remove_dir_all(&tmp);
+    std::fs::create_dir_all(&tmp).map_err(io)?;
+    beam.save(&tmp.join("beam.state"))
+        .map_err(CheckpointError::Call)?;
+    dem.save(&tmp.join("dem.state"))
+        .map_err(CheckpointError::Call)?;
+    std::fs::write(tmp.join("coordinator.state"), snapshot::encode(saved)).map_err(io)?;
+    let dst = out.join("checkpoint");
+    let _ = std::fs::remove_dir_all(&dst);
+    std::fs::rename(&tmp, &dst).map_err(io)
+}
+
+fn progress_bar(
+    wanted: bool,
+    steps: u64,
+    first: u64,
+    duration: f64,
+) -> Option<indicatif::ProgressBar> {
+    if !wanted || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::new(steps);
+    let style = indicatif::ProgressStyle::with_template(&format!(
+        "{{bar:40}} {{pos}}/{{len}} steps  {{msg}} of {duration:.4e} s  elapsed {{elapsed}}  left ~{{eta}}"
+    ))
+    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+    bar.set_style(style);
+    bar.set_position(first);
+    Some(bar)
+}
