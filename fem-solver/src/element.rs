@@ -146,7 +146,7 @@ mod tests {
     /// (EA u'^2 + EI w''^2)/2 and 1/2 q.Mq the integral of mu (u^2 + w^2)/2 for a random q.
     #[test]
     fn stiffness_and_mass_match_their_shape_functions() {
-        let (s, l) = (section(), 0.7);
+        let (s, l): (Section, f64) = (section(), 0.7);
         let q = Vector6::new(0.3, -0.2, 0.5, 0.1, 0.4, -0.6);
         // w'' is linear, so its square is exact with 3 Gauss points; u' is constant.
         let mut strain = 0.5 * s.ea * ((q[3] - q[0]) / l).powi(2) * l;

@@ -163,7 +163,10 @@ fn subspace_iteration(beam: &Beam, count: usize) -> Result<(Vec<f64>, Mat<f64>),
         let m_r = Mat::from_fn(q, q, |i, j| 0.5 * (m_r[(i, j)] + m_r[(j, i)]));
         let (lambda, qv) = dense_generalized(&k_r, &m_r)?;
         x = &y * &qv;
-        let converged = (0..count).all(|i| (lambda[i] - previous[i]).abs() <= 1e-12 * lambda[i].abs());
+        // Relative to the highest wanted eigenvalue: rigid-body modes (lambda = sigma, tiny)
+        // carry round-off of the order of the others and would never meet a relative test.
+        let scale = lambda[count - 1].abs();
+        let converged = (0..count).all(|i| (lambda[i] - previous[i]).abs() <= 1e-12 * scale);
         previous.copy_from_slice(&lambda[..count]);
         if converged {
             // Rayleigh quotients on the shifted matrix, then undo the shift.

@@ -75,7 +75,8 @@ fn textbook_peaks_are_nodally_exact() {
 /// A point load between nodes, mapped with the shape functions: at every node the deflection
 /// and rotation are still exact (round-off, 1e-9 of the peak); inside the loaded element the
 /// cubic cannot follow the exact curve's kink in w''', and the error over the whole beam
-/// shrinks as h^4 (measured: about 0.05 % of the peak at 10 elements, the tolerance is 0.2 %).
+/// shrinks as h^4 (measured at 10 elements: 0.12 % of the peak for clamped-clamped, 0.03 %
+/// pinned, 0.01 % cantilever; 16-19 times less at 20 elements). Tolerance 0.2 %.
 #[test]
 fn point_load_between_nodes_follows_the_closed_form_curve() {
     let (p, a) = (10.0, 0.17); // 0.17 m is inside an element for 10 and 20 elements
@@ -161,10 +162,11 @@ fn agrees_with_calculix_statics() {
     }
 }
 
-/// The whole deflection curve against CalculiX's CPS8thin continuum (1001 points). Near the
-/// clamps the continuum's local shear and the point of load application differ from the beam
-/// over a few thicknesses, so compare away from them: tolerance 0.5 % of the peak over the
-/// whole beam, measured about 0.1 %.
+/// The whole deflection curve against CalculiX's CPS8thin continuum (1001 points) and the
+/// closed form in the same file. The continuum adds shear and local deformation under the load
+/// and at the clamps (0.05 % of the static deflection by the README); measured 8e-5 (point) and
+/// 3e-5 (uniform) of the peak, tolerance 5e-4. Against the closed form: 6e-9 and 4e-7, tolerance
+/// 1e-5 (the uniform-load curve is quartic, the elements cubic: O(h^4)).
 #[test]
 fn agrees_with_calculix_curves() {
     for (file, load) in [
@@ -185,7 +187,7 @@ fn agrees_with_calculix_curves() {
             e_eb = e_eb.max((w - w_eb[i]).abs() / peak);
             e_ccx = e_ccx.max((w - w_ccx[i]).abs() / peak);
             assert!((w - w_eb[i]).abs() < 1e-5 * peak, "{file} x={}: EB", x[i]);
-            assert!((w - w_ccx[i]).abs() < 5e-3 * peak, "{file} x={}: ccx", x[i]);
+            assert!((w - w_ccx[i]).abs() < 5e-4 * peak, "{file} x={}: ccx", x[i]);
         }
         eprintln!("{file}: max |w - w_EB| / peak = {e_eb:.2e}, max |w - w_ccx| / peak = {e_ccx:.2e}");
     }

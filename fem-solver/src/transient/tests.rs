@@ -1,1 +1,80 @@
+//! The stability limit of central differences is real, not only enforced: stepping past it
+//! without the check makes the highest mode grow.
 
+use super::*;
+use crate::config::{BeamConfig, MassKind, RayleighDamping, Support};
+use crate::modal;
+
+fn strip(elements: usize, damping: RayleighDamping, mass: MassKind) -> Beam {
+    Beam::new(&BeamConfig {
+        length: 0.5,
+        width: 0.05,
+        thickness: 0.003,
+        youngs_modulus: 70e9,
+        density: 2700.0,
+        elements,
+        ends: [Support::Clamped, Support::Clamped],
+        added_mass_per_length: 0.0,
+        origin: [0.0, 0.0],
+        mass,
+        damping,
+        loads: Vec::new(),
+        prescribed: Vec::new(),
+    })
+    .unwrap()
+}
+
+/// Growth of the highest mode over `steps` unchecked steps of `factor * dt_cr`.
+fn growth(beam: Beam, factor: f64, steps: usize) -> f64 {
+    let n_free = beam.dofs().free.len();
+    let modes = modal::solve(&beam, n_free).unwrap();
+    let phi = modes.shapes[n_free - 1].clone();
+    let zero = vec![0.0; beam.dof_count()];
+    let mut integ = Integrator::new(beam, Scheme::CentralDifference, 0.0, phi.clone(), zero.clone(), &zero).unwrap();
+    let dt = factor * integ.critical_step();
+    let amplitude = |d: &[f64]| d.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    let a0 = amplitude(&phi);
+    let mut peak: f64 = 0.0;
+    for _ in 0..steps {
+        let next = integ.step_unchecked(dt, &zero, &zero).unwrap();
+        integ.state = next.state;
+        peak = peak.max(amplitude(&integ.state.d));
+    }
+    peak / a0
+}
+
+/// 2 % above the limit the highest mode grows by orders of magnitude in 300 steps (the
+/// amplification factor is about 1.3 per step there); 0.1 % below it stays bounded (1 + round-off).
+/// Lumped and consistent mass, undamped and with Rayleigh damping: with the damping in the
+/// end-of-step equilibrium (gamma = 1/2) the limit stays 2 / omega_max.
+#[test]
+fn the_critical_step_is_the_stability_limit() {
+    for mass in [MassKind::Consistent, MassKind::Lumped] {
+        for damping in [
+            RayleighDamping::default(),
+            RayleighDamping {
+                alpha: 50.0,
+                beta: 1e-7,
+            },
+        ] {
+            let below = growth(strip(10, damping, mass), 0.999, 3000);
+            let above = growth(strip(10, damping, mass), 1.02, 300);
+            assert!(below <= 1.0 + 1e-6, "{mass:?} {damping:?}: below the limit grew {below}");
+            assert!(above > 1e3, "{mass:?} {damping:?}: above the limit only {above}");
+        }
+    }
+}
+
+/// The critical step is computed from the exact highest frequency on small meshes and from the
+/// element bound on large ones. The bound is never below the true value (safe) but loose for
+/// Hermite bending: 1.83 times the mesh's highest frequency on this strip at 300 elements
+/// (the element's highest bending mode is stiffer than the mesh's zig-zag), so above the dense
+/// limit explicit steps are about half as long as they could be. Checked: bound in [1, 2] x exact.
+#[test]
+fn element_bound_is_safe_and_tight() {
+    let beam = strip(300, RayleighDamping::default(), MassKind::Consistent);
+    let (exact, is_exact) = modal::max_frequency(&beam);
+    assert!(is_exact);
+    let bound = beam.element_max_frequency();
+    assert!(bound >= exact && bound < 2.0 * exact, "{bound} vs {exact}");
+}
