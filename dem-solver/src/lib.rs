@@ -1,1 +1,36 @@
-//! dem-solver (being written).
+//! A 2D discrete element solver for disks (cylinders of a common out-of-plane depth) with
+//! history-dependent contact laws, rigid walls and a deformable polyline boundary through which
+//! a beam FEM sees the granular layer.
+//!
+//! The crate is organised by responsibility:
+//! - [`config`]: the scene file (serde structs and validation);
+//! - [`body`]: the disk set, stored as structure-of-arrays;
+//! - [`contact_law`]: linear and Hertz normal laws, tangential and rolling springs, closed forms;
+//! - [`boundary`]: rigid walls and the deformable polyline, as segment sets with vertex features;
+//! - [`broad_phase`]: cell grid, spatial sort and the Verlet half list that carries contact history;
+//! - [`narrow_phase`]: the force kernels (disk-disk and disk-boundary);
+//! - [`integrator`]: velocity Verlet and the critical time step;
+//! - [`energy`]: the energy ledger whose balance closes;
+//! - [`simulation`]: the state and the time loop that ties the above together;
+//! - [`packing`]: hexagonal and random layers, settling, save and load;
+//! - [`participant`]: the coupling contract ([`interface::Participant`]);
+//! - [`output`]: JSON report and ParaView frames;
+//! - [`cli`]: the `dem-solver` command line.
+
+pub mod body;
+pub mod boundary;
+pub mod broad_phase;
+pub mod cli;
+pub mod config;
+pub mod contact_law;
+pub mod energy;
+pub mod integrator;
+pub mod narrow_phase;
+pub mod output;
+pub mod packing;
+pub mod participant;
+pub mod simulation;
+
+pub use config::SceneConfig;
+pub use participant::DemParticipant;
+pub use simulation::Simulation;

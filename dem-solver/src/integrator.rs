@@ -1,0 +1,144 @@
+//! Velocity Verlet for translation and rotation, and the critical time step.
+//!
+//! A step is: half kick with the old forces, drift, new forces (computed with the positions at
+//! the end of the step and the half-step velocities, which is what the dashpots and the spring
+//! increments use), half kick. Both kicks of one force are applied, so the impulse of a force
+//! over a run is the trapezoidal sum of its samples: this is what the boundary impulses report.
+
+use crate::body::DiskSet;
+use crate::contact_law::ContactModel;
+
+/// First half kick and drift; returns the largest squared displacement since `ref_x/ref_y`.
+pub fn kick_drift(disks: &mut DiskSet, ref_x: &[f64], ref_y: &[f64], dt: f64) -> f64 {
+    let h = 0.5 * dt;
+    let n = disks.len();
+    let DiskSet {
+        x,
+        y,
+        vx,
+        vy,
+        theta,
+        omega,
+        fx,
+        fy,
+        torque,
+        inv_mass,
+        inv_inertia,
+        ..
+    } = disks;
+    let (x, y, vx, vy) = (&mut x[..n], &mut y[..n], &mut vx[..n], &mut vy[..n]);
+    let (theta, omega, fx, fy, torque) = (
+        &mut theta[..n],
+        &mut omega[..n],
+        &fx[..n],
+        &fy[..n],
+        &torque[..n],
+    );
+    let (inv_mass, inv_inertia) = (&inv_mass[..n], &inv_inertia[..n]);
+    let (ref_x, ref_y) = (&ref_x[..n], &ref_y[..n]);
+    let mut max_d2 = 0.0_f64;
+    for k in 0..n {
+        vx[k] += h * fx[k] * inv_mass[k];
+        vy[k] += h * fy[k] * inv_mass[k];
+        omega[k] += h * torque[k] * inv_inertia[k];
+        x[k] += dt * vx[k];
+        y[k] += dt * vy[k];
+        theta[k] += dt * omega[k];
+        let (dx, dy) = (x[k] - ref_x[k], y[k] - ref_y[k]);
+        max_d2 = max_d2.max(dx * dx + dy * dy);
+    }
+    max_d2
+}
+
+/// Second half kick.
+pub fn kick(disks: &mut DiskSet, dt: f64) {
+    let h = 0.5 * dt;
+    let n = disks.len();
+    let DiskSet {
+        vx,
+        vy,
+        omega,
+        fx,
+        fy,
+        torque,
+        inv_mass,
+        inv_inertia,
+        ..
+    } = disks;
+    let (vx, vy, omega) = (&mut vx[..n], &mut vy[..n], &mut omega[..n]);
+    let (fx, fy, torque) = (&fx[..n], &fy[..n], &torque[..n]);
+    let (inv_mass, inv_inertia) = (&inv_mass[..n], &inv_inertia[..n]);
+    for k in 0..n {
+        vx[k] += h * fx[k] * inv_mass[k];
+        vy[k] += h * fy[k] * inv_mass[k];
+        omega[k] += h * torque[k] * inv_inertia[k];
+    }
+}
+
+/// Set every force to the disk's weight and every torque to zero.
+pub fn reset_forces(disks: &mut DiskSet, g: [f64; 2]) {
+    let n = disks.len();
+    let DiskSet {
+        fx, fy, torque, mass, ..
+    } = disks;
+    for k in 0..n {
+        fx[k] = mass[k] * g[0];
+        fy[k] = mass[k] * g[1];
+        torque[k] = 0.0;
+    }
+}
+
+/// Stability figures of a scene's contact law.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct StepLimits {
+    /// Highest contact angular frequency (stiffest contact, lightest pair), rad/s.
+    pub omega_max: f64,
+    /// Verlet's stability limit of that one contact, `2 / omega_max`, s.
+    pub critical_step: f64,
+    /// The largest step a scene may use, `SAFETY * critical_step`, s: several contacts per disk
+    /// raise the frequency above the single-contact one.
+    pub max_step: f64,
+    /// Shortest contact duration (lightest pair), s.
+    pub contact_duration: f64,
+    /// The default step, `contact_duration / 50`, s.
+    pub default_step: f64,
+    /// Effective mass of the lightest pair, kg.
+    pub m_eff: f64,
+    /// Impact speed the Hertz estimates assume, m/s.
+    pub impact_speed: f64,
+}
+
+/// Fraction of the single-contact critical step a scene may use.
+pub const SAFETY: f64 = 0.3;
+
+/// Contact durations per default step.
+pub const STEPS_PER_CONTACT: f64 = 50.0;
+
+/// Stability figures for the lightest pair of `disks` (two smallest-mass disks; a wall contact of
+/// the lightest disk is softer in frequency, `m_eff = m`) at impact speed `v` (Hertz only).
+pub fn step_limits(model: &ContactModel, disks: &DiskSet, v: f64) -> StepLimits {
+    let mut k = (0..disks.len()).collect::<Vec<_>>();
+    k.sort_by(|&a, &b| disks.mass[a].total_cmp(&disks.mass[b]));
+    let (m_eff, r_eff) = match k.as_slice() {
+        [] => (1.0, 1.0),
+        [a] => (disks.mass[*a], disks.radius[*a]),
+        [a, b, ..] => {
+            let (ma, mb) = (disks.mass[*a], disks.mass[*b]);
+            let (ra, rb) = (disks.radius[*a], disks.radius[*b]);
+            (ma * mb / (ma + mb), ra * rb / (ra + rb))
+        }
+    };
+    let v = v.max(1e-3);
+    let omega_max = model.max_frequency(m_eff, r_eff, v);
+    let critical_step = 2.0 / omega_max;
+    let contact_duration = model.contact_duration(m_eff, r_eff, v);
+    StepLimits {
+        omega_max,
+        critical_step,
+        max_step: SAFETY * critical_step,
+        contact_duration,
+        default_step: (contact_duration / STEPS_PER_CONTACT).min(SAFETY * critical_step),
+        m_eff,
+        impact_speed: v,
+    }
+}

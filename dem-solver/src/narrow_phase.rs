@@ -1,0 +1,516 @@
+//! Force kernels: disk-disk over the half list, disk-boundary over the candidate groups.
+//!
+//! Both share [`resolve`], the contact law in the contact frame. The kernels are generic over the
+//! normal law and a `ROLL` flag, so the dispatch happens once per step outside the loops and a
+//! scene without rolling resistance does no rolling work.
+
+use crate::body::DiskSet;
+use crate::boundary::{Feature, MAX_TOUCHES, SegmentSet, Touch};
+use crate::broad_phase::{BroadPhase, Track};
+use crate::contact_law::NormalLaw;
+use crate::energy::{Dissipation, Stored};
+use serde::{Deserialize, Serialize};
+
+/// Friction and damping coefficients of the kernels (the scene's [`crate::contact_law::ContactModel`]
+/// flattened).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Coefficients {
+    /// Coulomb coefficient.
+    pub mu: f64,
+    /// Tangential dashpot as a fraction of the normal one.
+    pub ct_ratio: f64,
+    /// Rolling friction coefficient.
+    pub mu_r: f64,
+    /// Rolling damping ratio.
+    pub eta_r: f64,
+}
+
+/// The kinematics of one contact in its frame.
+#[derive(Debug, Clone, Copy)]
+pub struct Kinematics {
+    /// Overlap, m.
+    pub overlap: f64,
+    /// Normal relative velocity (negative when approaching), m/s.
+    pub vn: f64,
+    /// Tangential slip velocity of the contact point, m/s.
+    pub vt: f64,
+    /// Relative rotation rate (rolling), rad/s.
+    pub wr: f64,
+    /// Effective mass, kg.
+    pub m_eff: f64,
+    /// Effective radius, m.
+    pub r_eff: f64,
+    /// Rolling inertia `I_r`, kg m^2 (only used with rolling resistance).
+    pub roll_inertia: f64,
+}
+
+/// The contact law in the contact frame: updates the spring histories and returns the normal
+/// force, the tangential force (along `t = perp(n)`) and the rolling moment on the first body.
+#[inline(always)]
+pub fn resolve<L: NormalLaw, const ROLL: bool>(
+    law: &L,
+    c: &Coefficients,
+    k: &Kinematics,
+    spring: &mut f64,
+    roll: &mut f64,
+    dt: f64,
+    d: &mut Dissipation,
+) -> (f64, f64, f64) {
+    let resp = law.respond(k.overlap, k.m_eff, k.r_eff);
+    let fnormal = resp.force - resp.damping * k.vn;
+    let ct = c.ct_ratio * resp.damping;
+    let mut s = *spring + k.vt * dt;
+    let mut ft = -resp.kt * s - ct * k.vt;
+    let cap = c.mu * fnormal.abs();
+    if ft.abs() > cap {
+        // Slip: reset the spring onto the cone so the total tangential force is the cap.
+        let capped = cap.copysign(ft);
+        let reset = -(capped + ct * k.vt) / resp.kt;
+        d.sliding += 0.5 * resp.kt * (s * s - reset * reset);
+        s = reset;
+        ft = capped;
+    }
+    d.damping += (resp.damping * k.vn * k.vn + ct * k.vt * k.vt) * dt;
+    *spring = s;
+    let mut moment = 0.0;
+    if ROLL {
+        let kr = 2.25 * resp.kn * c.mu_r * c.mu_r * k.r_eff * k.r_eff;
+        let mut th = *roll + k.wr * dt;
+        let spring_moment = -kr * th;
+        let limit = c.mu_r * k.r_eff * fnormal.abs();
+        if spring_moment.abs() > limit {
+            // Full mobilisation: the spring sits on its plastic limit, the dashpot is off.
+            let capped = limit.copysign(spring_moment);
+            let reset = -capped / kr;
+            d.rolling += 0.5 * kr * (th * th - reset * reset);
+            th = reset;
+            moment = capped;
+        } else {
+            let cr = c.eta_r * 2.0 * (k.roll_inertia * kr).sqrt();
+            moment = spring_moment - cr * k.wr;
+            d.damping += cr * k.wr * k.wr * dt;
+        }
+        *roll = th;
+    }
+    (fnormal, ft, moment)
+}
+
+/// One of the two bodies of a contact, for reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Body {
+    /// Disk with this scene index.
+    Disk(u32),
+    /// Rigid wall with this scene index.
+    Wall(u32),
+    /// The deformable boundary (at this vertex or segment feature).
+    Boundary(Feature),
+}
+
+impl std::fmt::Display for Body {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Body::Disk(k) => write!(f, "disk:{k}"),
+            Body::Wall(k) => write!(f, "wall:{k}"),
+            Body::Boundary(Feature::Face(k)) => write!(f, "boundary:segment:{k}"),
+            Body::Boundary(Feature::Corner(k)) => write!(f, "boundary:vertex:{k}"),
+        }
+    }
+}
+
+/// A contact that has ended.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CompletedContact {
+    /// First body (always a disk).
+    pub a: Body,
+    /// Second body.
+    pub b: Body,
+    /// Time the contact began, s (first step with overlap).
+    pub start: f64,
+    /// Time it ended, s (first step without overlap).
+    pub end: f64,
+    /// Largest overlap, m.
+    pub max_overlap: f64,
+    /// Largest normal force, N.
+    pub max_normal_force: f64,
+}
+
+/// A disk's contact with a boundary feature, with its history.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BoundaryContact {
+    /// Disk slot.
+    pub disk: u32,
+    /// Segment set (0 rigid walls, 1 deformable boundary).
+    pub set: u8,
+    /// Feature touched at the last step.
+    pub feature: Feature,
+    /// Tangential spring, m.
+    pub spring: f64,
+    /// Rolling spring, rad.
+    pub roll: f64,
+    /// Bookkeeping.
+    pub track: Track,
+    /// Closest point at the last step, m.
+    pub point: [f64; 2],
+    /// Normal force at the last step, N.
+    pub normal_force: f64,
+    /// Tangential force at the last step, N.
+    pub tangential_force: f64,
+}
+
+#[inline(always)]
+fn track(t: &mut Track, time: f64, overlap: f64, f: f64) {
+    if t.active() {
+        t.max_overlap = t.max_overlap.max(overlap);
+        t.max_force = t.max_force.max(f);
+    } else {
+        *t = Track {
+            since: time,
+            max_overlap: overlap,
+            max_force: f,
+        };
+    }
+}
+
+/// Disk-disk forces over the half list; returns nothing, adds to `disks.fx/fy/torque`.
+#[allow(clippy::too_many_arguments)]
+pub fn pair_forces<L: NormalLaw, const ROLL: bool>(
+    law: &L,
+    c: &Coefficients,
+    disks: &mut DiskSet,
+    bp: &mut BroadPhase,
+    dt: f64,
+    time: f64,
+    d: &mut Dissipation,
+    completed: &mut Vec<CompletedContact>,
+) {
+    let DiskSet {
+        x,
+        y,
+        vx,
+        vy,
+        omega,
+        fx,
+        fy,
+        torque,
+        radius,
+        inv_mass,
+        inv_roll_inertia,
+        id,
+        ..
+    } = disks;
+    let n = x.len();
+    let p = &mut bp.pairs;
+    let (start, nj, spring, roll, tr) = (
+        &p.start[..n + 1],
+        &p.j[..],
+        &mut p.spring[..],
+        &mut p.roll[..],
+        &mut p.track[..],
+    );
+    let (spring, roll, tr) = (
+        &mut spring[..nj.len()],
+        &mut roll[..nj.len()],
+        &mut tr[..nj.len()],
+    );
+    let mut acc = Dissipation::default();
+    for i in 0..n {
+        let (lo, hi) = (start[i] as usize, start[i + 1] as usize);
+        if lo == hi {
+            continue;
+        }
+        let (xi, yi, vxi, vyi, wi, ri, imi) =
+            (x[i], y[i], vx[i], vy[i], omega[i], radius[i], inv_mass[i]);
+        let (mut fxi, mut fyi, mut ti) = (0.0, 0.0, 0.0);
+        for k in lo..hi {
+            let j = nj[k] as usize;
+            let dx = xi - x[j];
+            let dy = yi - y[j];
+            let rj = radius[j];
+            let rsum = ri + rj;
+            let r2 = dx * dx + dy * dy;
+            if r2 >= rsum * rsum {
+                if tr[k].active() {
+                    let t = tr[k];
+                    completed.push(CompletedContact {
+                        a: Body::Disk(id[i]),
+                        b: Body::Disk(id[j]),
+                        start: t.since,
+                        end: time,
+                        max_overlap: t.max_overlap,
+                        max_normal_force: t.max_force,
+                    });
+                    tr[k] = Track::IDLE;
+                    spring[k] = 0.0;
+                    roll[k] = 0.0;
+                }
+                continue;
+            }
+            let r = r2.sqrt();
+            let inv_r = 1.0 / r;
+            let (nx, ny) = (dx * inv_r, dy * inv_r);
+            let (dvx, dvy) = (vxi - vx[j], vyi - vy[j]);
+            let kin = Kinematics {
+                overlap: rsum - r,
+                vn: dvx * nx + dvy * ny,
+                vt: dvy * nx - dvx * ny - (ri * wi + rj * omega[j]),
+                wr: wi - omega[j],
+                m_eff: 1.0 / (imi + inv_mass[j]),
+                r_eff: ri * rj / rsum,
+                roll_inertia: if ROLL {
+                    1.0 / (inv_roll_inertia[i] + inv_roll_inertia[j])
+                } else {
+                    0.0
+                },
+            };
+            let (fnormal, ft, moment) =
+                resolve::<L, ROLL>(law, c, &kin, &mut spring[k], &mut roll[k], dt, &mut acc);
+            track(&mut tr[k], time, kin.overlap, fnormal);
+            let fxk = fnormal * nx - ft * ny;
+            let fyk = fnormal * ny + ft * nx;
+            fxi += fxk;
+            fyi += fyk;
+            fx[j] -= fxk;
+            fy[j] -= fyk;
+            ti += -ri * ft + moment;
+            torque[j] += -rj * ft - moment;
+        }
+        fx[i] += fxi;
+        fy[i] += fyi;
+        torque[i] += ti;
+    }
+    d.add(&acc);
+}
+
+/// Where boundary reactions go: per rigid wall and per deformable-boundary vertex, N.
+pub struct Reactions<'a> {
+    /// Force the disks exert on each rigid wall.
+    pub walls: &'a mut [[f64; 2]],
+    /// Force the disks exert on each deformable-boundary vertex.
+    pub vertices: &'a mut [[f64; 2]],
+}
+
+/// Disk-boundary forces over the candidate groups. `old` holds last step's contacts (sorted by
+/// disk and set); this step's are written to `new` with their history carried over, including
+/// when a contact moves to an adjacent feature (a disk rolling across a joint).
+#[allow(clippy::too_many_arguments)]
+pub fn boundary_forces<L: NormalLaw, const ROLL: bool>(
+    law: &L,
+    c: &Coefficients,
+    disks: &mut DiskSet,
+    sets: [&SegmentSet; 2],
+    bp: &BroadPhase,
+    old: &[BoundaryContact],
+    new: &mut Vec<BoundaryContact>,
+    out: &mut Reactions,
+    dt: f64,
+    time: f64,
+    d: &mut Dissipation,
+    completed: &mut Vec<CompletedContact>,
+) {
+    new.clear();
+    let finish = |o: &BoundaryContact, completed: &mut Vec<CompletedContact>, disks: &DiskSet| {
+        let b = if o.set == 0 {
+            Body::Wall(sets[0].owner_of(o.feature))
+        } else {
+            Body::Boundary(o.feature)
+        };
+        completed.push(CompletedContact {
+            a: Body::Disk(disks.id[o.disk as usize]),
+            b,
+            start: o.track.since,
+            end: time,
+            max_overlap: o.track.max_overlap,
+            max_normal_force: o.track.max_force,
+        });
+    };
+    let mut o = 0;
+    let mut touches = [Touch {
+        feature: Feature::Corner(0),
+        point: [0.0; 2],
+        distance: 0.0,
+        t: 0.0,
+    }; MAX_TOUCHES];
+    for g in &bp.groups {
+        let key = (g.disk, g.set);
+        while o < old.len() && (old[o].disk, old[o].set) < key {
+            finish(&old[o], completed, disks);
+            o += 1;
+        }
+        let o_lo = o;
+        while o < old.len() && (old[o].disk, old[o].set) == key {
+            o += 1;
+        }
+        let prev = &old[o_lo..o];
+        let mut used = 0u64;
+        let set = sets[g.set as usize];
+        let i = g.disk as usize;
+        let ci = [disks.x[i], disks.y[i]];
+        let ri = disks.radius[i];
+        let segs = &bp.segments[g.lo as usize..g.hi as usize];
+        let nt = set.touches(ci, ri, segs, &mut touches);
+        for t in &touches[..nt] {
+            // History: the same feature, else an adjacent one (the contact moved across a joint).
+            let matched = (0..prev.len())
+                .find(|&m| used & (1 << m) == 0 && prev[m].feature == t.feature)
+                .or_else(|| {
+                    (0..prev.len()).find(|&m| {
+                        used & (1 << m) == 0 && set.adjacent(prev[m].feature, t.feature)
+                    })
+                });
+            let (mut spring, mut roll, mut tr) = (0.0, 0.0, Track::IDLE);
+            if let Some(m) = matched.filter(|&m| m < 64) {
+                used |= 1 << m;
+                spring = prev[m].spring;
+                roll = prev[m].roll;
+                tr = prev[m].track;
+            }
+            let dist = t.distance;
+            let (nx, ny) = if dist > 0.0 {
+                ((ci[0] - t.point[0]) / dist, (ci[1] - t.point[1]) / dist)
+            } else {
+                (0.0, 1.0)
+            };
+            let (w, spin) = set.touch_velocity(t);
+            let (dvx, dvy) = (disks.vx[i] - w[0], disks.vy[i] - w[1]);
+            let kin = Kinematics {
+                overlap: ri - dist,
+                vn: dvx * nx + dvy * ny,
+                vt: dvy * nx - dvx * ny - ri * disks.omega[i],
+                wr: disks.omega[i] - spin,
+                m_eff: disks.mass[i],
+                r_eff: ri,
+                roll_inertia: 1.0 / disks.inv_roll_inertia[i],
+            };
+            let (fnormal, ft, moment) =
+                resolve::<L, ROLL>(law, c, &kin, &mut spring, &mut roll, dt, d);
+            track(&mut tr, time, kin.overlap, fnormal);
+            let fxk = fnormal * nx - ft * ny;
+            let fyk = fnormal * ny + ft * nx;
+            disks.fx[i] += fxk;
+            disks.fy[i] += fyk;
+            disks.torque[i] += -ri * ft + moment;
+            if g.set == 0 {
+                let w = set.owner_of(t.feature) as usize;
+                out.walls[w][0] -= fxk;
+                out.walls[w][1] -= fyk;
+            } else {
+                for (v, wgt) in set.split(t) {
+                    out.vertices[v as usize][0] -= wgt * fxk;
+                    out.vertices[v as usize][1] -= wgt * fyk;
+                }
+            }
+            new.push(BoundaryContact {
+                disk: g.disk,
+                set: g.set,
+                feature: t.feature,
+                spring,
+                roll,
+                track: tr,
+                point: t.point,
+                normal_force: fnormal,
+                tangential_force: ft,
+            });
+        }
+        for (m, p) in prev.iter().enumerate() {
+            if m >= 64 || used & (1 << m) == 0 {
+                finish(p, completed, disks);
+            }
+        }
+    }
+    for p in &old[o..] {
+        finish(p, completed, disks);
+    }
+}
+
+/// One disk-disk contact as seen at the current state (forces recomputed from the current
+/// velocities, without touching the history).
+#[derive(Debug, Clone, Copy)]
+pub struct PairContact {
+    /// Slots of the two disks.
+    pub i: usize,
+    /// Second slot.
+    pub j: usize,
+    /// Normal from `j` to `i`.
+    pub normal: [f64; 2],
+    /// Normal force on `i`, N.
+    pub normal_force: f64,
+    /// Tangential force on `i` along `perp(normal)`, N.
+    pub tangential_force: f64,
+    /// Overlap, m.
+    pub overlap: f64,
+}
+
+/// Visit every disk-disk contact; returns the energy stored in their springs.
+pub fn visit_pairs<L: NormalLaw>(
+    law: &L,
+    c: &Coefficients,
+    disks: &DiskSet,
+    bp: &BroadPhase,
+    mut f: impl FnMut(&PairContact),
+) -> Stored {
+    let mut stored = Stored::default();
+    let p = &bp.pairs;
+    let n = disks.len();
+    for i in 0..n.min(p.start.len().saturating_sub(1)) {
+        for k in p.start[i] as usize..p.start[i + 1] as usize {
+            if !p.track[k].active() {
+                continue;
+            }
+            let j = p.j[k] as usize;
+            let (dx, dy) = (disks.x[i] - disks.x[j], disks.y[i] - disks.y[j]);
+            let rsum = disks.radius[i] + disks.radius[j];
+            let r = dx.hypot(dy);
+            if r >= rsum {
+                continue;
+            }
+            let (nx, ny) = (dx / r, dy / r);
+            let (ri, rj) = (disks.radius[i], disks.radius[j]);
+            let m_eff = 1.0 / (disks.inv_mass[i] + disks.inv_mass[j]);
+            let r_eff = ri * rj / rsum;
+            let overlap = rsum - r;
+            let resp = law.respond(overlap, m_eff, r_eff);
+            let (dvx, dvy) = (disks.vx[i] - disks.vx[j], disks.vy[i] - disks.vy[j]);
+            let vn = dvx * nx + dvy * ny;
+            let vt = dvy * nx - dvx * ny - (ri * disks.omega[i] + rj * disks.omega[j]);
+            stored.normal += law.normal_energy(overlap, r_eff);
+            stored.tangential += 0.5 * resp.kt * p.spring[k] * p.spring[k];
+            if c.mu_r > 0.0 {
+                let kr = 2.25 * resp.kn * c.mu_r * c.mu_r * r_eff * r_eff;
+                stored.rolling += 0.5 * kr * p.roll[k] * p.roll[k];
+            }
+            f(&PairContact {
+                i,
+                j,
+                normal: [nx, ny],
+                normal_force: resp.force - resp.damping * vn,
+                tangential_force: -resp.kt * p.spring[k] - c.ct_ratio * resp.damping * vt,
+                overlap,
+            });
+        }
+    }
+    stored
+}
+
+/// Energy stored in the springs of the boundary contacts, J.
+pub fn boundary_stored<L: NormalLaw>(
+    law: &L,
+    c: &Coefficients,
+    disks: &DiskSet,
+    contacts: &[BoundaryContact],
+) -> Stored {
+    let mut stored = Stored::default();
+    for b in contacts {
+        let i = b.disk as usize;
+        let r = disks.radius[i];
+        let dist = (disks.x[i] - b.point[0]).hypot(disks.y[i] - b.point[1]);
+        let overlap = (r - dist).max(0.0);
+        let resp = law.respond(overlap, disks.mass[i], r);
+        stored.normal += law.normal_energy(overlap, r);
+        stored.tangential += 0.5 * resp.kt * b.spring * b.spring;
+        if c.mu_r > 0.0 {
+            let kr = 2.25 * resp.kn * c.mu_r * c.mu_r * r * r;
+            stored.rolling += 0.5 * kr * b.roll * b.roll;
+        }
+    }
+    stored
+}
