@@ -47,21 +47,23 @@ pub fn report(scene: &Scene) -> Result<String, SceneError> {
 
 fn solver_figures(scene: &Scene) -> Result<Vec<String>, SceneError> {
     let mut lines = Vec::new();
-    if scene.coupling.beam_solver == "dummy-beam" || scene.coupling.dem_solver == "dummy-layer" {
-        if let Ok(d) = scene.table["dummy"]
-            .clone()
-            .try_into::<participants::DummyConfig>()
-        {
-            let (f1, f2) = two_mass_frequencies(
-                d.plate_mass,
-                d.plate_stiffness,
-                d.layer_mass,
-                d.contact_stiffness,
-            );
-            lines.push(format!(
-                "dummy oscillator: frequencies {f1:.4} Hz and {f2:.4} Hz"
-            ));
-        }
+    let dummies =
+        scene.coupling.beam_solver == "dummy-beam" || scene.coupling.dem_solver == "dummy-layer";
+    if dummies
+        && let Some(Ok(d)) = scene
+            .table
+            .get("dummy")
+            .map(|t| t.clone().try_into::<participants::DummyConfig>())
+    {
+        let (f1, f2) = two_mass_frequencies(
+            d.plate_mass,
+            d.plate_stiffness,
+            d.layer_mass,
+            d.contact_stiffness,
+        );
+        lines.push(format!(
+            "dummy oscillator: frequencies {f1:.4} Hz and {f2:.4} Hz"
+        ));
     }
     Ok(lines)
 }

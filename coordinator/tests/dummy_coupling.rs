@@ -1,0 +1,413 @@
+//! The coupling loop and both transports, checked with the solver dummies against the closed form
+//! of a two-mass oscillator (layer mass on a contact spring on a spring-supported plate).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use coordinator::{Mode, RunOptions, Scene, run};
+
+fn out_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("gleb-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+struct Series {
+    columns: Vec<String>,
+    rows: Vec<Vec<f64>>,
+}
+
+impl Series {
+    fn read(dir: &Path) -> Series {
+        let text = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+        let mut lines = text.lines();
+        let columns = lines.next().unwrap().split(',').map(String::from).collect();
+        let rows = lines
+            .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+            .collect();
+        Series { columns, rows }
+    }
+    fn col(&self, name: &str) -> Vec<f64> {
+        let i = self.columns.iter().position(|c| c == name).unwrap();
+        self.rows.iter().map(|r| r[i]).collect()
+    }
+}
+
+fn run_dummy(mode: Mode, out: &Path, sets: &[&str]) -> serde_json::Value {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let scene = Scene::load("dummy-oscillator", &sets).unwrap();
+    let opts = RunOptions {
+        mode,
+        out: out.to_path_buf(),
+        progress: false,
+        restart: None,
+    };
+    run(&scene, &opts).unwrap().summary
+}
+
+/// The exact plate displacement y1(t) of the linear two-mass system of the dummy scene
+/// (plate M on K; layer m on kc; gravity g on the layer; layer starts at `h`, all at rest).
+fn exact_plate(t: f64) -> (f64, f64) {
+    let (big_m, k, m, kc, g, h): (f64, f64, f64, f64, f64, f64) =
+        (1.0, 4.0e4, 0.5, 1.0e5, -9.81, -3.75e-5);
+    // Equilibrium: plate y1s = m g / K; layer y2s = y1s + m g / kc.
+    let y1s = m * g / k;
+    let y2s = y1s + m * g / kc;
+    // Free vibration about equilibrium with x(0) = (0 - y1s, h - y2s), x'(0) = 0.
+    let a = big_m * m;
+    let b = -(big_m * kc + m * (k + kc));
+    let c = k * kc;
+    let disc = (b * b - 4.0 * a * c).sqrt();
+    let mut y1 = y1s;
+    let mut overlap = y1s - y2s;
+    let x0 = [0.0 - y1s, h - y2s];
+    // Mode shapes: (K + kc - M w^2) u1 = kc u2.
+    let modes: Vec<(f64, [f64; 2])> = [(-b - disc) / (2.0 * a), (-b + disc) / (2.0 * a)]
+        .into_iter()
+        .map(|w2| (w2.sqrt(), [1.0, (k + kc - big_m * w2) / kc]))
+        .collect();
+    // Modal amplitudes from x0 = q1 u + q2 v (2x2 solve).
+    let (u, v) = (modes[0].1, modes[1].1);
+    let det = u[0] * v[1] - v[0] * u[1];
+    let q = [
+        (x0[0] * v[1] - v[0] * x0[1]) / det,
+        (u[0] * x0[1] - x0[0] * u[1]) / det,
+    ];
+    for (i, (w, shape)) in modes.iter().enumerate() {
+        let c = q[i] * (w * t).cos();
+        y1 += c * shape[0];
+        overlap += c * (shape[0] - shape[1]);
+    }
+    (y1, overlap)
+}
+
+#[test]
+fn coupled_and_monolithic_runs_are_bit_identical() {
+    // 2000 coupling steps with every scheme; the CSV holds Rust's round-trip float text, so equal
+    // files mean equal bits in every observable at every step.
+    for scheme in ["serial-dem-first", "serial-beam-first", "parallel"] {
+        let set = [
+            &format!("coupling.scheme=\"{scheme}\"") as &str,
+            "duration=0.2",
+            "output.interval=0.0",
+        ];
+        let a = out_dir(&format!("mono-{scheme}"));
+        let b = out_dir(&format!("coup-{scheme}"));
+        run_dummy(Mode::Monolithic, &a, &set);
+        let summary = run_dummy(Mode::Coupled, &b, &set);
+        let ta = std::fs::read(a.join("timeseries.csv")).unwrap();
+        let tb = std::fs::read(b.join("timeseries.csv")).unwrap();
+        assert_eq!(Series::read(&a).rows.len(), 2000);
+        assert!(
+            ta == tb,
+            "{scheme}: coupled and monolithic time series differ"
+        );
+        assert_eq!(summary["mode"], "coupled");
+    }
+}
+
+#[test]
+fn each_scheme_converges_to_the_closed_form() {
+    // One substep, an exchange every step. The layer never leaves the plate in this scene (checked
+    // on the exact solution), so the system is linear and the closed form holds exactly.
+    let t_end = 0.1;
+    for t in (0..=1000).map(|i| i as f64 * t_end / 1000.0) {
+        assert!(
+            exact_plate(t).1 > 0.0,
+            "the layer would separate at t = {t}"
+        );
+    }
+    for scheme in ["serial-dem-first", "serial-beam-first", "parallel"] {
+        let mut errors = Vec::new();
+        for dt in [4e-4, 2e-4, 1e-4, 5e-5] {
+            let out = out_dir(&format!("conv-{scheme}-{dt}"));
+            run_dummy(
+                Mode::Monolithic,
+                &out,
+                &[
+                    &format!("coupling.scheme=\"{scheme}\""),
+                    &format!("coupling.dt={dt:e}"),
+                    "coupling.dem_substeps=1",
+                    &format!("duration={t_end}"),
+                    "output.interval=0.0",
+                ],
+            );
+            let s = Series::read(&out);
+            let err = s
+                .col("t")
+                .iter()
+                .zip(s.col("beam.w_mid"))
+                .map(|(t, w)| (w - exact_plate(*t).0).abs())
+                .fold(0.0, f64::max);
+            errors.push(err);
+        }
+        let orders: Vec<f64> = errors.windows(2).map(|e| (e[0] / e[1]).log2()).collect();
+        eprintln!("{scheme}: max errors {errors:?}, observed orders {orders:.2?}");
+        // Observed (dt = 4e-4 .. 5e-5): serial-dem-first 1.98, 1.99, 2.00: the DEM moves the
+        // boundary along the beam's own trapezoidal extrapolation and the beam takes the force
+        // of the same window, so nothing lags. serial-beam-first and parallel 1.21, 1.01, 1.01:
+        // the beam takes the previous window's force, a lag of one window, first order.
+        // Thresholds leave room for round-off: 1.8 for the former, 0.85 for the latter.
+        let expected = if scheme == "serial-dem-first" {
+            1.8
+        } else {
+            0.85
+        };
+        for p in &orders {
+            assert!(
+                *p > expected,
+                "{scheme}: order {p:.2} below {expected} ({errors:?})"
+            );
+        }
+        // And the finest run is within 5% of the plate's amplitude (1.2e-4 m).
+        assert!(
+            errors[3] < 0.05 * 1.2e-4,
+            "{scheme}: error {:.3e}",
+            errors[3]
+        );
+    }
+}
+
+#[test]
+fn impulse_handed_to_the_beam_is_what_the_granular_side_exerted() {
+    for scheme in ["serial-dem-first", "serial-beam-first", "parallel"] {
+        let out = out_dir(&format!("impulse-{scheme}"));
+        let summary = run_dummy(
+            Mode::Monolithic,
+            &out,
+            &[&format!("coupling.scheme=\"{scheme}\""), "duration=0.05"],
+        );
+        let to = summary["impulse_to_beam_ns"][1].as_f64().unwrap();
+        let from = summary["impulse_from_dem_ns"][1].as_f64().unwrap();
+        if scheme == "serial-dem-first" {
+            // Each force is handed over in the window it was produced in: exactly equal.
+            assert_eq!(to, from, "{scheme}");
+        } else {
+            // The beam takes the previous window's force, so the last window's impulse is still
+            // in flight at the end: the difference is one window's worth, 1e-4 s * (a few N).
+            assert!((to - from).abs() < 1e-4 * 10.0, "{scheme}: {to} vs {from}");
+        }
+        // The energy the boundary put into the layer matches what the layer did on the plate to
+        // within the coupling error (work of a window force on the mismatch of the motions).
+        let e = summary["energy"]["interface_energy_error_j"]
+            .as_f64()
+            .unwrap();
+        let scale = summary["energy"]["beam_interface_work_j"]
+            .as_f64()
+            .unwrap()
+            .abs();
+        assert!(
+            e.abs() < 0.05 * scale.max(1e-6),
+            "{scheme}: interface energy error {e:e}"
+        );
+    }
+}
+
+#[test]
+fn checkpoint_restart_continues_bit_identically() {
+    let full = out_dir("ckpt-full");
+    run_dummy(
+        Mode::Monolithic,
+        &full,
+        &["duration=0.04", "output.interval=0.0"],
+    );
+    let half = out_dir("ckpt-half");
+    run_dummy(
+        Mode::Coupled,
+        &half,
+        &[
+            "duration=0.02",
+            "output.interval=0.0",
+            "output.checkpoint_interval=0.01",
+        ],
+    );
+    let resumed = out_dir("ckpt-resumed");
+    let scene = Scene::load(
+        "dummy-oscillator",
+        &["duration=0.04".into(), "output.interval=0.0".into()],
+    )
+    .unwrap();
+    run(
+        &scene,
+        &RunOptions {
+            mode: Mode::Monolithic,
+            out: resumed.clone(),
+            progress: false,
+            restart: Some(half.join("checkpoint")),
+        },
+    )
+    .unwrap();
+    let a = Series::read(&full);
+    let b = Series::read(&resumed);
+    assert_eq!(b.rows.len(), 200);
+    for (ra, rb) in a.rows[200..].iter().zip(&b.rows) {
+        let bits = |r: &[f64]| r.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(ra), bits(rb), "restart diverged at step {}", ra[0]);
+    }
+}
+
+fn coordinator() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_coordinator"))
+}
+
+fn shm_files(prefix_pid: u32) -> Vec<String> {
+    let tag = format!("gleb_{prefix_pid}_");
+    std::fs::read_dir("/dev/shm")
+        .map(|d| {
+            d.flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| n.starts_with(&tag))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+fn children_of(pid: u32) -> Vec<u32> {
+    let mut found = Vec::new();
+    for entry in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Ok(p) = entry.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        if let Ok(stat) = std::fs::read_to_string(format!("/proc/{p}/stat")) {
+            let after = stat.rsplit_once(')').map_or("", |(_, r)| r);
+            let ppid: u32 = after
+                .split_whitespace()
+                .nth(1)
+                .and_then(|s| s.parse().ok())
+                .unwrap_or(0);
+            let state = after.split_whitespace().next().unwrap_or("");
+            if ppid == pid && state != "Z" {
+                found.push(p);
+            }
+        }
+    }
+    found
+}
+
+#[test]
+fn a_killed_participant_stops_the_run_and_leaves_nothing_behind() {
+    for victim in ["dummy-beam", "dummy-layer"] {
+        let out = out_dir(&format!("kill-{victim}"));
+        let child = coordinator()
+            .args([
+                "run",
+                "dummy-oscillator",
+                "--quiet",
+                "--set",
+                "duration=1000.0",
+                "--out",
+            ])
+            .arg(&out)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let pid = child.id();
+        // Wait for both participants and some progress.
+        let start = std::time::Instant::now();
+        while children_of(pid).len() < 2 || Series::read_rows(&out) < 5 {
+            assert!(start.elapsed().as_secs() < 30, "run did not start");
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        let target = children_of(pid)
+            .into_iter()
+            .find(|p| {
+                std::fs::read_to_string(format!("/proc/{p}/cmdline"))
+                    .is_ok_and(|c| c.contains(&format!("--kind\0{victim}\0")))
+            })
+            .unwrap();
+        let killed_at = std::time::Instant::now();
+        Command::new("kill")
+            .args(["-9", &target.to_string()])
+            .status()
+            .unwrap();
+        let output = child.wait_with_output().unwrap();
+        // Noticed within a second (liveness is checked every 20 ms while waiting).
+        assert!(
+            killed_at.elapsed().as_secs_f64() < 1.0 + 0.5,
+            "noticed too late"
+        );
+        assert!(!output.status.success());
+        let err = String::from_utf8_lossy(&output.stderr);
+        assert!(
+            err.contains(victim) && err.contains("died") && err.contains("simulated time"),
+            "{err}"
+        );
+        assert!(children_of(pid).is_empty(), "orphan processes");
+        assert!(
+            shm_files(pid).is_empty(),
+            "stale shared memory: {:?}",
+            shm_files(pid)
+        );
+        // What was written stays readable.
+        assert!(Series::read(&out).rows.len() >= 5);
+    }
+}
+
+impl Series {
+    fn read_rows(dir: &Path) -> usize {
+        std::fs::read_to_string(dir.join("timeseries.csv"))
+            .map(|t| t.lines().count().saturating_sub(1))
+            .unwrap_or(0)
+    }
+}
+
+#[test]
+fn two_coupled_runs_at_once_do_not_interfere() {
+    let a = out_dir("par-a");
+    let b = out_dir("par-b");
+    let spawn = |out: &Path, scheme: &str| {
+        coordinator()
+            .args([
+                "run",
+                "dummy-oscillator",
+                "--quiet",
+                "--set",
+                "duration=0.2",
+                "--set",
+            ])
+            .arg(format!("coupling.scheme=\"{scheme}\""))
+            .arg("--out")
+            .arg(out)
+            .spawn()
+            .unwrap()
+    };
+    let mut pa = spawn(&a, "serial-dem-first");
+    let mut pb = spawn(&b, "parallel");
+    assert!(pa.wait().unwrap().success());
+    assert!(pb.wait().unwrap().success());
+    let ma = out_dir("par-a-mono");
+    let mb = out_dir("par-b-mono");
+    run_dummy(Mode::Monolithic, &ma, &["duration=0.2"]);
+    run_dummy(
+        Mode::Monolithic,
+        &mb,
+        &["duration=0.2", "coupling.scheme=\"parallel\""],
+    );
+    assert_eq!(
+        std::fs::read(a.join("timeseries.csv")).unwrap(),
+        std::fs::read(ma.join("timeseries.csv")).unwrap()
+    );
+    assert_eq!(
+        std::fs::read(b.join("timeseries.csv")).unwrap(),
+        std::fs::read(mb.join("timeseries.csv")).unwrap()
+    );
+}
+
+#[test]
+fn a_bad_scene_is_refused_with_file_field_and_reason() {
+    let dir = out_dir("bad-scene");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("bad.toml");
+    std::fs::write(
+        &file,
+        "duration = 0.1\n[coupling]\ndt = 1e-4\nbeam_solver = \"dummy-beam\"\ndem_solver = \"dummy-layer\"\n[dummy]\nplate_mass = -1.0\nplate_stiffness = 1.0\nlayer_mass = 1.0\ncontact_stiffness = 1.0\n",
+    )
+    .unwrap();
+    let out = coordinator().arg("check").arg(&file).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("bad.toml") && err.contains("dummy.plate_mass") && err.contains("positive"),
+        "{err}"
+    );
+}
