@@ -234,6 +234,26 @@ impl Beam {
         element::max_frequency(&self.element_stiffness, &self.element_mass)
     }
 
+    /// The lowest `count` natural frequencies, Hz (bending and axial modes together).
+    pub fn natural_frequencies_hz(&self, count: usize) -> Result<Vec<f64>, crate::SolveError> {
+        Ok(crate::modal::solve(self, count)?.frequencies_hz())
+    }
+
+    /// The critical step of explicit central differences, `2 / omega_max`, s.
+    pub fn critical_step(&self) -> f64 {
+        crate::transient::critical_step(self)
+    }
+
+    /// Nodal loads equivalent to forces on top-surface points `(x, [fx, fy])` (N), by the
+    /// transpose of the surface interpolation (see [`crate::surface`]).
+    pub fn surface_forces_to_nodal(&self, forces: &[(f64, [f64; 2])]) -> Vec<f64> {
+        let mut f = vec![0.0; self.dof_count()];
+        for &(x, force) in forces {
+            crate::surface::SurfacePoint::new(self, x).add_force(self, force, &mut f);
+        }
+        f
+    }
+
     /// `r = f - K d` restricted to the free DOFs: the right-hand side of a static solve, with the
     /// prescribed displacements (held in `d`) moved to the load side.
     pub fn free_residual(&self, f: &[f64], d: &[f64]) -> Vec<f64> {

@@ -27,5 +27,5 @@ pub mod transient;
 pub use beam::Beam;
 pub use config::{BeamConfig, SceneFile};
 pub use error::SolveError;
-
+pub use participant::{BeamCoupling, BeamParticipant, TimeScheme};
 pub use transient::{Integrator, Scheme, State};

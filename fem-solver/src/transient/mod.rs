@@ -156,6 +156,11 @@ impl Integrator {
         self.state = state;
     }
 
+    /// Set the current time (to land substeps exactly on a coupling step's end).
+    pub fn set_time(&mut self, t: f64) {
+        self.state.t = t;
+    }
+
     /// Elastic energy of the current state, J.
     pub fn elastic_energy(&self) -> f64 {
         self.beam.elastic_energy(&self.state.d)
@@ -164,6 +169,55 @@ impl Integrator {
     /// Kinetic energy of the current state, J.
     pub fn kinetic_energy(&self) -> f64 {
         self.beam.kinetic_energy(&self.state.v)
+    }
+
+    /// World positions of the nodes' centreline points, m.
+    pub fn node_positions(&self) -> Vec<[f64; 2]> {
+        let o = self.beam.config().origin;
+        let d = &self.state.d;
+        (0..self.beam.nodes())
+            .map(|i| [o[0] + self.beam.node_x(i) + d[3 * i], o[1] + d[3 * i + 1]])
+            .collect()
+    }
+
+    /// Rotations of the nodes, rad (counter-clockwise positive).
+    pub fn node_rotations(&self) -> Vec<f64> {
+        self.state.d.iter().skip(2).step_by(3).copied().collect()
+    }
+
+    /// Velocities `(du/dt, dw/dt)` of the nodes, m/s.
+    pub fn node_velocities(&self) -> Vec<[f64; 2]> {
+        let v = &self.state.v;
+        (0..self.beam.nodes()).map(|i| [v[3 * i], v[3 * i + 1]]).collect()
+    }
+
+    /// World position of the top surface above centreline position `x`, m.
+    pub fn surface_position(&self, x: f64) -> [f64; 2] {
+        crate::surface::SurfacePoint::new(&self.beam, x).position(&self.beam, &self.state.d)
+    }
+
+    /// Velocity of the top surface above centreline position `x`, m/s.
+    pub fn surface_velocity(&self, x: f64) -> [f64; 2] {
+        crate::surface::SurfacePoint::new(&self.beam, x).displacement(&self.beam, &self.state.v)
+    }
+
+    /// The state as snapshot bytes ([`interface::snapshot`]).
+    pub fn save_state(&self) -> Vec<u8> {
+        interface::snapshot::encode(&self.state)
+    }
+
+    /// Return to a state from [`Integrator::save_state`] of the same mesh.
+    pub fn restore_state(&mut self, bytes: &[u8]) -> Result<(), interface::snapshot::SnapshotError> {
+        let state: State = interface::snapshot::decode(bytes)?;
+        if state.d.len() != self.beam.dof_count() {
+            return Err(interface::snapshot::SnapshotError(format!(
+                "snapshot of a beam with {} DOFs, this one has {}",
+                state.d.len(),
+                self.beam.dof_count()
+            )));
+        }
+        self.state = state;
+        Ok(())
     }
 
     /// The critical step of central differences, `2 / omega_max`, s (computed once). Exact for
