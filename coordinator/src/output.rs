@@ -67,7 +67,21 @@ impl FrameIndex {
         }
     }
 
-    /// Write `dir/frames.pvd`, grouping files by their name stem as ParaView parts.
+    /// Record frame `index` at time `t` in `dir/frames/index.csv` (`frame,t`), which the
+    /// report reads; the file grows as frames are written, so a stopped run keeps its index.
+    pub fn note(dir: &Path, index: u64, t: f64) -> std::io::Result<()> {
+        let frames = dir.join("frames");
+        std::fs::create_dir_all(&frames)?;
+        let path = frames.join("index.csv");
+        let fresh = !path.exists();
+        let mut f = std::fs::OpenOptions::new().create(true).append(true).open(&path)?;
+        if fresh {
+            writeln!(f, "frame,t")?;
+        }
+        writeln!(f, "{index},{t}")
+    }
+
+    /// Write `dir/frames.pvd`, grouping the `.vtp` files by their name stem as ParaView parts.
     pub fn write(&self, dir: &Path) -> std::io::Result<PathBuf> {
         let path = dir.join("frames.pvd");
         let mut f = BufWriter::new(File::create(&path)?);

@@ -296,6 +296,8 @@ fn drive<B: Link, D: Link>(
         beam.frame(*frame).map_err(|e| fail(e, step))?;
         dem.frame(*frame).map_err(|e| fail(e, step))?;
         frames.add(&opts.out, *frame, step as f64 * dt);
+        FrameIndex::note(&opts.out, *frame, step as f64 * dt)
+            .map_err(io("cannot write frames/index.csv"))?;
         *frame += 1;
         Ok::<(), RunError>(())
     };

@@ -85,6 +85,10 @@ pub struct CouplingConfig {
     /// Spectral radius at infinite frequency for `generalized-alpha` (read by the beam).
     #[serde(default)]
     pub beam_rho_inf: Option<f64>,
+    /// Beam positions (m from the left end) whose deflection is observed as `beam.w_at_<x>`
+    /// besides midspan (`beam.w_mid`), read by the beam participant.
+    #[serde(default)]
+    pub beam_probes: Vec<f64>,
     /// How long a waiting process busy-polls before it blocks, microseconds (coupled mode).
     #[serde(default = "default_spin_us")]
     pub spin_us: f64,

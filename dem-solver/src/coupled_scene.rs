@@ -1,0 +1,51 @@
+//! Building the DEM participant from a coupled scene file (the coordinator's format).
+//!
+//! The coordinator and the `dem-solver participant` process both call [`from_scene_table`] on
+//! the same resolved scene, so the monolithic and the coupled mode build the very same layer.
+
+use std::path::PathBuf;
+
+use interface::scene::{FieldError, SceneError, SceneErrorKind};
+
+use crate::config::SceneConfig;
+use crate::participant::DemParticipant;
+
+/// Tables of a coupled scene that belong to others (the coordinator, the beam, the dummies).
+const FOREIGN: [&str; 4] = ["beam", "coupling", "output", "dummy"];
+
+/// Build the DEM participant from the scene `table` (its top-level DEM keys, and
+/// `coupling.dem_substeps`); `source` names the scene in errors.
+pub fn from_scene_table(
+    source: &str,
+    table: &toml::Table,
+    out_dir: Option<PathBuf>,
+) -> Result<DemParticipant, SceneError> {
+    let mut own = table.clone();
+    for key in FOREIGN {
+        own.remove(key);
+    }
+    let config: SceneConfig =
+        toml::Value::Table(own)
+            .try_into()
+            .map_err(|e: toml::de::Error| SceneError {
+                source: source.to_string(),
+                kind: SceneErrorKind::Parse(e.to_string()),
+            })?;
+    let substeps = match table.get("coupling").and_then(|c| c.get("dem_substeps")) {
+        None => 1,
+        Some(toml::Value::Integer(n)) if *n >= 1 => *n as usize,
+        Some(other) => {
+            return Err(SceneError::field(
+                source,
+                FieldError::new(
+                    "coupling.dem_substeps",
+                    format!("must be a whole number of at least 1, got {other}"),
+                ),
+            ));
+        }
+    };
+    config
+        .validate()
+        .map_err(|e| SceneError::field(source, e))?;
+    DemParticipant::new(&config, substeps, out_dir).map_err(|e| SceneError::field(source, e))
+}
