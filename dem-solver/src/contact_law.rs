@@ -232,7 +232,7 @@ impl NormalLaw for Hertz {
 /// Rolling resistance of Ai et al. (2011) type C: stiffness `kr = 2.25 kn mu_r^2 R_r^2`,
 /// plastic limit `mu_r R_r |F_n|`, dashpot `eta_r * 2 sqrt(I_r kr)` while elastic (off at full
 /// mobilisation), `R_r = r_i r_j / (r_i + r_j)`, `I_r` the pair's rolling inertia about the
-/// contact point.
+/// contact points. The spring-plus-dashpot moment is limited to the plastic limit as well.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Rolling {
     /// Rolling friction coefficient `mu_r` (dimensionless).

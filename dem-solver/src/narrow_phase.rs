@@ -86,9 +86,17 @@ pub fn resolve<L: NormalLaw, const ROLL: bool>(
             th = reset;
             moment = capped;
         } else {
+            // The dashpot is limited too, so the total never exceeds the plastic limit:
+            // otherwise a disk that starts rolling would be braked far beyond mu_r R N while
+            // its spring loads.
             let cr = c.eta_r * 2.0 * (k.roll_inertia * kr).sqrt();
-            moment = spring_moment - cr * k.wr;
-            d.damping += cr * k.wr * k.wr * dt;
+            let total = spring_moment - cr * k.wr;
+            moment = if total.abs() > limit {
+                limit.copysign(total)
+            } else {
+                total
+            };
+            d.damping -= (moment - spring_moment) * k.wr * dt;
         }
         *roll = th;
     }
