@@ -49,9 +49,15 @@ fn transient_step(c: &mut Criterion) {
         let dofs = beam.dof_count();
         let mut f = vec![0.0; dofs];
         f[3 * (n / 2) + 1] = 10.0;
-        let mut integrator =
-            Integrator::new(beam, Scheme::Newmark, 0.0, vec![0.0; dofs], vec![0.0; dofs], &f)
-                .expect("integrator");
+        let mut integrator = Integrator::new(
+            beam,
+            Scheme::Newmark,
+            0.0,
+            vec![0.0; dofs],
+            vec![0.0; dofs],
+            &f,
+        )
+        .expect("integrator");
         // The first step factorizes; the measured ones reuse it.
         integrator.step(1e-5, &f, &f).expect("step");
         group.bench_function(BenchmarkId::from_parameter(n), |b| {

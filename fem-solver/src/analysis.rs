@@ -99,7 +99,11 @@ fn run_modal(beam: &Beam, probes: &[f64], count: usize) -> Result<Value, SolveEr
     let probes: Vec<Value> = probes
         .iter()
         .map(|&x| {
-            let w: Vec<f64> = modes.shapes.iter().map(|phi| beam.centreline(x, phi)[1]).collect();
+            let w: Vec<f64> = modes
+                .shapes
+                .iter()
+                .map(|phi| beam.centreline(x, phi)[1])
+                .collect();
             json!({"x": x, "w": w})
         })
         .collect();
@@ -143,7 +147,11 @@ pub struct History {
 }
 
 /// Integrate `beam` as `settings` say, sampling `probes` every `output_every` steps.
-pub fn integrate(beam: Beam, probes: &[f64], settings: &TransientSettings) -> Result<History, SolveError> {
+pub fn integrate(
+    beam: Beam,
+    probes: &[f64],
+    settings: &TransientSettings,
+) -> Result<History, SolveError> {
     let loads = match settings.start {
         StartKind::Rest => SceneLoads::new(&beam),
         StartKind::Static => SceneLoads::none(&beam),
@@ -197,7 +205,11 @@ pub fn integrate(beam: Beam, probes: &[f64], settings: &TransientSettings) -> Re
     Ok(h)
 }
 
-fn run_transient(beam: Beam, probes: &[f64], settings: &TransientSettings) -> Result<Value, SolveError> {
+fn run_transient(
+    beam: Beam,
+    probes: &[f64],
+    settings: &TransientSettings,
+) -> Result<Value, SolveError> {
     let h = integrate(beam, probes, settings)?;
     let probes: Vec<Value> = probes
         .iter()

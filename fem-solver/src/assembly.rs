@@ -131,8 +131,14 @@ impl SymMatrix {
         let first = terms[0].1;
         let mut val = vec![0.0; first.inner.val().len()];
         for (c, m) in terms {
-            debug_assert_eq!(m.inner.symbolic().col_ptr(), first.inner.symbolic().col_ptr());
-            debug_assert_eq!(m.inner.symbolic().row_idx(), first.inner.symbolic().row_idx());
+            debug_assert_eq!(
+                m.inner.symbolic().col_ptr(),
+                first.inner.symbolic().col_ptr()
+            );
+            debug_assert_eq!(
+                m.inner.symbolic().row_idx(),
+                first.inner.symbolic().row_idx()
+            );
             if *c != 0.0 {
                 for (v, &x) in val.iter_mut().zip(m.inner.val()) {
                     *v += c * x;
@@ -140,7 +146,10 @@ impl SymMatrix {
             }
         }
         SymMatrix {
-            inner: SparseColMat::new(first.inner.symbolic().to_owned().expect("pattern copy"), val),
+            inner: SparseColMat::new(
+                first.inner.symbolic().to_owned().expect("pattern copy"),
+                val,
+            ),
         }
     }
 

@@ -49,8 +49,11 @@ impl Beam {
         };
         let n_el = config.elements;
         let total = NODE_DOFS * (n_el + 1);
-        let mut prescribed: Vec<(usize, f64)> =
-            config.support_dofs().into_iter().map(|d| (d, 0.0)).collect();
+        let mut prescribed: Vec<(usize, f64)> = config
+            .support_dofs()
+            .into_iter()
+            .map(|d| (d, 0.0))
+            .collect();
         for p in &config.prescribed {
             let node = config.node_at(p.x).expect("validated");
             prescribed.push((NODE_DOFS * node + p.dof.offset(), p.value));
@@ -155,7 +158,10 @@ impl Beam {
 
     /// Add `rows^T s` into the element's DOFs of a global vector (the transpose of sampling).
     pub fn scatter_element(&self, e: usize, row: &Vector6<f64>, s: f64, global: &mut [f64]) {
-        for (g, r) in global[NODE_DOFS * e..NODE_DOFS * e + 6].iter_mut().zip(row.iter()) {
+        for (g, r) in global[NODE_DOFS * e..NODE_DOFS * e + 6]
+            .iter_mut()
+            .zip(row.iter())
+        {
             *g += r * s;
         }
     }

@@ -111,7 +111,10 @@ impl TimeFunction {
             }
             TimeFunction::Table { points } => {
                 if points.is_empty() {
-                    return Err(FieldError::new("points", "needs at least one [t, value] pair"));
+                    return Err(FieldError::new(
+                        "points",
+                        "needs at least one [t, value] pair",
+                    ));
                 }
                 for (i, p) in points.iter().enumerate() {
                     if !p[0].is_finite() || !p[1].is_finite() {
@@ -345,7 +348,10 @@ impl BeamConfig {
     /// scene, whose other tables are not read here). Errors name `source` and `beam.<field>`.
     pub fn from_scene_table(source: &str, scene: &toml::Table) -> Result<BeamConfig, SceneError> {
         let table = scene.get("beam").cloned().ok_or_else(|| {
-            SceneError::field(source, FieldError::new("beam", "the beam needs a [beam] table"))
+            SceneError::field(
+                source,
+                FieldError::new("beam", "the beam needs a [beam] table"),
+            )
         })?;
         let config: BeamConfig = table.try_into().map_err(|e: toml::de::Error| SceneError {
             source: source.to_string(),
@@ -499,7 +505,10 @@ impl AnalysisConfig {
         }
         let misplaced = |name: &str, present: bool, kind: &str| {
             if present {
-                Err(FieldError::new(name, format!("only applies to a {kind} analysis")))
+                Err(FieldError::new(
+                    name,
+                    format!("only applies to a {kind} analysis"),
+                ))
             } else {
                 Ok(())
             }

@@ -160,7 +160,10 @@ mod tests {
         let kinetic: f64 = (0..n)
             .map(|i| {
                 let sh = Shape::at((i as f64 + 0.5) / n as f64, l);
-                l / n as f64 * 0.5 * s.mu * (sh.deflection.dot(&q).powi(2) + sh.axial.dot(&q).powi(2))
+                l / n as f64
+                    * 0.5
+                    * s.mu
+                    * (sh.deflection.dot(&q).powi(2) + sh.axial.dot(&q).powi(2))
             })
             .sum();
         let m = consistent_mass(&s, l);
@@ -185,7 +188,8 @@ mod tests {
         let (s, l) = (section(), 0.4);
         let m = lumped_mass(&s, l);
         let c = consistent_mass(&s, l);
-        let translation = |m: &Matrix6<f64>, i: usize, j: usize| m[(i, i)] + m[(i, j)] + m[(j, i)] + m[(j, j)];
+        let translation =
+            |m: &Matrix6<f64>, i: usize, j: usize| m[(i, i)] + m[(i, j)] + m[(j, i)] + m[(j, j)];
         assert!((translation(&m, 1, 4) - s.mu * l).abs() < 1e-14);
         assert!((translation(&c, 1, 4) - s.mu * l).abs() < 1e-14);
     }

@@ -13,6 +13,7 @@ pub mod analysis;
 pub mod assembly;
 pub mod beam;
 pub mod config;
+pub mod coupled_scene;
 pub mod element;
 pub mod error;
 pub mod loads;

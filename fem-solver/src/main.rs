@@ -9,7 +9,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "fem-solver", version, about = "2D Euler-Bernoulli beam FEM of gleb")]
+#[command(
+    name = "fem-solver",
+    version,
+    about = "2D Euler-Bernoulli beam FEM of gleb"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -45,7 +49,10 @@ fn builtin(name: &str) -> Result<&'static scenes::BuiltinScene, Failure> {
     scenes::find(name).ok_or_else(|| {
         let names: Vec<&str> = scenes::SCENES.iter().map(|s| s.name).collect();
         Failure(
-            format!("no built-in scene `{name}`; the built-in scenes are: {}", names.join(", ")),
+            format!(
+                "no built-in scene `{name}`; the built-in scenes are: {}",
+                names.join(", ")
+            ),
             2,
         )
     })
@@ -92,6 +99,14 @@ fn run(cli: Cli) -> Result<(), Failure> {
 }
 
 fn main() -> ExitCode {
+    // Started by the coordinator: serve the beam over iceoryx2 (see `interface::ipc`).
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.first().map(String::as_str) == Some("participant") {
+        return ExitCode::from(interface::ipc::participant_main(
+            &args[1..],
+            fem_solver::coupled_scene::from_scene_table,
+        ));
+    }
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure(message, code)) => {

@@ -8,7 +8,9 @@
 use crate::assembly::{SymMatrix, dot};
 use crate::beam::{Beam, NODE_DOFS};
 use crate::error::SolveError;
-use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
+use faer::linalg::triangular_solve::{
+    solve_lower_triangular_in_place, solve_upper_triangular_in_place,
+};
 use faer::{Mat, Par, Side};
 
 /// Free-DOF count up to which the dense solver is used (a 1000 x 1000 symmetric
@@ -40,7 +42,10 @@ pub fn solve(beam: &Beam, count: usize) -> Result<Modes, SolveError> {
     let n = beam.dofs().free.len();
     let count = count.min(n);
     let (lambda, vectors) = if n <= DENSE_LIMIT {
-        dense_generalized(&beam.stiffness_free().to_dense(), &beam.mass_free().to_dense())?
+        dense_generalized(
+            &beam.stiffness_free().to_dense(),
+            &beam.mass_free().to_dense(),
+        )?
     } else {
         subspace_iteration(beam, count)?
     };
@@ -75,21 +80,23 @@ pub fn max_frequency(beam: &Beam) -> (f64, bool) {
     if n == 0 {
         return (0.0, true);
     }
-    if n <= DENSE_LIMIT {
-        if let Ok(a) = reduce(&beam.stiffness_free().to_dense(), &beam.mass_free().to_dense()) {
-            if let Ok(ev) = a.0.self_adjoint_eigenvalues(Side::Lower) {
-                return (ev.last().copied().unwrap_or(0.0).max(0.0).sqrt(), true);
-            }
-        }
+    if n <= DENSE_LIMIT
+        && let Ok((a, _)) = reduce(
+            &beam.stiffness_free().to_dense(),
+            &beam.mass_free().to_dense(),
+        )
+        && let Ok(ev) = a.self_adjoint_eigenvalues(Side::Lower)
+    {
+        return (ev.last().copied().unwrap_or(0.0).max(0.0).sqrt(), true);
     }
     (beam.element_max_frequency(), false)
 }
 
 /// `(L^-1 K L^-T, L)` with `M = L L^T`.
 fn reduce(k: &Mat<f64>, m: &Mat<f64>) -> Result<(Mat<f64>, Mat<f64>), SolveError> {
-    let llt = m
-        .llt(Side::Lower)
-        .map_err(|_| SolveError::NoConvergence("the mass matrix is not positive definite".into()))?;
+    let llt = m.llt(Side::Lower).map_err(|_| {
+        SolveError::NoConvergence("the mass matrix is not positive definite".into())
+    })?;
     let l = llt.L().to_owned();
     let mut b = k.clone();
     solve_lower_triangular_in_place(l.as_ref(), b.as_mut(), Par::Seq);
@@ -149,7 +156,9 @@ fn subspace_iteration(beam: &Beam, count: usize) -> Result<(Vec<f64>, Mat<f64>),
     // Deterministic pseudo-random start (a linear congruential sequence).
     let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
     let mut x = Mat::from_fn(n, q, |_, _| {
-        state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
         (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
     });
     let mut previous = vec![f64::INFINITY; count];

@@ -14,7 +14,10 @@ pub fn centreline_vtp(beam: &Beam, d: &[f64], v: &[f64]) -> String {
     let o = beam.config().origin;
     let mut s = String::with_capacity(200 * n + 800);
     let _ = writeln!(s, r#"<?xml version="1.0"?>"#);
-    let _ = writeln!(s, r#"<VTKFile type="PolyData" version="0.1" byte_order="LittleEndian">"#);
+    let _ = writeln!(
+        s,
+        r#"<VTKFile type="PolyData" version="0.1" byte_order="LittleEndian">"#
+    );
     let _ = writeln!(s, "<PolyData>");
     let _ = writeln!(
         s,
@@ -22,7 +25,10 @@ pub fn centreline_vtp(beam: &Beam, d: &[f64], v: &[f64]) -> String {
     );
     let _ = writeln!(s, r#"<PointData Scalars="w" Vectors="velocity">"#);
     let column = |s: &mut String, name: &str, offset: usize| {
-        let _ = write!(s, r#"<DataArray type="Float64" Name="{name}" format="ascii">"#);
+        let _ = write!(
+            s,
+            r#"<DataArray type="Float64" Name="{name}" format="ascii">"#
+        );
         for i in 0..n {
             let _ = write!(s, " {:e}", d[3 * i + offset]);
         }
@@ -40,7 +46,10 @@ pub fn centreline_vtp(beam: &Beam, d: &[f64], v: &[f64]) -> String {
     let _ = writeln!(s, " </DataArray>");
     let _ = writeln!(s, "</PointData>");
     let _ = writeln!(s, "<Points>");
-    let _ = write!(s, r#"<DataArray type="Float64" NumberOfComponents="3" format="ascii">"#);
+    let _ = write!(
+        s,
+        r#"<DataArray type="Float64" NumberOfComponents="3" format="ascii">"#
+    );
     for i in 0..n {
         let x = o[0] + beam.node_x(i) + d[3 * i];
         let y = o[1] + d[3 * i + 1];
@@ -49,7 +58,10 @@ pub fn centreline_vtp(beam: &Beam, d: &[f64], v: &[f64]) -> String {
     let _ = writeln!(s, " </DataArray>");
     let _ = writeln!(s, "</Points>");
     let _ = writeln!(s, "<Lines>");
-    let _ = write!(s, r#"<DataArray type="Int32" Name="connectivity" format="ascii">"#);
+    let _ = write!(
+        s,
+        r#"<DataArray type="Int32" Name="connectivity" format="ascii">"#
+    );
     for i in 0..n {
         let _ = write!(s, " {i}");
     }

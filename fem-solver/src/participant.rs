@@ -16,7 +16,9 @@
 use std::path::PathBuf;
 
 use interface::scene::{FieldError, in_range};
-use interface::{Declaration, Field, FieldSet, Participant, ParticipantError, StepOutcome, snapshot};
+use interface::{
+    Declaration, Field, FieldSet, Participant, ParticipantError, StepOutcome, snapshot,
+};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
@@ -216,7 +218,9 @@ impl BeamParticipant {
     /// `kinetic + elastic + damping_dissipation - interface_work - external_work - initial`,
     /// J: zero to round-off with Newmark.
     pub fn energy_balance_residual(&self) -> f64 {
-        self.integrator.kinetic_energy() + self.integrator.elastic_energy() + self.damping_dissipation
+        self.integrator.kinetic_energy()
+            + self.integrator.elastic_energy()
+            + self.damping_dissipation
             - self.interface_work
             - self.external_work
             - self.initial_energy
@@ -247,12 +251,17 @@ impl BeamParticipant {
         let (mut total, mut damping) = (0.0, 0.0);
         let mut f_start = self.loads.at(t);
         for k in 0..substeps {
-            let t1 = if k + 1 == substeps { t + dt } else { t + (k + 1) as f64 * h };
+            let t1 = if k + 1 == substeps {
+                t + dt
+            } else {
+                t + (k + 1) as f64 * h
+            };
             let f_end = self.loads.at(t1);
-            let with_interface = |f: &[f64]| -> Vec<f64> { f.iter().zip(&f_if).map(|(a, b)| a + b).collect() };
-            let result = self
-                .integrator
-                .step(h, &with_interface(&f_start), &with_interface(&f_end));
+            let with_interface =
+                |f: &[f64]| -> Vec<f64> { f.iter().zip(&f_if).map(|(a, b)| a + b).collect() };
+            let result =
+                self.integrator
+                    .step(h, &with_interface(&f_start), &with_interface(&f_end));
             match result {
                 Ok(w) => {
                     total += w.load;
@@ -282,7 +291,11 @@ impl BeamParticipant {
         self.damping_dissipation += damping;
         self.steps += 1;
         let d = &self.integrator.state().d;
-        let w_max = d.iter().skip(1).step_by(3).fold(0.0_f64, |m, w| m.max(w.abs()));
+        let w_max = d
+            .iter()
+            .skip(1)
+            .step_by(3)
+            .fold(0.0_f64, |m, w| m.max(w.abs()));
         self.max_abs_w = self.max_abs_w.max(w_max);
         Ok(())
     }
@@ -310,7 +323,8 @@ impl Participant for BeamParticipant {
     }
 
     fn declare(&self) -> Declaration {
-        let mut observables: Vec<String> = ENERGY_OBSERVABLES.iter().map(|s| s.to_string()).collect();
+        let mut observables: Vec<String> =
+            ENERGY_OBSERVABLES.iter().map(|s| s.to_string()).collect();
         observables.extend(self.probes.iter().map(|(name, _)| name.clone()));
         Declaration {
             vertices: Some(self.samples.len()),
@@ -334,7 +348,9 @@ impl Participant for BeamParticipant {
 
     fn read(&mut self, field: Field, data: &[[f64; 2]]) -> Result<(), ParticipantError> {
         if field != Field::Force {
-            return Err(error(format!("cannot read {field}; the beam reads force only")));
+            return Err(error(format!(
+                "cannot read {field}; the beam reads force only"
+            )));
         }
         if data.len() != self.samples.len() {
             return Err(error(format!(
@@ -343,8 +359,14 @@ impl Participant for BeamParticipant {
                 self.samples.len()
             )));
         }
-        if let Some(i) = data.iter().position(|f| !(f[0].is_finite() && f[1].is_finite())) {
-            return Err(error(format!("non-finite force {:?} on vertex {i}", data[i])));
+        if let Some(i) = data
+            .iter()
+            .position(|f| !(f[0].is_finite() && f[1].is_finite()))
+        {
+            return Err(error(format!(
+                "non-finite force {:?} on vertex {i}",
+                data[i]
+            )));
         }
         self.force.copy_from_slice(data);
         Ok(())
@@ -352,15 +374,21 @@ impl Participant for BeamParticipant {
 
     fn do_step(&mut self, t: f64, dt: f64) -> Result<StepOutcome, ParticipantError> {
         if !(dt.is_finite() && dt > 0.0) {
-            return Ok(StepOutcome::Discard(format!("fem: step {dt} s is not positive and finite")));
+            return Ok(StepOutcome::Discard(format!(
+                "fem: step {dt} s is not positive and finite"
+            )));
         }
         let now = self.integrator.state().t;
         if (t - now).abs() > 1e-6 * dt {
-            return Err(error(format!("asked to step from t = {t} s, but the beam is at {now} s")));
+            return Err(error(format!(
+                "asked to step from t = {t} s, but the beam is at {now} s"
+            )));
         }
         match self.advance(t, dt) {
             Ok(()) => Ok(StepOutcome::Ok),
-            Err(e @ SolveError::StepTooLarge { .. }) => Ok(StepOutcome::Discard(format!("fem: {e}"))),
+            Err(e @ SolveError::StepTooLarge { .. }) => {
+                Ok(StepOutcome::Discard(format!("fem: {e}")))
+            }
             Err(e) => Err(error(e)),
         }
     }
@@ -386,7 +414,11 @@ impl Participant for BeamParticipant {
                     *o = p.displacement(beam, &s.v);
                 }
             }
-            other => return Err(error(format!("cannot write {other}; the beam provides position and velocity"))),
+            other => {
+                return Err(error(format!(
+                    "cannot write {other}; the beam provides position and velocity"
+                )));
+            }
         }
         Ok(())
     }
@@ -400,7 +432,11 @@ impl Participant for BeamParticipant {
             self.external_work,
             self.damping_dissipation,
         ];
-        values.extend(self.probes.iter().map(|(_, x)| self.beam().centreline(*x, &s.d)[1]));
+        values.extend(
+            self.probes
+                .iter()
+                .map(|(_, x)| self.beam().centreline(*x, &s.d)[1]),
+        );
         for (o, v) in out.iter_mut().zip(values) {
             *o = v;
         }
@@ -413,7 +449,9 @@ impl Participant for BeamParticipant {
     fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ParticipantError> {
         let s: Snapshot = snapshot::decode(bytes).map_err(error)?;
         if s.state.d.len() != self.beam().dof_count() || s.force.len() != self.samples.len() {
-            return Err(error("the snapshot is of a beam with another mesh or sampling"));
+            return Err(error(
+                "the snapshot is of a beam with another mesh or sampling",
+            ));
         }
         self.integrator.set_state(s.state);
         self.force = s.force;
@@ -460,9 +498,11 @@ impl Participant for BeamParticipant {
             "damping_dissipation_J": self.damping_dissipation,
             "energy_balance_residual_J": self.energy_balance_residual(),
         });
-        std::fs::create_dir_all(dir).map_err(|e| error(format!("cannot create {}: {e}", dir.display())))?;
+        std::fs::create_dir_all(dir)
+            .map_err(|e| error(format!("cannot create {}: {e}", dir.display())))?;
         let path = dir.join("fem.json");
         let text = serde_json::to_string_pretty(&figures).map_err(error)?;
-        std::fs::write(&path, text + "\n").map_err(|e| error(format!("cannot write {}: {e}", path.display())))
+        std::fs::write(&path, text + "\n")
+            .map_err(|e| error(format!("cannot write {}: {e}", path.display())))
     }
 }

@@ -68,7 +68,11 @@ pub fn samples(beam: &Beam, per_element: usize) -> Vec<SurfacePoint> {
     let mut points = Vec::with_capacity(beam.elements() * per_element + 1);
     for e in 0..beam.elements() {
         for k in 0..per_element {
-            points.push(SurfacePoint::at_element(beam, e, k as f64 / per_element as f64));
+            points.push(SurfacePoint::at_element(
+                beam,
+                e,
+                k as f64 / per_element as f64,
+            ));
         }
     }
     points.push(SurfacePoint::at_element(beam, beam.elements() - 1, 1.0));

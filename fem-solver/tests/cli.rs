@@ -10,7 +10,11 @@ fn fem(args: &[&str]) -> Output {
 }
 
 fn json(out: &Output) -> serde_json::Value {
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).expect("one JSON object on stdout")
 }
 
@@ -36,7 +40,11 @@ fn solve_text(name: &str, text: &str) -> Output {
 
 /// Stderr of a failed run, which must exit non-zero.
 fn failure(out: &Output) -> String {
-    assert!(!out.status.success(), "expected failure, got {}", String::from_utf8_lossy(&out.stdout));
+    assert!(
+        !out.status.success(),
+        "expected failure, got {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
@@ -50,7 +58,10 @@ fn scenes_lists_the_builtin_free_vibration() {
 /// The static point-load scene prints PL^3/192EI = 8.2671958e-4 m (nodally exact, 1e-9).
 #[test]
 fn builtin_static_prints_the_closed_form() {
-    for args in [&["builtin", "cc-static-point"][..], &["solve", "--builtin", "cc-static-point"]] {
+    for args in [
+        &["builtin", "cc-static-point"][..],
+        &["solve", "--builtin", "cc-static-point"],
+    ] {
         let v = json(&fem(args));
         assert_eq!(v["analysis"], "static");
         let w = v["max_abs_w"].as_f64().unwrap();
@@ -88,25 +99,39 @@ fn a_misspelt_key_is_named() {
     let text = STRIP.replace("thickness", "thicknes") + "[analysis]\nkind = \"static\"\n";
     let err = failure(&solve_text("typo.toml", &text));
     assert!(err.contains("thicknes"), "{err}");
-    let text = format!("{STRIP}[[beam.loads]]\nkind = \"point\"\nx = 0.1\nfyy = 1.0\n[analysis]\nkind = \"static\"\n");
+    let text = format!(
+        "{STRIP}[[beam.loads]]\nkind = \"point\"\nx = 0.1\nfyy = 1.0\n[analysis]\nkind = \"static\"\n"
+    );
     let err = failure(&solve_text("typo-load.toml", &text));
     assert!(err.contains("fyy"), "{err}");
 }
 
 #[test]
 fn an_impossible_value_names_the_field_and_the_reason() {
-    let text = STRIP.replace("thickness = 0.003", "thickness = -0.003") + "[analysis]\nkind = \"static\"\n";
+    let text = STRIP.replace("thickness = 0.003", "thickness = -0.003")
+        + "[analysis]\nkind = \"static\"\n";
     let err = failure(&solve_text("negative.toml", &text));
-    assert!(err.contains("beam.thickness") && err.contains("positive"), "{err}");
-    let text = format!("{STRIP}[[beam.loads]]\nkind = \"point\"\nx = 0.7\nfy = 1.0\n[analysis]\nkind = \"static\"\n");
+    assert!(
+        err.contains("beam.thickness") && err.contains("positive"),
+        "{err}"
+    );
+    let text = format!(
+        "{STRIP}[[beam.loads]]\nkind = \"point\"\nx = 0.7\nfy = 1.0\n[analysis]\nkind = \"static\"\n"
+    );
     let err = failure(&solve_text("outside.toml", &text));
-    assert!(err.contains("beam.loads[0].x") && err.contains("0.5"), "{err}");
+    assert!(
+        err.contains("beam.loads[0].x") && err.contains("0.5"),
+        "{err}"
+    );
     let text = format!("{STRIP}[analysis]\nkind = \"transient\"\nduration = 0.01\n");
     let err = failure(&solve_text("no-dt.toml", &text));
     assert!(err.contains("analysis.dt"), "{err}");
     let text = format!("{STRIP}[analysis]\nkind = \"static\"\nmodes = 3\n");
     let err = failure(&solve_text("misplaced.toml", &text));
-    assert!(err.contains("analysis.modes") && err.contains("modal"), "{err}");
+    assert!(
+        err.contains("analysis.modes") && err.contains("modal"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -114,7 +139,10 @@ fn a_mechanism_is_refused_with_advice() {
     let text = STRIP.replace("[\"clamped\", \"clamped\"]", "[\"free\", \"free\"]")
         + "[analysis]\nkind = \"static\"\n";
     let err = failure(&solve_text("mechanism.toml", &text));
-    assert!(err.contains("rigid-body") && err.contains("beam.ends"), "{err}");
+    assert!(
+        err.contains("rigid-body") && err.contains("beam.ends"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -123,7 +151,10 @@ fn central_differences_above_the_limit_are_refused_with_the_limit() {
         "{STRIP}[analysis]\nkind = \"transient\"\nduration = 1e-4\ndt = 2e-6\nscheme = \"central-difference\"\n"
     );
     let err = failure(&solve_text("cd.toml", &text));
-    assert!(err.contains("critical step") && err.contains("1.415"), "{err}");
+    assert!(
+        err.contains("critical step") && err.contains("1.415"),
+        "{err}"
+    );
     let ok = solve_text("cd-ok.toml", &text.replace("dt = 2e-6", "dt = 1.4e-6"));
     assert_eq!(json(&ok)["scheme"], "central-difference");
 }

@@ -10,9 +10,21 @@ use std::f64::consts::PI;
 /// beta_n L of the first five bending modes.
 fn roots(ends: [Support; 2]) -> [f64; 5] {
     match ends {
-        CC => [4.730_040_745, 7.853_204_624, 10.995_607_84, 14.137_165_49, 17.278_759_66],
+        CC => [
+            4.730_040_745,
+            7.853_204_624,
+            10.995_607_84,
+            14.137_165_49,
+            17.278_759_66,
+        ],
         SS => [PI, 2.0 * PI, 3.0 * PI, 4.0 * PI, 5.0 * PI],
-        CANTILEVER => [1.875_104_069, 4.694_091_133, 7.854_757_438, 10.995_540_73, 14.137_168_39],
+        CANTILEVER => [
+            1.875_104_069,
+            4.694_091_133,
+            7.854_757_438,
+            10.995_540_73,
+            14.137_168_39,
+        ],
         _ => unreachable!(),
     }
 }
@@ -52,7 +64,12 @@ fn first_five_frequencies_match_the_beta_l_roots() {
         let exact = closed_form(ends, RHO_A);
         for n in 0..5 {
             let e = rel(f[n], exact[n]);
-            eprintln!("{ends:?} mode {}: {:.6} Hz vs {:.6} Hz, error {e:.2e}", n + 1, f[n], exact[n]);
+            eprintln!(
+                "{ends:?} mode {}: {:.6} Hz vs {:.6} Hz, error {e:.2e}",
+                n + 1,
+                f[n],
+                exact[n]
+            );
             assert!(e < 1e-4, "{ends:?} mode {}: {e}", n + 1);
             // Rayleigh-Ritz with the consistent mass bounds the frequencies from above.
             assert!(f[n] > exact[n]);
@@ -79,7 +96,12 @@ fn frequency_error_converges_at_fourth_order_with_consistent_mass() {
         for w in errors.windows(2) {
             for m in 0..2 {
                 let order = (w[0][m] / w[1][m]).log2();
-                eprintln!("{mass:?} mode {}: errors {:.3e} -> {:.3e}, order {order:.3}", [1, 3][m], w[0][m], w[1][m]);
+                eprintln!(
+                    "{mass:?} mode {}: errors {:.3e} -> {:.3e}, order {order:.3}",
+                    [1, 3][m],
+                    w[0][m],
+                    w[1][m]
+                );
                 assert!((order - expected).abs() < 0.2, "{mass:?}: order {order}");
             }
         }
@@ -98,7 +120,11 @@ fn added_mass_scales_frequencies() {
         let loaded = bending_frequencies(&c);
         let factor = (RHO_A / (RHO_A + m_a)).sqrt();
         for n in 0..5 {
-            assert!(rel(loaded[n], bare[n] * factor) < 1e-9, "m_a={m_a} mode {}", n + 1);
+            assert!(
+                rel(loaded[n], bare[n] * factor) < 1e-9,
+                "m_a={m_a} mode {}",
+                n + 1
+            );
         }
     }
 }
@@ -136,7 +162,10 @@ fn agrees_with_calculix_frequencies() {
                 assert!(e < 3e-3, "{deck} mode {n}: {e}");
             }
             m if m.starts_with("B32R") && bc == "cc" => {
-                assert!((0.015..0.035).contains(&e), "{deck} mode {n}: the lesson changed: {e}")
+                assert!(
+                    (0.015..0.035).contains(&e),
+                    "{deck} mode {n}: the lesson changed: {e}"
+                )
             }
             _ => {}
         }
@@ -152,7 +181,13 @@ fn subspace_iteration_for_large_meshes() {
     let f = bending_frequencies(&strip(CC, n));
     let exact = closed_form(CC, RHO_A);
     for m in 0..5 {
-        assert!(rel(f[m], exact[m]) < 1e-7, "mode {}: {} vs {}", m + 1, f[m], exact[m]);
+        assert!(
+            rel(f[m], exact[m]) < 1e-7,
+            "mode {}: {} vs {}",
+            m + 1,
+            f[m],
+            exact[m]
+        );
     }
     // Free-free: three rigid-body modes at 0, then beta L = 4.7300 like clamped-clamped. The
     // zero eigenvalues are only resolved to eps * lambda_max (the axial stiffness is ~1e10 N/m

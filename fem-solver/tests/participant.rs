@@ -27,7 +27,11 @@ fn observe(p: &dyn Participant) -> Vec<f64> {
 }
 
 fn index(p: &dyn Participant, name: &str) -> usize {
-    p.declare().observables.iter().position(|o| o == name).unwrap()
+    p.declare()
+        .observables
+        .iter()
+        .position(|o| o == name)
+        .unwrap()
 }
 
 /// Closed-form clamped-clamped deflection at x under point loads P_i at a_i (superposed).
@@ -68,19 +72,31 @@ fn constant_force_field_settles_on_the_closed_form() {
         for k in 0..1000 {
             assert_eq!(step(p.as_mut(), &force, k as f64 * dt, dt), StepOutcome::Ok);
         }
-        let loads: Vec<(f64, f64)> = (0..n).map(|i| (L * i as f64 / (n - 1) as f64, -0.5)).collect();
+        let loads: Vec<(f64, f64)> = (0..n)
+            .map(|i| (L * i as f64 / (n - 1) as f64, -0.5))
+            .collect();
         let exact = cc_point_loads(&loads, L / 2.0);
         let w_mid = observe(p.as_ref())[index(p.as_ref(), "w_mid")];
-        assert!(rel(w_mid, exact) < 1e-6, "{}: {w_mid} vs {exact}", scheme.name());
+        assert!(
+            rel(w_mid, exact) < 1e-6,
+            "{}: {w_mid} vs {exact}",
+            scheme.name()
+        );
         let mut pos = vec![[0.0; 2]; n];
         p.write(Field::Position, &mut pos).unwrap();
         let mid = &pos[n / 2];
-        assert!((mid[0] - L / 2.0).abs() < 1e-15 && (mid[1] - (H / 2.0 + exact)).abs() < 1e-6 * exact.abs());
+        assert!(
+            (mid[0] - L / 2.0).abs() < 1e-15
+                && (mid[1] - (H / 2.0 + exact)).abs() < 1e-6 * exact.abs()
+        );
         if scheme == TimeScheme::Newmark {
             let o = observe(p.as_ref());
             let work = o[index(p.as_ref(), "interface_work")];
             let balance = o[0] + o[1] + o[4] - work - o[3];
-            assert!(balance.abs() < 1e-9 * work.abs(), "balance {balance} of {work}");
+            assert!(
+                balance.abs() < 1e-9 * work.abs(),
+                "balance {balance} of {work}"
+            );
         }
     }
 }
@@ -103,22 +119,32 @@ fn energy_balance_closes_with_a_varying_force() {
         let force: Vec<[f64; 2]> = (0..n)
             .map(|i| {
                 let x = L * i as f64 / (n - 1) as f64;
-                [0.3 * (x - centre), -2.0 * (-((x - centre) / 0.03).powi(2)).exp()]
+                [
+                    0.3 * (x - centre),
+                    -2.0 * (-((x - centre) / 0.03).powi(2)).exp(),
+                ]
             })
             .collect();
         p.write(Field::Position, &mut before).unwrap();
         step(p.as_mut(), &force, k as f64 * dt, dt);
         p.write(Field::Position, &mut after).unwrap();
         for i in 0..n {
-            work_from_positions += force[i][0] * (after[i][0] - before[i][0]) + force[i][1] * (after[i][1] - before[i][1]);
+            work_from_positions += force[i][0] * (after[i][0] - before[i][0])
+                + force[i][1] * (after[i][1] - before[i][1]);
         }
     }
     let o = observe(p.as_ref());
     let (kinetic, elastic, work) = (o[0], o[1], o[2]);
     assert!(kinetic > 0.0 && elastic > 0.0);
-    assert!(((kinetic + elastic) - work).abs() < 1e-12 * work.abs(), "{kinetic} + {elastic} vs {work}");
+    assert!(
+        ((kinetic + elastic) - work).abs() < 1e-12 * work.abs(),
+        "{kinetic} + {elastic} vs {work}"
+    );
     // Positions are written rounded by adding the reference coordinates: 1e-9 relative.
-    assert!(rel(work_from_positions, work) < 1e-9, "{work_from_positions} vs {work}");
+    assert!(
+        rel(work_from_positions, work) < 1e-9,
+        "{work_from_positions} vs {work}"
+    );
 }
 
 /// Save after 100 steps, run 100 more, restore, run the same 100: identical bits of positions,
@@ -146,7 +172,11 @@ fn restore_continues_bit_identically() {
         let n = p.declare().vertices.unwrap();
         p.initialize(n).unwrap();
         let dt = 1e-4;
-        let force = |k: usize| -> Vec<[f64; 2]> { (0..n).map(|i| [0.0, ((k * 7 + i) % 5) as f64 * 0.1 - 0.2]).collect() };
+        let force = |k: usize| -> Vec<[f64; 2]> {
+            (0..n)
+                .map(|i| [0.0, ((k * 7 + i) % 5) as f64 * 0.1 - 0.2])
+                .collect()
+        };
         let run = |p: &mut dyn Participant, from: usize| -> Vec<u64> {
             let mut bits = Vec::new();
             let mut buf = vec![[0.0; 2]; n];
@@ -165,12 +195,20 @@ fn restore_continues_bit_identically() {
         let first = run(p.as_mut(), 100);
         p.restore_state(&saved).unwrap();
         let second = run(p.as_mut(), 100);
-        assert!(first == second, "{}: continuation differs after restore", scheme.name());
+        assert!(
+            first == second,
+            "{}: continuation differs after restore",
+            scheme.name()
+        );
         // And a fresh participant restored from the bytes continues identically too.
         let mut q = participant(&c, 2, scheme);
         q.initialize(n).unwrap();
         q.restore_state(&saved).unwrap();
-        assert!(run(q.as_mut(), 100) == first, "{}: fresh restore differs", scheme.name());
+        assert!(
+            run(q.as_mut(), 100) == first,
+            "{}: fresh restore differs",
+            scheme.name()
+        );
     }
 }
 
@@ -190,9 +228,16 @@ fn impulse_over_a_step_is_force_times_dt() {
         q.do_step(0.0, dt).unwrap();
         // Momentum from the consistent mass: the rigid translation r (w = 1) times M v.
         let beam = q.beam();
-        let r: Vec<f64> = (0..beam.dof_count()).map(|i| if i % 3 == 1 { 1.0 } else { 0.0 }).collect();
+        let r: Vec<f64> = (0..beam.dof_count())
+            .map(|i| if i % 3 == 1 { 1.0 } else { 0.0 })
+            .collect();
         let momentum = fem_solver::assembly::dot(&r, &beam.mass().mul(&q.integrator().state().v));
-        assert!(rel(momentum, total * dt) < 1e-12, "{}: {momentum} vs {}", scheme.name(), total * dt);
+        assert!(
+            rel(momentum, total * dt) < 1e-12,
+            "{}: {momentum} vs {}",
+            scheme.name(),
+            total * dt
+        );
     }
 }
 
@@ -201,13 +246,19 @@ fn impossible_steps_are_discarded_and_leave_the_state() {
     let c = strip(CC, 10);
     let mut p = participant(&c, 1, TimeScheme::Newmark);
     let n = p.declare().vertices.unwrap();
-    assert!(p.initialize(n + 1).is_err(), "a wrong vertex count is refused");
+    assert!(
+        p.initialize(n + 1).is_err(),
+        "a wrong vertex count is refused"
+    );
     p.initialize(n).unwrap();
     let force = vec![[0.0, 1.0]; n];
     step(p.as_mut(), &force, 0.0, 1e-4);
     let saved = p.save_state();
     for dt in [0.0, -1e-4, f64::NAN] {
-        assert!(matches!(step(p.as_mut(), &force, 1e-4, dt), StepOutcome::Discard(_)));
+        assert!(matches!(
+            step(p.as_mut(), &force, 1e-4, dt),
+            StepOutcome::Discard(_)
+        ));
         assert_eq!(p.save_state(), saved);
     }
     let bad = vec![[f64::NAN, 0.0]; n];
@@ -231,7 +282,17 @@ fn vertices_sample_the_top_surface() {
         assert!((q[1] - (-2.0 + H / 2.0)).abs() < 1e-15);
     }
     let d = p.declare();
-    assert_eq!(&d.observables[..6], ["kinetic_energy", "elastic_energy", "interface_work", "external_work", "damping_dissipation", "w_mid"]);
+    assert_eq!(
+        &d.observables[..6],
+        [
+            "kinetic_energy",
+            "elastic_energy",
+            "interface_work",
+            "external_work",
+            "damping_dissipation",
+            "w_mid"
+        ]
+    );
 }
 
 /// The surface moves with the section: under a uniform moment-free bending of a cantilever
@@ -248,7 +309,10 @@ fn surface_includes_the_rotation_of_the_section() {
     let [_, w, theta] = beam.centreline(x, &d);
     let u = sp.displacement(&beam, &d);
     assert!((u[0] - (-0.5 * H * theta)).abs() < 1e-15 && (u[1] - w).abs() < 1e-15);
-    assert!(theta > 0.0, "an upward tip load rotates the section counter-clockwise");
+    assert!(
+        theta > 0.0,
+        "an upward tip load rotates the section counter-clockwise"
+    );
 }
 
 #[test]
@@ -256,7 +320,12 @@ fn frames_and_figures_are_written() {
     let dir = std::env::temp_dir().join(format!("fem-participant-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let c = strip(CC, 8);
-    let mut p = BeamParticipant::new(&c, &BeamCoupling::new(2, TimeScheme::Newmark), Some(dir.clone())).unwrap();
+    let mut p = BeamParticipant::new(
+        &c,
+        &BeamCoupling::new(2, TimeScheme::Newmark),
+        Some(dir.clone()),
+    )
+    .unwrap();
     let n = p.vertex_count();
     p.initialize(n).unwrap();
     p.read(Field::Force, &vec![[0.0, -1.0]; n]).unwrap();
@@ -265,8 +334,11 @@ fn frames_and_figures_are_written() {
     p.terminate().unwrap();
     let vtp = std::fs::read_to_string(dir.join("frames/fem_beam_000003.vtp")).unwrap();
     assert!(vtp.contains(r#"NumberOfPoints="9""#) && vtp.contains(r#"Name="velocity""#));
-    let figures: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("fem.json")).unwrap()).unwrap();
+    let figures: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("fem.json")).unwrap()).unwrap();
     assert!(rel(figures["total_mass_kg"].as_f64().unwrap(), RHO_A * L) < 1e-12);
-    let f1 = figures["natural_frequencies_of_the_bare_beam_hz"][0].as_f64().unwrap();
+    let f1 = figures["natural_frequencies_of_the_bare_beam_hz"][0]
+        .as_f64()
+        .unwrap();
     assert!(rel(f1, 62.806943) < 1e-4, "{f1}");
 }

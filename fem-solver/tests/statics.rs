@@ -53,9 +53,24 @@ fn uniform_curve(ends: [Support; 2], q: f64, x: f64) -> f64 {
 fn textbook_peaks_are_nodally_exact() {
     let (p, q) = (10.0, -50.0);
     for (ends, x, w_point, w_udl) in [
-        (CC, L / 2.0, p * L.powi(3) / (192.0 * EI), q * L.powi(4) / (384.0 * EI)),
-        (SS, L / 2.0, p * L.powi(3) / (48.0 * EI), 5.0 * q * L.powi(4) / (384.0 * EI)),
-        (CANTILEVER, L, p * L.powi(3) / (3.0 * EI), q * L.powi(4) / (8.0 * EI)),
+        (
+            CC,
+            L / 2.0,
+            p * L.powi(3) / (192.0 * EI),
+            q * L.powi(4) / (384.0 * EI),
+        ),
+        (
+            SS,
+            L / 2.0,
+            p * L.powi(3) / (48.0 * EI),
+            5.0 * q * L.powi(4) / (384.0 * EI),
+        ),
+        (
+            CANTILEVER,
+            L,
+            p * L.powi(3) / (3.0 * EI),
+            q * L.powi(4) / (8.0 * EI),
+        ),
     ] {
         for elements in [2, 8, 40] {
             let mut c = strip(ends, elements);
@@ -63,11 +78,17 @@ fn textbook_peaks_are_nodally_exact() {
             c.loads = vec![point(at, p)];
             let (beam, d) = deflect(&c);
             let w = beam.centreline(x, &d)[1];
-            assert!(rel(w, w_point) < 1e-9, "{ends:?} n={elements}: {w} vs {w_point}");
+            assert!(
+                rel(w, w_point) < 1e-9,
+                "{ends:?} n={elements}: {w} vs {w_point}"
+            );
             c.loads = vec![uniform(q)];
             let (beam, d) = deflect(&c);
             let w = beam.centreline(x, &d)[1];
-            assert!(rel(w, w_udl) < 1e-9, "{ends:?} n={elements}: {w} vs {w_udl}");
+            assert!(
+                rel(w, w_udl) < 1e-9,
+                "{ends:?} n={elements}: {w} vs {w_udl}"
+            );
         }
     }
 }
@@ -92,7 +113,10 @@ fn point_load_between_nodes_follows_the_closed_form_curve() {
             for i in 0..beam.nodes() {
                 let x = beam.node_x(i);
                 let w = d[3 * i + 1];
-                assert!((w - point_curve(ends, p, a, x)).abs() < 1e-9 * peak, "{ends:?} node {i}");
+                assert!(
+                    (w - point_curve(ends, p, a, x)).abs() < 1e-9 * peak,
+                    "{ends:?} node {i}"
+                );
             }
             let err = (0..=1000)
                 .map(|k| {
@@ -146,7 +170,11 @@ fn agrees_with_calculix_statics() {
         let (deck, bc, load, name) = (&r[0], &r[1], &r[2], &r[3]);
         let ends = if bc == "cc" { CC } else { SS };
         let mut c = strip(ends, 40);
-        c.loads = vec![if load == "point" { point(L / 2.0, 10.0) } else { uniform(-50.0) }];
+        c.loads = vec![if load == "point" {
+            point(L / 2.0, 10.0)
+        } else {
+            uniform(-50.0)
+        }];
         let (beam, d) = deflect(&c);
         let w = beam.centreline(L / 2.0, &d)[1];
         let e = rel(w, w_ccx);
@@ -155,7 +183,10 @@ fn agrees_with_calculix_statics() {
             "CPS8thin" => assert!(e < 2e-4, "{deck}: {e}"),
             n if n.ends_with("_nu0") && !n.contains("nlgeom") => assert!(e < 2e-3, "{deck}: {e}"),
             n if n.starts_with("B32R_N") && bc == "cc" && !n.contains("nu0") => {
-                assert!((0.015..0.05).contains(&e), "{deck}: the B32R lesson changed: {e}")
+                assert!(
+                    (0.015..0.05).contains(&e),
+                    "{deck}: the B32R lesson changed: {e}"
+                )
             }
             _ => {} // CPE8 (plane strain), CPS8wide, B31, U1, nlgeom: other physics.
         }
@@ -189,7 +220,9 @@ fn agrees_with_calculix_curves() {
             assert!((w - w_eb[i]).abs() < 1e-5 * peak, "{file} x={}: EB", x[i]);
             assert!((w - w_ccx[i]).abs() < 5e-4 * peak, "{file} x={}: ccx", x[i]);
         }
-        eprintln!("{file}: max |w - w_EB| / peak = {e_eb:.2e}, max |w - w_ccx| / peak = {e_ccx:.2e}");
+        eprintln!(
+            "{file}: max |w - w_EB| / peak = {e_eb:.2e}, max |w - w_ccx| / peak = {e_ccx:.2e}"
+        );
     }
 }
 
@@ -207,6 +240,9 @@ fn prescribed_tip_displacement_is_a_cantilever_tip_load() {
     let p = 3.0 * EI * 1e-3 / L.powi(3);
     for i in 0..beam.nodes() {
         let x = beam.node_x(i);
-        assert!((d[3 * i + 1] - point_curve(CANTILEVER, p, L, x)).abs() < 1e-12, "node {i}");
+        assert!(
+            (d[3 * i + 1] - point_curve(CANTILEVER, p, L, x)).abs() < 1e-12,
+            "node {i}"
+        );
     }
 }

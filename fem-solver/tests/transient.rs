@@ -32,7 +32,8 @@ fn settings(scheme: SchemeName, dt: f64, duration: f64) -> TransientSettings {
 #[test]
 fn newmark_conserves_energy() {
     let beam = Beam::new(&released_strip(40)).unwrap();
-    let h = analysis::integrate(beam, &[L / 2.0], &settings(SchemeName::Newmark, 2e-5, 0.08)).unwrap();
+    let h =
+        analysis::integrate(beam, &[L / 2.0], &settings(SchemeName::Newmark, 2e-5, 0.08)).unwrap();
     let e0 = h.kinetic[0] + h.elastic[0];
     let drift = h
         .kinetic
@@ -83,21 +84,33 @@ fn time_error_converges_at_second_order() {
             .iter()
             .map(|&steps| {
                 let mut integ =
-                    Integrator::new(beam.clone(), scheme, 0.0, phi.clone(), zero.clone(), &zero).unwrap();
+                    Integrator::new(beam.clone(), scheme, 0.0, phi.clone(), zero.clone(), &zero)
+                        .unwrap();
                 let mut worst: f64 = 0.0;
                 for _ in 0..steps {
                     integ.step(period / steps as f64, &zero, &zero).unwrap();
                     let s = integ.state();
                     let c = (omega * s.t).cos();
-                    worst = (0..n).map(|i| (s.d[i] - c * phi[i]).abs()).fold(worst, f64::max);
+                    worst = (0..n)
+                        .map(|i| (s.d[i] - c * phi[i]).abs())
+                        .fold(worst, f64::max);
                 }
                 worst / peak
             })
             .collect();
         for w in errors.windows(2) {
             let order = (w[0] / w[1]).log2();
-            eprintln!("{}: error {:.3e} -> {:.3e}, order {order:.3}", scheme.name(), w[0], w[1]);
-            assert!((order - 2.0).abs() < 0.1, "{}: order {order}", scheme.name());
+            eprintln!(
+                "{}: error {:.3e} -> {:.3e}, order {order:.3}",
+                scheme.name(),
+                w[0],
+                w[1]
+            );
+            assert!(
+                (order - 2.0).abs() < 0.1,
+                "{}: order {order}",
+                scheme.name()
+            );
         }
     }
 }
@@ -112,7 +125,15 @@ fn central_difference_runs_below_the_limit_and_refuses_above() {
     let d0 = analysis::static_deflection(&beam).unwrap();
     let n = beam.dof_count();
     let zero = vec![0.0; n];
-    let mut integ = Integrator::new(beam, Scheme::CentralDifference, 0.0, d0, zero.clone(), &zero).unwrap();
+    let mut integ = Integrator::new(
+        beam,
+        Scheme::CentralDifference,
+        0.0,
+        d0,
+        zero.clone(),
+        &zero,
+    )
+    .unwrap();
     let limit = integ.critical_step();
     eprintln!("critical step of the 40-element strip: {limit:.6e} s");
     let e0 = integ.elastic_energy();
@@ -135,7 +156,10 @@ fn central_difference_runs_below_the_limit_and_refuses_above() {
     // The `solve` path refuses up front, before any step.
     let beam = Beam::new(&released_strip(40)).unwrap();
     let s = settings(SchemeName::CentralDifference, 1.001 * limit, 1e-3);
-    assert!(matches!(analysis::integrate(beam, &[], &s), Err(SolveError::StepTooLarge { .. })));
+    assert!(matches!(
+        analysis::integrate(beam, &[], &s),
+        Err(SolveError::StepTooLarge { .. })
+    ));
 }
 
 /// The amplification matrix of one mode (frequency omega) over one step: run one step from
@@ -153,7 +177,8 @@ fn amplification(beam: &Beam, scheme: Scheme, phi: &[f64], dt: f64) -> Matrix3<f
             a: zero.clone(),
         };
         [&mut s.d, &mut s.v, &mut s.a][j].copy_from_slice(phi);
-        let mut integ = Integrator::new(beam.clone(), scheme, 0.0, zero.clone(), zero.clone(), &zero).unwrap();
+        let mut integ =
+            Integrator::new(beam.clone(), scheme, 0.0, zero.clone(), zero.clone(), &zero).unwrap();
         integ.set_state(s);
         integ.step(dt, &zero, &zero).unwrap();
         let out = integ.state();
@@ -165,7 +190,10 @@ fn amplification(beam: &Beam, scheme: Scheme, phi: &[f64], dt: f64) -> Matrix3<f
 }
 
 fn spectral_radius(a: &Matrix3<f64>) -> f64 {
-    a.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max)
+    a.complex_eigenvalues()
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0, f64::max)
 }
 
 /// Generalized-alpha damps the highest modes as designed: for the highest mode of a 4-element
@@ -187,18 +215,29 @@ fn generalized_alpha_spectral_radius_is_rho_inf() {
         let r_lo = spectral_radius(&amplification(&beam, scheme, phi_lo, 0.05 / w_lo));
         eprintln!("rho_inf {rho}: radius {r_hi:.5} at omega dt = 1e5, {r_lo:.7} at 0.05");
         assert!((r_hi - rho).abs() < 2e-3, "rho_inf {rho}: {r_hi}");
-        assert!(r_lo > 1.0 - 1e-4 && r_lo <= 1.0 + 1e-6, "rho_inf {rho}: {r_lo}");
+        assert!(
+            r_lo > 1.0 - 1e-4 && r_lo <= 1.0 + 1e-6,
+            "rho_inf {rho}: {r_lo}"
+        );
     }
     // Newmark's midpoint form advances (d, v) without reading a, so its amplification is the
     // upper-left 2 x 2 block; its eigenvalues have modulus 1 at any step (a nearly defective
     // pair at -1 for omega dt = 1e5, hence the 1e-5 tolerance).
     let a = amplification(&beam, Scheme::Newmark, phi_hi, 1e5 / w_hi);
     let block = a.fixed_view::<2, 2>(0, 0).into_owned();
-    let r = block.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max);
+    let r = block
+        .complex_eigenvalues()
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0, f64::max);
     assert!((r - 1.0).abs() < 1e-5, "newmark: {r}");
     let a = amplification(&beam, Scheme::Newmark, phi_lo, 0.05 / w_lo);
     let block = a.fixed_view::<2, 2>(0, 0).into_owned();
-    let r = block.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max);
+    let r = block
+        .complex_eigenvalues()
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0, f64::max);
     assert!((r - 1.0).abs() < 1e-12, "newmark: {r}");
 }
 
@@ -238,11 +277,17 @@ fn free_vibration_matches_modal_series_and_calculix() {
         let w_ccx = column(&head, &rows, "w_mid_ccx_m");
         let w_eb = column(&head, &rows, "w_mid_EB_modal_m");
         let max_diff = |a: &[f64], b: &[f64]| {
-            a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max) / amplitude
+            a.iter()
+                .zip(b)
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max)
+                / amplitude
         };
         let ours = max_diff(&h.w[0], &w_ccx);
         let exact = max_diff(&w_eb, &w_ccx);
-        eprintln!("free vibration vs {file}: ours {ours:.2e}, exact series {exact:.2e} of the amplitude");
+        eprintln!(
+            "free vibration vs {file}: ours {ours:.2e}, exact series {exact:.2e} of the amplitude"
+        );
         if file.contains("nu0") || file.contains("CPS8") {
             assert!(ours < exact + 1e-3, "{file}: {ours} vs {exact}");
         } else {

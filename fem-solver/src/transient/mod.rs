@@ -152,7 +152,11 @@ impl Integrator {
 
     /// Replace the state (a restart). Factorizations stay valid: they depend on dt only.
     pub fn set_state(&mut self, state: State) {
-        assert_eq!(state.d.len(), self.beam.dof_count(), "state of another mesh");
+        assert_eq!(
+            state.d.len(),
+            self.beam.dof_count(),
+            "state of another mesh"
+        );
         self.state = state;
     }
 
@@ -188,7 +192,9 @@ impl Integrator {
     /// Velocities `(du/dt, dw/dt)` of the nodes, m/s.
     pub fn node_velocities(&self) -> Vec<[f64; 2]> {
         let v = &self.state.v;
-        (0..self.beam.nodes()).map(|i| [v[3 * i], v[3 * i + 1]]).collect()
+        (0..self.beam.nodes())
+            .map(|i| [v[3 * i], v[3 * i + 1]])
+            .collect()
     }
 
     /// World position of the top surface above centreline position `x`, m.
@@ -207,7 +213,10 @@ impl Integrator {
     }
 
     /// Return to a state from [`Integrator::save_state`] of the same mesh.
-    pub fn restore_state(&mut self, bytes: &[u8]) -> Result<(), interface::snapshot::SnapshotError> {
+    pub fn restore_state(
+        &mut self,
+        bytes: &[u8],
+    ) -> Result<(), interface::snapshot::SnapshotError> {
         let state: State = interface::snapshot::decode(bytes)?;
         if state.d.len() != self.beam.dof_count() {
             return Err(interface::snapshot::SnapshotError(format!(
@@ -230,7 +239,12 @@ impl Integrator {
 
     /// Advance by `dt` with nodal loads `f_start` at `t` and `f_end` at `t + dt`. On error the
     /// state is unchanged.
-    pub fn step(&mut self, dt: f64, f_start: &[f64], f_end: &[f64]) -> Result<StepWork, SolveError> {
+    pub fn step(
+        &mut self,
+        dt: f64,
+        f_start: &[f64],
+        f_end: &[f64],
+    ) -> Result<StepWork, SolveError> {
         if !(dt > 0.0 && dt.is_finite()) {
             return Err(SolveError::NonFinite { t: self.state.t });
         }
@@ -251,7 +265,12 @@ impl Integrator {
     }
 
     /// One step without the stability check (for tests showing that the limit is real).
-    fn step_unchecked(&mut self, dt: f64, f_start: &[f64], f_end: &[f64]) -> Result<Advanced, SolveError> {
+    fn step_unchecked(
+        &mut self,
+        dt: f64,
+        f_start: &[f64],
+        f_end: &[f64],
+    ) -> Result<Advanced, SolveError> {
         let (c_k, c_m, c_c) = match self.scheme {
             Scheme::Newmark => newmark::effective(dt),
             Scheme::GeneralizedAlpha { rho_inf } => {
@@ -267,7 +286,9 @@ impl Integrator {
             let chol = self
                 .beam
                 .factorize(c_k, c_m, c_c)
-                .map_err(|_| SolveError::Mechanism { analysis: "transient" })?;
+                .map_err(|_| SolveError::Mechanism {
+                    analysis: "transient",
+                })?;
             self.effective = Some((key, chol));
         }
         let chol = &self.effective.as_ref().expect("just set").1;
@@ -308,7 +329,13 @@ impl Integrator {
 }
 
 /// `a` with `M_ff a_f = (f - C v - K d)_f` and zero at prescribed DOFs.
-pub(crate) fn equilibrium_acceleration(beam: &Beam, mass: &Cholesky, f: &[f64], d: &[f64], v: &[f64]) -> Vec<f64> {
+pub(crate) fn equilibrium_acceleration(
+    beam: &Beam,
+    mass: &Cholesky,
+    f: &[f64],
+    d: &[f64],
+    v: &[f64],
+) -> Vec<f64> {
     let mut r = f.to_vec();
     beam.stiffness().mul_add(-1.0, d, &mut r);
     beam.damping().mul_add(-1.0, v, &mut r);
@@ -322,7 +349,11 @@ pub(crate) fn equilibrium_acceleration(beam: &Beam, mass: &Cholesky, f: &[f64], 
 /// `2 / omega_max`, s.
 pub fn critical_step(beam: &Beam) -> f64 {
     let (omega, _) = crate::modal::max_frequency(beam);
-    if omega > 0.0 { 2.0 / omega } else { f64::INFINITY }
+    if omega > 0.0 {
+        2.0 / omega
+    } else {
+        f64::INFINITY
+    }
 }
 
 /// Damping dissipation over a step: `dd^T C (v0 + v1) / 2`.

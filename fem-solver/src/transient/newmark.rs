@@ -18,7 +18,14 @@ pub fn effective(dt: f64) -> (f64, f64, f64) {
 }
 
 /// One step; `chol` factorizes the effective matrix for `dt`.
-pub(super) fn step(beam: &Beam, chol: &Cholesky, s: &State, dt: f64, f0: &[f64], f1: &[f64]) -> Advanced {
+pub(super) fn step(
+    beam: &Beam,
+    chol: &Cholesky,
+    s: &State,
+    dt: f64,
+    f0: &[f64],
+    f1: &[f64],
+) -> Advanced {
     let f_avg: Vec<f64> = f0.iter().zip(f1).map(|(a, b)| 0.5 * (a + b)).collect();
     // (K + 2/dt C + 4/dt^2 M) dd = 2 (f_avg - K d0) + 4/dt M v0
     let mut r: Vec<f64> = f_avg.iter().map(|x| 2.0 * x).collect();
@@ -28,20 +35,20 @@ pub(super) fn step(beam: &Beam, chol: &Cholesky, s: &State, dt: f64, f0: &[f64],
     chol.solve_in_place(&mut dd_free);
     let mut dd = vec![0.0; beam.dof_count()];
     beam.dofs().scatter(&dd_free, &mut dd);
-    let n = dd.len();
-    let mut next = State {
+    // Prescribed DOFs have dd = v0 = a0 = 0 and stay so.
+    let v1: Vec<f64> = dd
+        .iter()
+        .zip(&s.v)
+        .map(|(dd, v0)| 2.0 * dd / dt - v0)
+        .collect();
+    let next = State {
         t: s.t + dt,
-        d: Vec::with_capacity(n),
-        v: Vec::with_capacity(n),
-        a: Vec::with_capacity(n),
+        d: s.d.iter().zip(&dd).map(|(d0, dd)| d0 + dd).collect(),
+        a: (0..dd.len())
+            .map(|i| 2.0 * (v1[i] - s.v[i]) / dt - s.a[i])
+            .collect(),
+        v: v1,
     };
-    for i in 0..n {
-        // Prescribed DOFs have dd = v0 = a0 = 0 and stay so.
-        let v1 = 2.0 * dd[i] / dt - s.v[i];
-        next.d.push(s.d[i] + dd[i]);
-        next.a.push(2.0 * (v1 - s.v[i]) / dt - s.a[i]);
-        next.v.push(v1);
-    }
     let work = StepWork {
         load: dot(&f_avg, &dd),
         damping: damping_work(beam, &dd, &s.v, &next.v),

@@ -30,7 +30,15 @@ fn growth(beam: Beam, factor: f64, steps: usize) -> f64 {
     let modes = modal::solve(&beam, n_free).unwrap();
     let phi = modes.shapes[n_free - 1].clone();
     let zero = vec![0.0; beam.dof_count()];
-    let mut integ = Integrator::new(beam, Scheme::CentralDifference, 0.0, phi.clone(), zero.clone(), &zero).unwrap();
+    let mut integ = Integrator::new(
+        beam,
+        Scheme::CentralDifference,
+        0.0,
+        phi.clone(),
+        zero.clone(),
+        &zero,
+    )
+    .unwrap();
     let dt = factor * integ.critical_step();
     let amplitude = |d: &[f64]| d.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
     let a0 = amplitude(&phi);
@@ -59,8 +67,14 @@ fn the_critical_step_is_the_stability_limit() {
         ] {
             let below = growth(strip(10, damping, mass), 0.999, 3000);
             let above = growth(strip(10, damping, mass), 1.02, 300);
-            assert!(below <= 1.0 + 1e-6, "{mass:?} {damping:?}: below the limit grew {below}");
-            assert!(above > 1e3, "{mass:?} {damping:?}: above the limit only {above}");
+            assert!(
+                below <= 1.0 + 1e-6,
+                "{mass:?} {damping:?}: below the limit grew {below}"
+            );
+            assert!(
+                above > 1e3,
+                "{mass:?} {damping:?}: above the limit only {above}"
+            );
         }
     }
 }

@@ -1,7 +1,9 @@
 //! Shared by the integration tests: the reference strip of `data/README.md` and CSV reading.
 #![allow(dead_code)]
 
-use fem_solver::config::{BeamConfig, LoadConfig, MassKind, RayleighDamping, Support, TimeFunction};
+use fem_solver::config::{
+    BeamConfig, LoadConfig, MassKind, RayleighDamping, Support, TimeFunction,
+};
 
 /// L = 0.5 m, b = 0.05 m, h = 3 mm, E = 70 GPa, rho = 2700 kg/m^3: EI = 7.875 N m^2,
 /// rho A = 0.405 kg/m.
