@@ -129,7 +129,16 @@ pub fn build(
                 c.height,
             )))
         }
-        // SOLVERS-PENDING
+        (Role::Beam, "fem-solver") => Ok(Box::new(fem_solver::coupled_scene::from_scene_table(
+            &scene.source,
+            &scene.table,
+            out,
+        )?)),
+        (Role::Dem, "dem-solver") => Ok(Box::new(dem_solver::coupled_scene::from_scene_table(
+            &scene.source,
+            &scene.table,
+            out,
+        )?)),
         (role, other) => Err(SceneError::field(
             &scene.source,
             FieldError::new(

@@ -23,6 +23,7 @@ pub mod broad_phase;
 pub mod cli;
 pub mod config;
 pub mod contact_law;
+pub mod coupled_scene;
 pub mod energy;
 pub mod integrator;
 pub mod narrow_phase;
