@@ -73,7 +73,8 @@ impl<P: Participant> Server<P> {
             }
             Err(message) => {
                 reply.kind = Kind::Error as u32;
-                reply.set_text(&format!("{}: {message}", self.participant.name()));
+                // The coordinator names the participant; the message is the solver's own.
+                reply.set_text(&message);
             }
         }
     }

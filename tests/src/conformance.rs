@@ -43,7 +43,13 @@ fn drive<L: Link>(
 ) -> Result<Vec<u64>, CallError> {
     let mut bits = Vec::new();
     for k in 0..steps {
-        c.start(true, t0 + k as f64 * dt, dt, &[(Field::Force, force)], kinematics())?;
+        c.start(
+            true,
+            t0 + k as f64 * dt,
+            dt,
+            &[(Field::Force, force)],
+            kinematics(),
+        )?;
         c.finish()?;
         for f in [Field::Position, Field::Velocity] {
             bits.extend(
@@ -121,9 +127,13 @@ pub fn beam_side<L: Link>(c: &mut Client<L>, scratch: &Path, case: &BeamCase) {
         x1[mid][1]
     );
     let obs = c.observables().to_vec();
-    let stored = observable(&names, &obs, "kinetic_energy") + observable(&names, &obs, "elastic_energy");
+    let stored =
+        observable(&names, &obs, "kinetic_energy") + observable(&names, &obs, "elastic_energy");
     let input = observable(&names, &obs, "interface_work");
-    assert!(input > 0.0, "a load moving its point of application does positive work: {input}");
+    assert!(
+        input > 0.0,
+        "a load moving its point of application does positive work: {input}"
+    );
     // Passivity: the beam may dissipate (numerical or Rayleigh damping) but never create energy;
     // 1e-9 relative covers round-off of a few thousand steps.
     assert!(
@@ -138,14 +148,18 @@ pub fn beam_side<L: Link>(c: &mut Client<L>, scratch: &Path, case: &BeamCase) {
     let first = drive(c, t2, case.dt, 20, &load).expect("after save");
     c.restore(&state).expect("restore");
     let second = drive(c, t2, case.dt, 20, &load).expect("after restore");
-    assert!(first == second, "restore did not give a bit-identical continuation");
+    assert!(
+        first == second,
+        "restore did not give a bit-identical continuation"
+    );
 
     // An impossible step is refused and changes nothing.
+    let t3 = t2 + 20.0 * case.dt;
     c.save(&state).expect("save");
-    let before = drive(c, t2, case.dt, 1, &load).expect("one step");
+    let before = drive(c, t3, case.dt, 1, &load).expect("one step");
     c.restore(&state).expect("restore");
     for bad in [0.0, -case.dt, f64::NAN] {
-        match c.start(true, t2, bad, &[(Field::Force, &load)], kinematics()) {
+        match c.start(true, t3, bad, &[(Field::Force, &load)], kinematics()) {
             Ok(()) => match c.finish() {
                 Err(CallError::Discarded { .. } | CallError::Failed { .. }) => {}
                 other => panic!("a step of {bad} must be discarded or fail, got {other:?}"),
@@ -153,7 +167,7 @@ pub fn beam_side<L: Link>(c: &mut Client<L>, scratch: &Path, case: &BeamCase) {
             Err(e) => panic!("sending failed: {e}"),
         }
     }
-    let after = drive(c, t2, case.dt, 1, &load).expect("one step");
+    let after = drive(c, t3, case.dt, 1, &load).expect("one step");
     assert!(before == after, "a refused step changed the state");
 
     // A snapshot of something else is refused.
