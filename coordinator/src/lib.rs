@@ -2,11 +2,13 @@
 //! enforces the common coupling step and the DEM subcycling, and runs the participants either as
 //! separate processes over iceoryx2 shared memory (coupled) or in this process (monolithic).
 
+pub mod analysis;
 pub mod builtin;
 pub mod check;
 pub mod launch;
 pub mod output;
 pub mod participants;
+pub mod plot;
 pub mod run;
 pub mod scene;
 pub mod scheme;
