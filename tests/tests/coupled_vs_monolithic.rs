@@ -1,0 +1,160 @@
+//! The real solvers, coupled over iceoryx2 and monolithic in one process, on a small layer with
+//! contacts, friction, rolling resistance and a moving beam.
+
+use std::path::Path;
+use std::process::Command;
+
+use coordinator::{Mode, RunOptions, Scene, run};
+use gleb_tests::{Series, temp_dir};
+
+const SCENE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/small-layer.toml");
+
+fn run_scene(mode: Mode, out: &Path, sets: &[&str]) -> serde_json::Value {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let scene = Scene::load(SCENE, &sets).unwrap();
+    run(
+        &scene,
+        &RunOptions {
+            mode,
+            out: out.to_path_buf(),
+            progress: false,
+            restart: None,
+        },
+    )
+    .unwrap()
+    .summary
+}
+
+#[test]
+fn coupled_and_monolithic_agree_bit_for_bit_over_a_thousand_steps() {
+    for scheme in ["serial-beam-first", "serial-dem-first", "parallel"] {
+        let set = format!("coupling.scheme=\"{scheme}\"");
+        let mono = temp_dir(&format!("cvm-mono-{scheme}"));
+        let coup = temp_dir(&format!("cvm-coup-{scheme}"));
+        let a = run_scene(Mode::Monolithic, &mono, &[&set]);
+        let b = run_scene(Mode::Coupled, &coup, &[&set]);
+        assert_eq!(a["steps"], 1000);
+        let series = Series::read(&mono);
+        assert_eq!(series.rows.len(), 1000, "one row per coupling step");
+        // The layer touches the beam and the beam moves: the comparison is not vacuous.
+        assert!(series.col("dem.contacts").iter().all(|c| *c > 50.0));
+        assert!(series.col("beam.w_mid").iter().any(|w| w.abs() > 1e-6));
+        let ta = std::fs::read(mono.join("timeseries.csv")).unwrap();
+        let tb = std::fs::read(coup.join("timeseries.csv")).unwrap();
+        assert!(ta == tb, "{scheme}: coupled and monolithic time series differ");
+        // The participants' final figures agree too.
+        assert_eq!(a["final"], b["final"], "{scheme}");
+        // And so do the frames (same bytes: positions, forces, the beam).
+        for f in ["dem_particles_000003.vtp", "dem_contacts_000003.vtp"] {
+            assert_eq!(
+                std::fs::read(mono.join("frames").join(f)).unwrap(),
+                std::fs::read(coup.join("frames").join(f)).unwrap(),
+                "{scheme}: frame {f}"
+            );
+        }
+    }
+}
+
+#[test]
+fn restart_from_a_checkpoint_continues_bit_identically() {
+    let full = temp_dir("ckpt-real-full");
+    run_scene(Mode::Monolithic, &full, &["duration=0.06", "output.frame_interval=0.0"]);
+    let half = temp_dir("ckpt-real-half");
+    run_scene(
+        Mode::Coupled,
+        &half,
+        &["duration=0.03", "output.frame_interval=0.0", "output.checkpoint_interval=0.015"],
+    );
+    let resumed = temp_dir("ckpt-real-resumed");
+    let scene = Scene::load(SCENE, &["duration=0.06".into(), "output.frame_interval=0.0".into()])
+        .unwrap();
+    run(
+        &scene,
+        &RunOptions {
+            mode: Mode::Coupled,
+            out: resumed.clone(),
+            progress: false,
+            restart: Some(half.join("checkpoint")),
+        },
+    )
+    .unwrap();
+    let a = Series::read(&full);
+    let b = Series::read(&resumed);
+    assert_eq!(a.rows.len(), 400);
+    assert_eq!(b.rows.len(), 200);
+    for (ra, rb) in a.rows[200..].iter().zip(&b.rows) {
+        let bits = |r: &[f64]| r.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(ra), bits(rb), "restart diverged at step {}", ra[0]);
+    }
+}
+
+fn children_of(pid: u32) -> Vec<(u32, String)> {
+    let mut found = Vec::new();
+    for entry in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Ok(p) = entry.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        let Ok(stat) = std::fs::read_to_string(format!("/proc/{p}/stat")) else {
+            continue;
+        };
+        let after = stat.rsplit_once(')').map_or("", |(_, r)| r).to_string();
+        let mut fields = after.split_whitespace();
+        let state = fields.next().unwrap_or("");
+        let ppid: u32 = fields.next().and_then(|s| s.parse().ok()).unwrap_or(0);
+        if ppid == pid && state != "Z" {
+            let cmd = std::fs::read_to_string(format!("/proc/{p}/cmdline")).unwrap_or_default();
+            found.push((p, cmd));
+        }
+    }
+    found
+}
+
+#[test]
+fn killing_either_solver_stops_the_run_cleanly() {
+    let exe = coordinator::launch::find_executable("coordinator").unwrap();
+    for victim in ["dem-solver", "fem-solver"] {
+        let out = temp_dir(&format!("kill-real-{victim}"));
+        let child = Command::new(&exe)
+            .args(["run", SCENE, "--quiet", "--set", "duration=100.0", "--out"])
+            .arg(&out)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let pid = child.id();
+        let start = std::time::Instant::now();
+        let rows = |d: &Path| {
+            std::fs::read_to_string(d.join("timeseries.csv"))
+                .map(|t| t.lines().count())
+                .unwrap_or(0)
+        };
+        while children_of(pid).len() < 2 || rows(&out) < 20 {
+            assert!(start.elapsed().as_secs() < 60, "the run did not start");
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        let (target, _) = children_of(pid)
+            .into_iter()
+            .find(|(_, cmd)| cmd.split('\0').next().is_some_and(|p| p.ends_with(victim)))
+            .unwrap();
+        let killed = std::time::Instant::now();
+        Command::new("kill").args(["-9", &target.to_string()]).status().unwrap();
+        let output = child.wait_with_output().unwrap();
+        let noticed = killed.elapsed().as_secs_f64();
+        assert!(noticed < 1.0, "noticed after {noticed} s");
+        assert_eq!(output.status.code(), Some(1));
+        let err = String::from_utf8_lossy(&output.stderr);
+        let role = if victim == "dem-solver" { "dem" } else { "fem" };
+        assert!(
+            err.contains(&format!("`{role}`")) && err.contains("died") && err.contains("t = "),
+            "{err}"
+        );
+        assert!(children_of(pid).is_empty(), "orphans left");
+        let tag = format!("gleb_{pid}_");
+        let stale: Vec<_> = std::fs::read_dir("/dev/shm")
+            .unwrap()
+            .flatten()
+            .filter(|e| e.file_name().to_string_lossy().starts_with(&tag))
+            .collect();
+        assert!(stale.is_empty(), "stale shared memory: {stale:?}");
+        assert!(Series::read(&out).rows.len() >= 19, "the output so far stays readable");
+    }
+}
