@@ -97,7 +97,8 @@ impl DiskSet {
             s.mass.push(m);
             s.inv_mass.push(1.0 / m);
             s.inv_inertia.push(1.0 / inertia);
-            s.inv_roll_inertia.push(1.0 / (inertia + m * d.radius * d.radius));
+            s.inv_roll_inertia
+                .push(1.0 / (inertia + m * d.radius * d.radius));
             s.id.push(k as u32);
         }
         s

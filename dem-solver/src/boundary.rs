@@ -301,10 +301,7 @@ impl SegmentSet {
                 let (ex, ey) = (pb[0] - pa[0], pb[1] - pa[1]);
                 let (dvx, dvy) = (vb[0] - va[0], vb[1] - va[1]);
                 let spin = (ex * dvy - ey * dvx) / (ex * ex + ey * ey);
-                (
-                    [va[0] + t.t * dvx, va[1] + t.t * dvy],
-                    spin,
-                )
+                ([va[0] + t.t * dvx, va[1] + t.t * dvy], spin)
             }
             Feature::Corner(v) => (self.velocities[v as usize], 0.0),
         }
@@ -346,7 +343,10 @@ impl SegmentSet {
     pub fn bounds(&self, k: usize) -> ([f64; 2], [f64; 2]) {
         let [a, b] = self.segments[k];
         let (a, b) = (self.vertices[a as usize], self.vertices[b as usize]);
-        ([a[0].min(b[0]), a[1].min(b[1])], [a[0].max(b[0]), a[1].max(b[1])])
+        (
+            [a[0].min(b[0]), a[1].min(b[1])],
+            [a[0].max(b[0]), a[1].max(b[1])],
+        )
     }
 }
 

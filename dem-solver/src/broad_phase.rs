@@ -9,7 +9,7 @@
 
 use crate::body::DiskSet;
 use crate::boundary::SegmentSet;
-use crate::narrow_phase::BoundaryContact;
+use crate::narrow_phase::{BoundaryContact, Extra};
 use serde::{Deserialize, Serialize};
 
 /// Bookkeeping of one pair while it is in contact.
@@ -48,8 +48,11 @@ pub struct PairList {
     pub j: Vec<u32>,
     /// Tangential spring displacement `s` (contact history), m.
     pub spring: Vec<f64>,
-    /// Rolling spring angle (contact history), rad.
-    pub roll: Vec<f64>,
+    /// Normal dashpot force at the last step, N (for the trapezoidal energy booking).
+    pub dashpot: Vec<f64>,
+    /// Rolling spring and the tangential and rolling dashpots at the last step; empty unless
+    /// rolling resistance or the tangential dashpot is on.
+    pub extra: Vec<Extra>,
     /// Contact bookkeeping.
     pub track: Vec<Track>,
 }
@@ -83,7 +86,8 @@ pub struct CandidateGroup {
 struct Carried {
     key: u64,
     spring: f64,
-    roll: f64,
+    dashpot: f64,
+    extra: Extra,
     track: Track,
 }
 
@@ -92,6 +96,8 @@ struct Carried {
 pub struct BroadPhase {
     /// Skin added to every interaction range, m.
     pub skin: f64,
+    /// Whether pairs keep [`PairList::extra`].
+    pub extra: bool,
     /// Disk pairs.
     pub pairs: PairList,
     /// Disk-boundary candidate groups, sorted by disk then set.
@@ -183,15 +189,22 @@ impl Grid {
             return None;
         }
         let c = |v: f64, n: usize| (v.max(0.0) as usize).min(n - 1);
-        Some((c(fx0, self.nx), c(fy0, self.ny), c(fx1, self.nx), c(fy1, self.ny)))
+        Some((
+            c(fx0, self.nx),
+            c(fy0, self.ny),
+            c(fx1, self.nx),
+            c(fy1, self.ny),
+        ))
     }
 }
 
 impl BroadPhase {
-    /// An empty broad phase with the given skin (m); the first step builds it.
-    pub fn new(skin: f64) -> Self {
+    /// An empty broad phase with the given skin (m); pairs keep [`PairList::extra`] if `extra`.
+    /// The first step builds it.
+    pub fn new(skin: f64, extra: bool) -> Self {
         Self {
             skin,
+            extra,
             stale: true,
             ..Default::default()
         }
@@ -234,7 +247,12 @@ impl BroadPhase {
                     s.carried.push(Carried {
                         key: pair_key(disks.id[i], disks.id[j]),
                         spring: self.pairs.spring[k],
-                        roll: self.pairs.roll[k],
+                        dashpot: self.pairs.dashpot[k],
+                        extra: if self.extra {
+                            self.pairs.extra[k]
+                        } else {
+                            Extra::default()
+                        },
                         track: t,
                     });
                 }
@@ -248,11 +266,10 @@ impl BroadPhase {
         let grid = Grid::new(disks, reach);
         let ncell = grid.nx * grid.ny;
         s.cell_of.clear();
-        s.cell_of
-            .extend((0..n).map(|k| {
-                let (cx, cy) = grid.coords(disks.x[k], disks.y[k]);
-                (cy * grid.nx + cx) as u32
-            }));
+        s.cell_of.extend((0..n).map(|k| {
+            let (cx, cy) = grid.coords(disks.x[k], disks.y[k]);
+            (cy * grid.nx + cx) as u32
+        }));
         s.cell_start.clear();
         s.cell_start.resize(ncell + 1, 0);
         for &c in &s.cell_of {
@@ -317,8 +334,10 @@ impl BroadPhase {
         let m = p.j.len();
         p.spring.clear();
         p.spring.resize(m, 0.0);
-        p.roll.clear();
-        p.roll.resize(m, 0.0);
+        p.dashpot.clear();
+        p.dashpot.resize(m, 0.0);
+        p.extra.clear();
+        p.extra.resize(if self.extra { m } else { 0 }, Extra::default());
         p.track.clear();
         p.track.resize(m, Track::IDLE);
         if !s.carried.is_empty() {
@@ -328,7 +347,10 @@ impl BroadPhase {
                     if let Ok(at) = s.carried.binary_search_by_key(&key, |c| c.key) {
                         let c = s.carried[at];
                         p.spring[k] = c.spring;
-                        p.roll[k] = c.roll;
+                        p.dashpot[k] = c.dashpot;
+                        if self.extra {
+                            p.extra[k] = c.extra;
+                        }
                         p.track[k] = c.track;
                     }
                 }

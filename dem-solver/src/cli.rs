@@ -111,7 +111,10 @@ pub fn execute(cli: &Cli, out: &mut dyn std::io::Write) -> Result<(), CliError> 
         Command::Run { file } => {
             let (mut sim, dt, scene) = load(file)?;
             let duration = scene.duration.ok_or_else(|| {
-                scene_error(file, FieldError::new("duration", "is required by `run` (s)"))
+                scene_error(
+                    file,
+                    FieldError::new("duration", "is required by `run` (s)"),
+                )
             })?;
             let steps = (duration / dt).round() as u64;
             let clock = Instant::now();
@@ -130,7 +133,9 @@ pub fn execute(cli: &Cli, out: &mut dyn std::io::Write) -> Result<(), CliError> 
             }
             let wall = clock.elapsed().as_secs_f64();
             if !sim.disks.is_finite() {
-                return Err(CliError::Other("the final state is not finite; reduce dt".into()));
+                return Err(CliError::Other(
+                    "the final state is not finite; reduce dt".into(),
+                ));
             }
             let report = RunReport::new(&sim, dt, &completed, wall);
             serde_json::to_writer(&mut *out, &report)
@@ -166,9 +171,17 @@ pub fn execute(cli: &Cli, out: &mut dyn std::io::Write) -> Result<(), CliError> 
             let bed = parse_lammps(&text)
                 .map_err(|e| CliError::Other(format!("{}: {e}", file.display())))?;
             let mut s = String::with_capacity(160 * bed.disks.len() + 1000);
-            let _ = writeln!(s, "# Converted from {} by dem-solver convert-lammps.", file.display());
+            let _ = writeln!(
+                s,
+                "# Converted from {} by dem-solver convert-lammps.",
+                file.display()
+            );
             let _ = writeln!(s, "depth = 1.0\ngravity = [0.0, {:?}]", -gravity);
-            let _ = writeln!(s, "dt = {dt:?}\nduration = {:?}\nskin = {skin:?}", *steps as f64 * dt);
+            let _ = writeln!(
+                s,
+                "dt = {dt:?}\nduration = {:?}\nskin = {skin:?}",
+                *steps as f64 * dt
+            );
             let _ = writeln!(
                 s,
                 "\n[contact]\nlaw = \"linear\"\nnormal_stiffness = {kn:?}\n\
@@ -176,8 +189,16 @@ pub fn execute(cli: &Cli, out: &mut dyn std::io::Write) -> Result<(), CliError> 
                  friction = {mu:?}\n"
             );
             let (x0, x1, top) = (bed.xlo, bed.xhi, 2.0 * bed.yhi.max(1.0));
-            for (a, b) in [([x0, 0.0], [x1, 0.0]), ([x0, 0.0], [x0, top]), ([x1, 0.0], [x1, top])] {
-                let _ = writeln!(s, "[[walls]]\nfrom = [{:?}, {:?}]\nto = [{:?}, {:?}]\n", a[0], a[1], b[0], b[1]);
+            for (a, b) in [
+                ([x0, 0.0], [x1, 0.0]),
+                ([x0, 0.0], [x0, top]),
+                ([x1, 0.0], [x1, top]),
+            ] {
+                let _ = writeln!(
+                    s,
+                    "[[walls]]\nfrom = [{:?}, {:?}]\nto = [{:?}, {:?}]\n",
+                    a[0], a[1], b[0], b[1]
+                );
             }
             for d in &bed.disks {
                 let _ = writeln!(

@@ -292,11 +292,17 @@ impl ContactConfig {
 impl PackingConfig {
     fn layer_spec(&self) -> Result<LayerSpec, FieldError> {
         let kind = self.kind.ok_or_else(|| {
-            FieldError::new("kind", "is required: \"hexagonal\" or \"random\" (or give file)")
+            FieldError::new(
+                "kind",
+                "is required: \"hexagonal\" or \"random\" (or give file)",
+            )
         })?;
         let (x0, x1) = match (self.region, self.width) {
             (Some(_), Some(_)) => {
-                return Err(FieldError::new("width", "give either region or width, not both"));
+                return Err(FieldError::new(
+                    "width",
+                    "give either region or width, not both",
+                ));
             }
             (Some([a, b]), None) => (a, b),
             (None, Some(w)) => (0.0, w),
@@ -312,7 +318,10 @@ impl PackingConfig {
         }
         let count = match (self.layers, self.height) {
             (Some(_), Some(_)) => {
-                return Err(FieldError::new("height", "give either layers or height, not both"));
+                return Err(FieldError::new(
+                    "height",
+                    "give either layers or height, not both",
+                ));
             }
             (Some(0), None) => return Err(FieldError::new("layers", "must be at least 1")),
             (Some(n), None) => LayerCount::Layers(n),
@@ -392,8 +401,13 @@ impl SceneConfig {
         self.contact.model().map_err(|e| e.within("contact"))?;
         for (k, p) in self.particles.iter().enumerate() {
             let f = |name: &str| format!("particles[{k}].{name}");
-            for (name, v) in [("x", p.x), ("y", p.y), ("vx", p.vx), ("vy", p.vy), ("omega", p.omega)]
-            {
+            for (name, v) in [
+                ("x", p.x),
+                ("y", p.y),
+                ("vx", p.vx),
+                ("vy", p.vy),
+                ("omega", p.omega),
+            ] {
                 if !v.is_finite() {
                     return Err(FieldError::new(f(name), format!("must be finite, got {v}")));
                 }
@@ -403,7 +417,10 @@ impl SceneConfig {
         }
         for (k, w) in self.walls.iter().enumerate() {
             if w.from.iter().chain(&w.to).any(|v| !v.is_finite()) {
-                return Err(FieldError::new(format!("walls[{k}]"), "end points must be finite"));
+                return Err(FieldError::new(
+                    format!("walls[{k}]"),
+                    "end points must be finite",
+                ));
             }
             if w.from == w.to {
                 return Err(FieldError::new(
@@ -444,7 +461,8 @@ impl SceneConfig {
         if let Some(p) = &self.packing {
             let layer = if let Some(file) = &p.file {
                 let path = base.join(file);
-                let loaded = Packing::load(&path).map_err(|e| FieldError::new("packing.file", e))?;
+                let loaded =
+                    Packing::load(&path).map_err(|e| FieldError::new("packing.file", e))?;
                 if (loaded.depth - self.depth).abs() > 1e-12 * self.depth {
                     return Err(FieldError::new(
                         "packing.file",
@@ -467,15 +485,9 @@ impl SceneConfig {
                         dt: None,
                     };
                     let model = self.model()?;
-                    let out = packing::settle(
-                        &placed,
-                        &spec,
-                        self.depth,
-                        self.gravity,
-                        model,
-                        &settle,
-                    )
-                    .map_err(|e| FieldError::new("packing", e))?;
+                    let out =
+                        packing::settle(&placed, &spec, self.depth, self.gravity, model, &settle)
+                            .map_err(|e| FieldError::new("packing", e))?;
                     out.disks
                 } else {
                     placed

@@ -7,7 +7,10 @@
 //!   Cundall-Strack model and LAMMPS); this is what makes the rebound ratio exactly the
 //!   restitution coefficient the damping was derived from;
 //! - tangential: a spring on the accumulated tangential displacement `s` (the contact history),
-//!   optional dashpot, Coulomb cap `mu |F_n|`; on slip the spring is reset onto the cone;
+//!   optional dashpot, Coulomb cap `mu |F_n|`; on slip the force is the cap, carried by the
+//!   spring reset onto the cone (the dashpot is off while sliding; LAMMPS instead keeps it and
+//!   shortens the spring by it, which is the same law when the tangential dashpot is off, as in
+//!   the peer's model);
 //! - rolling (optional): the elastic-plastic spring-dashpot of Ai, Chen, Rotter & Ooi (2011),
 //!   their type C, on the accumulated relative rotation.
 //!

@@ -2,8 +2,9 @@
 //!
 //! Every mechanism that takes energy out of the disks' motion books it here as it happens:
 //! dashpots (`c v^2 dt`, with the half-step velocity the force was computed with), sliding (the
-//! tangential spring energy removed when the spring is reset onto the Coulomb cone) and rolling
-//! plasticity (likewise for the rolling spring). With the kinetic energy, the energy stored in
+//! trapezoidal work of the tangential spring force over the part of the step's increment that
+//! slipped, `kt (s_old + s_new) / 2 * (s_trial - s_new)`, the integrator's own quadrature) and
+//! rolling plasticity (likewise for the rolling spring). With the kinetic energy, the energy stored in
 //! the springs, the work of gravity and the work of the moving boundary, the balance
 //! `kinetic + stored + dissipated - gravity_work - boundary_work = const` closes to O(dt^2) for
 //! the linear law. (For Hertz the tangential and rolling stiffnesses depend on the overlap; the

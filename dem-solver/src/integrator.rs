@@ -79,7 +79,11 @@ pub fn kick(disks: &mut DiskSet, dt: f64) {
 pub fn reset_forces(disks: &mut DiskSet, g: [f64; 2]) {
     let n = disks.len();
     let DiskSet {
-        fx, fy, torque, mass, ..
+        fx,
+        fy,
+        torque,
+        mass,
+        ..
     } = disks;
     for k in 0..n {
         fx[k] = mass[k] * g[0];

@@ -44,47 +44,86 @@ pub struct Kinematics {
     pub roll_inertia: f64,
 }
 
-/// The contact law in the contact frame: updates the spring histories and returns the normal
-/// force, the tangential force (along `t = perp(n)`) and the rolling moment on the first body.
+/// History a contact keeps besides the tangential spring when rolling resistance or the
+/// tangential dashpot is on.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Extra {
+    /// Rolling spring angle, rad.
+    pub roll: f64,
+    /// Tangential dashpot force at the last step, N.
+    pub dashpot_t: f64,
+    /// Rolling dashpot moment at the last step, N m.
+    pub dashpot_r: f64,
+}
+
+/// The history of one contact.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct History {
+    /// Tangential spring displacement, m.
+    pub spring: f64,
+    /// Normal dashpot force at the last step, N.
+    pub dashpot_n: f64,
+    /// Rolling spring and the other dashpots.
+    pub extra: Extra,
+}
+
+/// The contact law in the contact frame: updates the history and returns the normal force,
+/// the tangential force (along `t = perp(n)`) and the rolling moment on the first body.
+///
+/// Dashpot energy is booked with the trapezoidal rule over the step's increment, `-(F_old +
+/// F_new) / 2 * v dt`, as the integrator applies forces; so are the spring resets on sliding and
+/// rolling. This is what makes the energy balance close to O(dt^2).
 #[inline(always)]
 pub fn resolve<L: NormalLaw, const ROLL: bool>(
     law: &L,
     c: &Coefficients,
     k: &Kinematics,
-    spring: &mut f64,
-    roll: &mut f64,
+    h: &mut History,
     dt: f64,
     d: &mut Dissipation,
 ) -> (f64, f64, f64) {
     let resp = law.respond(k.overlap, k.m_eff, k.r_eff);
-    let fnormal = resp.force - resp.damping * k.vn;
-    let ct = c.ct_ratio * resp.damping;
-    let mut s = *spring + k.vt * dt;
-    let mut ft = -resp.kt * s - ct * k.vt;
+    let dash_n = -resp.damping * k.vn;
+    let fnormal = resp.force + dash_n;
+    d.damping -= 0.5 * (h.dashpot_n + dash_n) * k.vn * dt;
+    h.dashpot_n = dash_n;
+    let s0 = h.spring;
+    let mut s = s0 + k.vt * dt;
+    let mut dash_t = -c.ct_ratio * resp.damping * k.vt;
+    let mut ft = -resp.kt * s + dash_t;
     let cap = c.mu * fnormal.abs();
     if ft.abs() > cap {
-        // Slip: reset the spring onto the cone so the total tangential force is the cap.
+        // Slip: the force is the Coulomb cap, carried by the spring alone (reset onto the
+        // cone; the dashpot is off while sliding). The energy lost is the trapezoidal work of
+        // the spring force over the slipped part of the increment.
         let capped = cap.copysign(ft);
-        let reset = -(capped + ct * k.vt) / resp.kt;
-        d.sliding += 0.5 * resp.kt * (s * s - reset * reset);
+        let reset = -capped / resp.kt;
+        d.sliding += 0.5 * resp.kt * (s0 + reset) * (s - reset);
         s = reset;
         ft = capped;
+        dash_t = 0.0;
     }
-    d.damping += (resp.damping * k.vn * k.vn + ct * k.vt * k.vt) * dt;
-    *spring = s;
+    if c.ct_ratio > 0.0 {
+        d.damping -= 0.5 * (h.extra.dashpot_t + dash_t) * k.vt * dt;
+        h.extra.dashpot_t = dash_t;
+    }
+    h.spring = s;
     let mut moment = 0.0;
     if ROLL {
         let kr = 2.25 * resp.kn * c.mu_r * c.mu_r * k.r_eff * k.r_eff;
-        let mut th = *roll + k.wr * dt;
+        let th0 = h.extra.roll;
+        let mut th = th0 + k.wr * dt;
         let spring_moment = -kr * th;
         let limit = c.mu_r * k.r_eff * fnormal.abs();
+        let dash_r;
         if spring_moment.abs() > limit {
             // Full mobilisation: the spring sits on its plastic limit, the dashpot is off.
             let capped = limit.copysign(spring_moment);
             let reset = -capped / kr;
-            d.rolling += 0.5 * kr * (th * th - reset * reset);
+            d.rolling += 0.5 * kr * (th0 + reset) * (th - reset);
             th = reset;
             moment = capped;
+            dash_r = 0.0;
         } else {
             // The dashpot is limited too, so the total never exceeds the plastic limit:
             // otherwise a disk that starts rolling would be braked far beyond mu_r R N while
@@ -96,11 +135,43 @@ pub fn resolve<L: NormalLaw, const ROLL: bool>(
             } else {
                 total
             };
-            d.damping -= (moment - spring_moment) * k.wr * dt;
+            dash_r = moment - spring_moment;
         }
-        *roll = th;
+        d.damping -= 0.5 * (h.extra.dashpot_r + dash_r) * k.wr * dt;
+        h.extra.dashpot_r = dash_r;
+        h.extra.roll = th;
     }
     (fnormal, ft, moment)
+}
+
+/// A contact has just ended: book the second half of the trapezoid of its last dashpot forces
+/// (`vn`, `vt`, `wr` are the relative velocities now, in the last contact frame), and the
+/// energy left in its tangential and rolling springs, which separation releases (as sliding and
+/// rolling losses; exact for the linear law, whose stiffnesses do not depend on the overlap).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn book_separation<L: NormalLaw, const ROLL: bool>(
+    law: &L,
+    c: &Coefficients,
+    h: &History,
+    m_eff: f64,
+    r_eff: f64,
+    vel: [f64; 3],
+    dt: f64,
+    d: &mut Dissipation,
+) {
+    let [vn, vt, wr] = vel;
+    let resp = law.respond(0.0, m_eff, r_eff);
+    d.damping -= 0.5 * h.dashpot_n * vn * dt;
+    d.sliding += 0.5 * resp.kt * h.spring * h.spring;
+    if c.ct_ratio > 0.0 {
+        d.damping -= 0.5 * h.extra.dashpot_t * vt * dt;
+    }
+    if ROLL {
+        d.damping -= 0.5 * h.extra.dashpot_r * wr * dt;
+        let kr = 2.25 * resp.kn * c.mu_r * c.mu_r * r_eff * r_eff;
+        d.rolling += 0.5 * kr * h.extra.roll * h.extra.roll;
+    }
 }
 
 /// One of the two bodies of a contact, for reports.
@@ -151,10 +222,8 @@ pub struct BoundaryContact {
     pub set: u8,
     /// Feature touched at the last step.
     pub feature: Feature,
-    /// Tangential spring, m.
-    pub spring: f64,
-    /// Rolling spring, rad.
-    pub roll: f64,
+    /// Springs and dashpots.
+    pub history: History,
     /// Bookkeeping.
     pub track: Track,
     /// Closest point at the last step, m.
@@ -208,18 +277,11 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool>(
     } = disks;
     let n = x.len();
     let p = &mut bp.pairs;
-    let (start, nj, spring, roll, tr) = (
-        &p.start[..n + 1],
-        &p.j[..],
-        &mut p.spring[..],
-        &mut p.roll[..],
-        &mut p.track[..],
-    );
-    let (spring, roll, tr) = (
-        &mut spring[..nj.len()],
-        &mut roll[..nj.len()],
-        &mut tr[..nj.len()],
-    );
+    let m = p.j.len();
+    let (start, nj) = (&p.start[..n + 1], &p.j[..m]);
+    let (spring, dashpot, tr) = (&mut p.spring[..m], &mut p.dashpot[..m], &mut p.track[..m]);
+    let extra_on = ROLL || c.ct_ratio > 0.0;
+    let extra = &mut p.extra[..if extra_on { m } else { 0 }];
     let mut acc = Dissipation::default();
     for i in 0..n {
         let (lo, hi) = (start[i] as usize, start[i + 1] as usize);
@@ -238,6 +300,19 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool>(
             let r2 = dx * dx + dy * dy;
             if r2 >= rsum * rsum {
                 if tr[k].active() {
+                    let h = History {
+                        spring: spring[k],
+                        dashpot_n: dashpot[k],
+                        extra: if extra_on { extra[k] } else { Extra::default() },
+                    };
+                    let inv_r = 1.0 / r2.sqrt();
+                    let (nx, ny) = (dx * inv_r, dy * inv_r);
+                    let (dvx, dvy) = (vxi - vx[j], vyi - vy[j]);
+                    let vn = dvx * nx + dvy * ny;
+                    let vt = dvy * nx - dvx * ny - (ri * wi + rj * omega[j]);
+                    let (m_eff, r_eff) = (1.0 / (imi + inv_mass[j]), ri * rj / rsum);
+                    let vel = [vn, vt, wi - omega[j]];
+                    book_separation::<L, ROLL>(law, c, &h, m_eff, r_eff, vel, dt, &mut acc);
                     let t = tr[k];
                     completed.push(CompletedContact {
                         a: Body::Disk(id[i]),
@@ -249,7 +324,10 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool>(
                     });
                     tr[k] = Track::IDLE;
                     spring[k] = 0.0;
-                    roll[k] = 0.0;
+                    dashpot[k] = 0.0;
+                    if extra_on {
+                        extra[k] = Extra::default();
+                    }
                 }
                 continue;
             }
@@ -270,8 +348,17 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool>(
                     0.0
                 },
             };
-            let (fnormal, ft, moment) =
-                resolve::<L, ROLL>(law, c, &kin, &mut spring[k], &mut roll[k], dt, &mut acc);
+            let mut h = History {
+                spring: spring[k],
+                dashpot_n: dashpot[k],
+                extra: if extra_on { extra[k] } else { Extra::default() },
+            };
+            let (fnormal, ft, moment) = resolve::<L, ROLL>(law, c, &kin, &mut h, dt, &mut acc);
+            spring[k] = h.spring;
+            dashpot[k] = h.dashpot_n;
+            if extra_on {
+                extra[k] = h.extra;
+            }
             track(&mut tr[k], time, kin.overlap, fnormal);
             let fxk = fnormal * nx - ft * ny;
             let fyk = fnormal * ny + ft * nx;
@@ -316,7 +403,29 @@ pub fn boundary_forces<L: NormalLaw, const ROLL: bool>(
     completed: &mut Vec<CompletedContact>,
 ) {
     new.clear();
-    let finish = |o: &BoundaryContact, completed: &mut Vec<CompletedContact>, disks: &DiskSet| {
+    let finish = |o: &BoundaryContact,
+                  completed: &mut Vec<CompletedContact>,
+                  disks: &DiskSet,
+                  d: &mut Dissipation| {
+        let i = o.disk as usize;
+        let set = sets[o.set as usize];
+        let (dx, dy) = (disks.x[i] - o.point[0], disks.y[i] - o.point[1]);
+        let l = dx.hypot(dy).max(1e-300);
+        let (nx, ny) = (dx / l, dy / l);
+        let (w, spin) = match o.feature {
+            Feature::Corner(v) => (set.velocities[v as usize], 0.0),
+            Feature::Face(k) => {
+                let [a, b] = set.segments[k as usize];
+                let (va, vb) = (set.velocities[a as usize], set.velocities[b as usize]);
+                ([0.5 * (va[0] + vb[0]), 0.5 * (va[1] + vb[1])], 0.0)
+            }
+        };
+        let (dvx, dvy) = (disks.vx[i] - w[0], disks.vy[i] - w[1]);
+        let vn = dvx * nx + dvy * ny;
+        let vt = dvy * nx - dvx * ny - disks.radius[i] * disks.omega[i];
+        let vel = [vn, vt, disks.omega[i] - spin];
+        let (m, r) = (disks.mass[i], disks.radius[i]);
+        book_separation::<L, ROLL>(law, c, &o.history, m, r, vel, dt, d);
         let b = if o.set == 0 {
             Body::Wall(sets[0].owner_of(o.feature))
         } else {
@@ -341,7 +450,7 @@ pub fn boundary_forces<L: NormalLaw, const ROLL: bool>(
     for g in &bp.groups {
         let key = (g.disk, g.set);
         while o < old.len() && (old[o].disk, old[o].set) < key {
-            finish(&old[o], completed, disks);
+            finish(&old[o], completed, disks, d);
             o += 1;
         }
         let o_lo = o;
@@ -361,15 +470,13 @@ pub fn boundary_forces<L: NormalLaw, const ROLL: bool>(
             let matched = (0..prev.len())
                 .find(|&m| used & (1 << m) == 0 && prev[m].feature == t.feature)
                 .or_else(|| {
-                    (0..prev.len()).find(|&m| {
-                        used & (1 << m) == 0 && set.adjacent(prev[m].feature, t.feature)
-                    })
+                    (0..prev.len())
+                        .find(|&m| used & (1 << m) == 0 && set.adjacent(prev[m].feature, t.feature))
                 });
-            let (mut spring, mut roll, mut tr) = (0.0, 0.0, Track::IDLE);
+            let (mut history, mut tr) = (History::default(), Track::IDLE);
             if let Some(m) = matched.filter(|&m| m < 64) {
                 used |= 1 << m;
-                spring = prev[m].spring;
-                roll = prev[m].roll;
+                history = prev[m].history;
                 tr = prev[m].track;
             }
             let dist = t.distance;
@@ -389,8 +496,7 @@ pub fn boundary_forces<L: NormalLaw, const ROLL: bool>(
                 r_eff: ri,
                 roll_inertia: 1.0 / disks.inv_roll_inertia[i],
             };
-            let (fnormal, ft, moment) =
-                resolve::<L, ROLL>(law, c, &kin, &mut spring, &mut roll, dt, d);
+            let (fnormal, ft, moment) = resolve::<L, ROLL>(law, c, &kin, &mut history, dt, d);
             track(&mut tr, time, kin.overlap, fnormal);
             let fxk = fnormal * nx - ft * ny;
             let fyk = fnormal * ny + ft * nx;
@@ -411,8 +517,7 @@ pub fn boundary_forces<L: NormalLaw, const ROLL: bool>(
                 disk: g.disk,
                 set: g.set,
                 feature: t.feature,
-                spring,
-                roll,
+                history,
                 track: tr,
                 point: t.point,
                 normal_force: fnormal,
@@ -421,12 +526,12 @@ pub fn boundary_forces<L: NormalLaw, const ROLL: bool>(
         }
         for (m, p) in prev.iter().enumerate() {
             if m >= 64 || used & (1 << m) == 0 {
-                finish(p, completed, disks);
+                finish(p, completed, disks, d);
             }
         }
     }
     for p in &old[o..] {
-        finish(p, completed, disks);
+        finish(p, completed, disks, d);
     }
 }
 
@@ -480,18 +585,21 @@ pub fn visit_pairs<L: NormalLaw>(
             let (dvx, dvy) = (disks.vx[i] - disks.vx[j], disks.vy[i] - disks.vy[j]);
             let vn = dvx * nx + dvy * ny;
             let vt = dvy * nx - dvx * ny - (ri * disks.omega[i] + rj * disks.omega[j]);
+            let fabs = (resp.force - resp.damping * vn).abs();
             stored.normal += law.normal_energy(overlap, r_eff);
             stored.tangential += 0.5 * resp.kt * p.spring[k] * p.spring[k];
             if c.mu_r > 0.0 {
                 let kr = 2.25 * resp.kn * c.mu_r * c.mu_r * r_eff * r_eff;
-                stored.rolling += 0.5 * kr * p.roll[k] * p.roll[k];
+                let th = p.extra[k].roll;
+                stored.rolling += 0.5 * kr * th * th;
             }
             f(&PairContact {
                 i,
                 j,
                 normal: [nx, ny],
                 normal_force: resp.force - resp.damping * vn,
-                tangential_force: -resp.kt * p.spring[k] - c.ct_ratio * resp.damping * vt,
+                tangential_force: (-resp.kt * p.spring[k] - c.ct_ratio * resp.damping * vt)
+                    .clamp(-c.mu * fabs, c.mu * fabs),
                 overlap,
             });
         }
@@ -514,10 +622,11 @@ pub fn boundary_stored<L: NormalLaw>(
         let overlap = (r - dist).max(0.0);
         let resp = law.respond(overlap, disks.mass[i], r);
         stored.normal += law.normal_energy(overlap, r);
-        stored.tangential += 0.5 * resp.kt * b.spring * b.spring;
+        let h = &b.history;
+        stored.tangential += 0.5 * resp.kt * h.spring * h.spring;
         if c.mu_r > 0.0 {
             let kr = 2.25 * resp.kn * c.mu_r * c.mu_r * r * r;
-            stored.rolling += 0.5 * kr * b.roll * b.roll;
+            stored.rolling += 0.5 * kr * h.extra.roll * h.extra.roll;
         }
     }
     stored

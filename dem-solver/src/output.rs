@@ -159,7 +159,10 @@ fn data_array(out: &mut String, name: &str, components: usize, values: impl Iter
 }
 
 fn int_array(out: &mut String, name: &str, values: impl Iterator<Item = usize>) {
-    let _ = write!(out, "<DataArray type=\"Int64\" Name=\"{name}\" format=\"ascii\">");
+    let _ = write!(
+        out,
+        "<DataArray type=\"Int64\" Name=\"{name}\" format=\"ascii\">"
+    );
     for v in values {
         let _ = write!(out, "{v} ");
     }
@@ -198,7 +201,12 @@ pub fn write_particles_vtp(sim: &Simulation, path: &Path) -> std::io::Result<()>
     data_array(&mut s, "omega", 1, d.omega.iter().copied());
     data_array(&mut s, "id", 1, d.id.iter().map(|&k| k as f64));
     s.push_str("</PointData>\n<Points>\n");
-    data_array(&mut s, "Points", 3, (0..n).flat_map(|k| [d.x[k], d.y[k], 0.0]));
+    data_array(
+        &mut s,
+        "Points",
+        3,
+        (0..n).flat_map(|k| [d.x[k], d.y[k], 0.0]),
+    );
     s.push_str("</Points>\n<Verts>\n");
     int_array(&mut s, "connectivity", 0..n);
     int_array(&mut s, "offsets", 1..n + 1);
@@ -238,9 +246,19 @@ pub fn write_contacts_vtp(sim: &Simulation, path: &Path) -> std::io::Result<()> 
     s.push_str("<CellData Scalars=\"normal_force\">\n");
     data_array(&mut s, "normal_force", 1, fnormal.iter().copied());
     data_array(&mut s, "tangential_force", 1, ftangent.iter().copied());
-    data_array(&mut s, "normal", 3, normal.iter().flat_map(|n| [n[0], n[1], 0.0]));
+    data_array(
+        &mut s,
+        "normal",
+        3,
+        normal.iter().flat_map(|n| [n[0], n[1], 0.0]),
+    );
     s.push_str("</CellData>\n<Points>\n");
-    data_array(&mut s, "Points", 3, points.iter().flat_map(|p| [p[0], p[1], 0.0]));
+    data_array(
+        &mut s,
+        "Points",
+        3,
+        points.iter().flat_map(|p| [p[0], p[1], 0.0]),
+    );
     s.push_str("</Points>\n<Lines>\n");
     int_array(&mut s, "connectivity", 0..points.len());
     int_array(&mut s, "offsets", (1..=lines).map(|k| 2 * k));

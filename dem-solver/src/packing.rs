@@ -198,7 +198,10 @@ pub fn settle(
     if disks.is_empty() {
         return Err("no disks to settle".into());
     }
-    let top = disks.iter().map(|d| d.y + d.radius).fold(spec.floor, f64::max);
+    let top = disks
+        .iter()
+        .map(|d| d.y + d.radius)
+        .fold(spec.floor, f64::max);
     let tall = spec.floor + 4.0 * (top - spec.floor) + 1.0;
     let walls = [
         ([spec.x0, spec.floor], [spec.x1, spec.floor]),
@@ -214,9 +217,11 @@ pub fn settle(
         .kinetic_energy_per_disk
         .unwrap_or(1e-6 * mean_m * g * mean_r);
     let height = (top - spec.floor).max(mean_r);
-    let max_time = how
-        .max_time
-        .unwrap_or(if g > 0.0 { 200.0 * (height / g).sqrt() } else { 0.0 });
+    let max_time = how.max_time.unwrap_or(if g > 0.0 {
+        200.0 * (height / g).sqrt()
+    } else {
+        0.0
+    });
     let dt = how.dt.unwrap_or(sim.step_limits().default_step);
     // Check every ~ 1/20 of a fall time, but at least once per 50 steps.
     let chunk = if g > 0.0 {

@@ -160,7 +160,10 @@ impl Participant for DemParticipant {
             .vertices
             .ok_or_else(|| perr("read before initialize"))?;
         if data.len() != n {
-            return Err(perr(format!("{field}: {} vertices, expected {n}", data.len())));
+            return Err(perr(format!(
+                "{field}: {} vertices, expected {n}",
+                data.len()
+            )));
         }
         if data.iter().flatten().any(|v| !v.is_finite()) {
             return Err(perr(format!("{field}: non-finite vertex position")));
@@ -175,10 +178,14 @@ impl Participant for DemParticipant {
 
     fn do_step(&mut self, _t: f64, dt: f64) -> Result<StepOutcome, ParticipantError> {
         let (Some(start), Some(end)) = (&self.window.start, &self.window.end) else {
-            return Err(perr("do_step before the window's start and end positions were read"));
+            return Err(perr(
+                "do_step before the window's start and end positions were read",
+            ));
         };
         if !(dt > 0.0 && dt.is_finite()) {
-            return Err(perr(format!("step must be positive and finite, got {dt} s")));
+            return Err(perr(format!(
+                "step must be positive and finite, got {dt} s"
+            )));
         }
         let sub = dt / self.substeps as f64;
         let lim = self.sim.step_limits();
@@ -193,9 +200,7 @@ impl Participant for DemParticipant {
                 (dt / lim.max_step).ceil()
             )));
         }
-        self.sim
-            .set_boundary_window(start, end, dt)
-            .map_err(perr)?;
+        self.sim.set_boundary_window(start, end, dt).map_err(perr)?;
         self.sim.advance(self.substeps, sub);
         self.last_substep = sub;
         self.completed_contacts += self.sim.completed.len() as u64;
@@ -211,7 +216,9 @@ impl Participant for DemParticipant {
 
     fn write(&self, field: Field, out: &mut [[f64; 2]]) -> Result<(), ParticipantError> {
         if field != Field::Force {
-            return Err(perr(format!("the DEM participant does not provide {field}")));
+            return Err(perr(format!(
+                "the DEM participant does not provide {field}"
+            )));
         }
         let f = self.sim.vertex_forces_averaged();
         if f.is_empty() {
@@ -219,7 +226,11 @@ impl Participant for DemParticipant {
             return Ok(());
         }
         if f.len() != out.len() {
-            return Err(perr(format!("force: {} vertices asked, {} known", out.len(), f.len())));
+            return Err(perr(format!(
+                "force: {} vertices asked, {} known",
+                out.len(),
+                f.len()
+            )));
         }
         out.copy_from_slice(&f);
         Ok(())
@@ -245,7 +256,12 @@ impl Participant for DemParticipant {
     }
 
     fn save_state(&self) -> Vec<u8> {
-        snapshot::encode(&(&self.sim, &self.window, self.completed_contacts, self.last_substep))
+        snapshot::encode(&(
+            &self.sim,
+            &self.window,
+            self.completed_contacts,
+            self.last_substep,
+        ))
     }
 
     fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ParticipantError> {

@@ -117,7 +117,10 @@ impl Simulation {
             depth,
             time: 0.0,
             steps: 0,
-            broad: BroadPhase::new(skin),
+            broad: BroadPhase::new(
+                skin,
+                model.rolling.is_some() || model.tangential_damping > 0.0,
+            ),
             walls,
             boundary: SegmentSet::default(),
             boundary_contacts: Vec::new(),
@@ -397,7 +400,9 @@ impl Simulation {
             balance_error: 0.0,
         };
         e.balance_error = if self.forces_valid {
-            e.kinetic + e.stored + e.dissipated - e.gravity_work - e.boundary_work
+            e.kinetic + e.stored + e.dissipated
+                - e.gravity_work
+                - e.boundary_work
                 - self.balance_ref
         } else {
             0.0
@@ -407,8 +412,7 @@ impl Simulation {
 
     /// Number of contacts (disk-disk and disk-boundary) at the current state.
     pub fn contact_count(&self) -> usize {
-        self.broad.pairs.track.iter().filter(|t| t.active()).count()
-            + self.boundary_contacts.len()
+        self.broad.pairs.track.iter().filter(|t| t.active()).count() + self.boundary_contacts.len()
     }
 
     /// Force the disks exert on each rigid wall at the current state, N.

@@ -2,13 +2,21 @@
 
 mod common;
 use common::*;
-use dem_solver::contact_law::{Hertz, linear_contact_duration, damping_ratio};
+use dem_solver::contact_law::{Hertz, damping_ratio, linear_contact_duration};
 
 /// One head-on impact of a disk (radius 1 mm, 1 m/s) on the floor; returns
 /// (rebound ratio, measured duration, max normal force, dt).
-fn wall_impact(model: dem_solver::contact_law::ContactModel, steps_per_contact: f64) -> (f64, f64, f64, f64) {
+fn wall_impact(
+    model: dem_solver::contact_law::ContactModel,
+    steps_per_contact: f64,
+) -> (f64, f64, f64, f64) {
     let r = 1e-3;
-    let mut s = sim(&[disk(0.0, r + 1e-5, r, 0.0, -1.0, 0.0)], model, &FLOOR, [0.0, 0.0]);
+    let mut s = sim(
+        &[disk(0.0, r + 1e-5, r, 0.0, -1.0, 0.0)],
+        model,
+        &FLOOR,
+        [0.0, 0.0],
+    );
     let tc = s.step_limits().contact_duration;
     let dt = tc / steps_per_contact;
     run_until(&mut s, dt, 10_000_000, |s| !s.completed.is_empty());
@@ -27,7 +35,10 @@ fn linear_disk_on_wall_rebounds_with_e_and_lasts_the_closed_form() {
         // of order zeta omega dt (1.9e-3 at e = 0.1, zeta = 0.59, 1000 steps per contact).
         assert!((ratio - e).abs() < 3e-3 * e, "e {e}: ratio {ratio}");
         // Duration: measured from the first to the first non-overlapping step, +- 1 step each end.
-        assert!((duration - tc).abs() <= 2.0 * dt, "e {e}: {duration} vs {tc}");
+        assert!(
+            (duration - tc).abs() <= 2.0 * dt,
+            "e {e}: {duration} vs {tc}"
+        );
     }
 }
 
@@ -41,7 +52,10 @@ fn linear_disk_on_disk_rebounds_with_e_for_unequal_masses() {
         let (v1, v2) = (m2 / (m1 + m2), -m1 / (m1 + m2));
         let gap = 1e-5;
         let mut s = sim(
-            &[disk(0.0, 0.0, r1, v1, 0.0, 0.0), disk(r1 + r2 + gap, 0.0, r2, v2, 0.0, 0.0)],
+            &[
+                disk(0.0, 0.0, r1, v1, 0.0, 0.0),
+                disk(r1 + r2 + gap, 0.0, r2, v2, 0.0, 0.0),
+            ],
             linear(kn, e, 0.0, 0.8),
             &[],
             [0.0, 0.0],
@@ -71,7 +85,10 @@ fn hertz_duration_peak_force_and_restitution_match_the_closed_forms() {
     let tc = law.contact_duration(m, r, v);
     assert!((ratio - 1.0).abs() < 1e-4, "elastic rebound {ratio}");
     // +- one step at each end of the contact.
-    assert!((duration - tc).abs() <= 2.0 * dt, "duration {duration} vs {tc}");
+    assert!(
+        (duration - tc).abs() <= 2.0 * dt,
+        "duration {duration} vs {tc}"
+    );
     // The peak is sampled at steps; near the maximum F varies as (t - t_max)^2: < 1e-5.
     let f = law.peak_force(m, r, v);
     assert!((peak - f).abs() < 1e-5 * f, "peak {peak} vs {f}");

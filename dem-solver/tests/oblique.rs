@@ -15,7 +15,12 @@ fn oblique(mu: f64, e: f64, vt: f64, ratio: f64, ct: f64) -> (f64, f64) {
     let r = 1e-3;
     let mut model = linear(1e6, e, mu, ratio);
     model.tangential_damping = ct;
-    let mut s = sim(&[disk(0.0, r + 1e-6, r, vt, -1.0, 0.0)], model, &FLOOR, [0.0, 0.0]);
+    let mut s = sim(
+        &[disk(0.0, r + 1e-6, r, vt, -1.0, 0.0)],
+        model,
+        &FLOOR,
+        [0.0, 0.0],
+    );
     let dt = s.step_limits().contact_duration / 2000.0;
     run_until(&mut s, dt, 10_000_000, |s| !s.completed.is_empty());
     (s.disks.vx[0], s.disks.omega[0] * r)
@@ -59,7 +64,12 @@ fn gross_sliding_matches_coulomb_theory() {
         let boundary = (3.0 * mu * (1.0 + e)).atan().to_degrees();
         let kappa = tension_factor(e);
         assert!(kappa > 1.0 && kappa < 1.1, "e {e}: {kappa}");
-        for deg in [boundary + 4.0, boundary + 10.0, 70.0_f64.max(boundary + 15.0), 80.0] {
+        for deg in [
+            boundary + 4.0,
+            boundary + 10.0,
+            70.0_f64.max(boundary + 15.0),
+            80.0,
+        ] {
             let vt = deg.to_radians().tan();
             let (v, w) = oblique(mu, e, vt, 0.8, 0.0);
             let (v_rigid, w_rigid) = theory(mu, e, vt);
@@ -70,12 +80,21 @@ fn gross_sliding_matches_coulomb_theory() {
             let change = mu * (1.0 + e);
             let margin = 3e-3 * change;
             let (v_lo, v_hi) = (vt - kappa * change - margin, v_rigid + margin);
-            assert!(v > v_lo && v < v_hi, "mu {mu} e {e} {deg:.1} deg: vt' {v} not in [{v_lo}, {v_hi}]");
+            assert!(
+                v > v_lo && v < v_hi,
+                "mu {mu} e {e} {deg:.1} deg: vt' {v} not in [{v_lo}, {v_hi}]"
+            );
             let (w_lo, w_hi) = (kappa * w_rigid - 2.0 * margin, w_rigid + 2.0 * margin);
-            assert!(w > w_lo && w < w_hi, "mu {mu} e {e} {deg:.1} deg: w r {w} not in [{w_lo}, {w_hi}]");
+            assert!(
+                w > w_lo && w < w_hi,
+                "mu {mu} e {e} {deg:.1} deg: w r {w} not in [{w_lo}, {w_hi}]"
+            );
             // Fast slip keeps the spring on the cone: within 0.3 % of the kappa bound at 80 deg.
             if deg == 80.0 {
-                assert!((v - (vt - kappa * change)).abs() < margin, "80 deg: vt' {v}");
+                assert!(
+                    (v - (vt - kappa * change)).abs() < margin,
+                    "80 deg: vt' {v}"
+                );
             }
             // Still sliding at the end: the slip velocity has not reached zero.
             assert!(v + w > 0.0, "{deg}: slip ended");

@@ -19,7 +19,12 @@ fn on_slope(alpha: f64, mu_r: f64, v0: f64, ct: f64) -> dem_solver::Simulation {
     model.tangential_damping = ct;
     let g = [G * alpha.sin(), -G * alpha.cos()];
     let overlap = mass(R) * G * alpha.cos() / KN;
-    sim(&[disk(0.0, R - overlap, R, v0, 0.0, -v0 / R)], model, &FLOOR, g)
+    sim(
+        &[disk(0.0, R - overlap, R, v0, 0.0, -v0 / R)],
+        model,
+        &FLOOR,
+        g,
+    )
 }
 
 #[test]
@@ -34,13 +39,25 @@ fn a_rolling_disk_stops_where_the_model_predicts_and_stays() {
     s.advance(half, dt);
     let v_mid = v0 - a * s.time;
     // The rolling spring loads for ~1e-3 rad before the moment reaches its limit: < 0.5 %.
-    assert!((s.disks.vx[0] - v_mid).abs() < 5e-3 * v0, "v {} vs {v_mid}", s.disks.vx[0]);
+    assert!(
+        (s.disks.vx[0] - v_mid).abs() < 5e-3 * v0,
+        "v {} vs {v_mid}",
+        s.disks.vx[0]
+    );
     s.advance((1.2 * t_stop / dt) as usize - half, dt);
-    assert!((s.disks.x[0] - x_stop).abs() < 5e-3 * x_stop, "x {} vs {x_stop}", s.disks.x[0]);
+    assert!(
+        (s.disks.x[0] - x_stop).abs() < 5e-3 * x_stop,
+        "x {} vs {x_stop}",
+        s.disks.x[0]
+    );
     // At rest: neither creeping nor oscillating over the next 1 s.
     let x1 = s.disks.x[0];
     s.advance((1.0 / dt) as usize, dt);
-    assert!((s.disks.x[0] - x1).abs() < 1e-9, "crept {} m", s.disks.x[0] - x1);
+    assert!(
+        (s.disks.x[0] - x1).abs() < 1e-9,
+        "crept {} m",
+        s.disks.x[0] - x1
+    );
     assert!(s.disks.vx[0].abs() < 1e-9 && (s.disks.omega[0] * R).abs() < 1e-9);
 }
 
@@ -54,8 +71,16 @@ fn a_disk_rests_below_the_critical_slope_and_rolls_above_it() {
     s.advance((0.2 / dt) as usize, dt);
     let x1 = s.disks.x[0];
     s.advance((2.0 / dt) as usize, dt);
-    assert!((s.disks.x[0] - x1).abs() < 1e-10, "crept {} m", s.disks.x[0] - x1);
-    assert!(s.disks.vx[0].abs() < 1e-9, "still moving at {} m/s", s.disks.vx[0]);
+    assert!(
+        (s.disks.x[0] - x1).abs() < 1e-10,
+        "crept {} m",
+        s.disks.x[0] - x1
+    );
+    assert!(
+        s.disks.vx[0].abs() < 1e-9,
+        "still moving at {} m/s",
+        s.disks.vx[0]
+    );
     assert!(x1.abs() < 1e-6, "moved {x1} m while loading the springs");
     // Above: rolls down at 2/3 g (sin - mu_r cos).
     for alpha in [1.3 * critical, 2.0 * critical] {
@@ -72,7 +97,10 @@ fn a_disk_rests_below_the_critical_slope_and_rolls_above_it() {
         let a = 2.0 / 3.0 * G * (alpha.sin() - mu_r * alpha.cos());
         let a_measured = (x[2] - 2.0 * x[1] + x[0]) / (h * h);
         // The undamped tangential spring's oscillation moves x by ~1e-8 m: < 1e-4 relative.
-        assert!((a_measured - a).abs() < 1e-3 * a, "{alpha}: a {a_measured} vs {a}");
+        assert!(
+            (a_measured - a).abs() < 1e-3 * a,
+            "{alpha}: a {a_measured} vs {a}"
+        );
         // Rolling, not sliding: the slip velocity stays ~0.
         let slip = s.disks.vx[0] + s.disks.omega[0] * R;
         // The undamped tangential spring oscillates about its loaded stretch: ~1e-4 m/s.

@@ -1,11 +1,11 @@
 //! Helpers shared by the physics tests: small scenes built through the library API.
 #![allow(dead_code)]
 
+use dem_solver::Simulation;
 use dem_solver::body::DiskInit;
 use dem_solver::contact_law::{
     ContactModel, Hertz, Linear, LinearDamping, NormalModel, Rolling, damping_ratio,
 };
-use dem_solver::Simulation;
 
 /// Depth of every test disk, m.
 pub const DEPTH: f64 = 0.01;
@@ -14,7 +14,15 @@ pub const RHO: f64 = 2650.0;
 
 /// A disk of radius `r` at `(x, y)` moving at `(vx, vy)` and spinning at `omega`.
 pub fn disk(x: f64, y: f64, r: f64, vx: f64, vy: f64, omega: f64) -> DiskInit {
-    DiskInit { x, y, radius: r, density: RHO, vx, vy, omega }
+    DiskInit {
+        x,
+        y,
+        radius: r,
+        density: RHO,
+        vx,
+        vy,
+        omega,
+    }
 }
 
 /// Mass of a test disk of radius `r`, kg.
@@ -28,7 +36,9 @@ pub fn linear(kn: f64, e: f64, mu: f64, ratio: f64) -> ContactModel {
         normal: NormalModel::Linear(Linear {
             kn,
             kt: ratio * kn,
-            damping: LinearDamping::Restitution { zeta: damping_ratio(e) },
+            damping: LinearDamping::Restitution {
+                zeta: damping_ratio(e),
+            },
         }),
         friction: mu,
         tangential_damping: 0.0,
@@ -71,7 +81,12 @@ pub fn slot(s: &Simulation, id: usize) -> usize {
 }
 
 /// Step until `done` or `max` steps; returns the number of steps taken.
-pub fn run_until(s: &mut Simulation, dt: f64, max: usize, mut done: impl FnMut(&Simulation) -> bool) -> usize {
+pub fn run_until(
+    s: &mut Simulation,
+    dt: f64,
+    max: usize,
+    mut done: impl FnMut(&Simulation) -> bool,
+) -> usize {
     for k in 0..max {
         if done(s) {
             return k;
