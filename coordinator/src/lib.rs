@@ -9,9 +9,12 @@ pub mod launch;
 pub mod output;
 pub mod participants;
 pub mod plot;
+pub mod report;
 pub mod run;
 pub mod scene;
 pub mod scheme;
+pub mod sweep;
+pub mod study;
 
 pub use run::{Mode, RunError, RunOptions, RunReport, run};
 pub use scene::{Scene, Scheme};

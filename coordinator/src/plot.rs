@@ -95,7 +95,7 @@ pub fn tick_label(v: f64) -> String {
     if a < 1e-12 {
         return "0".into();
     }
-    if (1e-2..1e5).contains(&a) {
+    if (1e-3..1e5).contains(&a) {
         let s = format!("{v:.4}");
         let s = s.trim_end_matches('0').trim_end_matches('.');
         return s.to_string();
@@ -208,7 +208,8 @@ impl Figure for LinePlot {
             .y_label_formatter(&|v| tick_label(*v))
             .label_style(("sans-serif", 15))
             .axis_desc_style(("sans-serif", 17))
-            .light_line_style(RGBColor(236, 236, 236))
+            .light_line_style(RGBColor(240, 240, 240))
+            .max_light_lines(2)
             .draw()
             .map_err(err)?;
         for (i, s) in self.series.iter().enumerate() {
@@ -224,8 +225,9 @@ impl Figure for LinePlot {
                     PathElement::new(vec![(x, y), (x + 22, y)], colour.stroke_width(2))
                 });
         }
-        for m in &self.markers {
-            let style = BLACK.stroke_width(1);
+        for (i, m) in self.markers.iter().enumerate() {
+            // Markers take the palette from its far end, away from the curves' colours.
+            let style = PALETTE[(PALETTE.len() - 1 - i) % PALETTE.len()].stroke_width(2);
             chart
                 .draw_series(DashedLineSeries::new([(m.x, y0), (m.x, y1)], 8, 5, style))
                 .map_err(err)?
@@ -649,6 +651,7 @@ mod tests {
     fn tick_labels_are_short() {
         assert_eq!(tick_label(0.0), "0");
         assert_eq!(tick_label(0.25), "0.25");
+        assert_eq!(tick_label(0.005), "0.005");
         assert_eq!(tick_label(1500.0), "1500");
         assert_eq!(tick_label(-1.5e-5), "-1.5e-5");
         assert_eq!(tick_label(2.0e6), "2e6");

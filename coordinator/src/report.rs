@@ -1,0 +1,960 @@
+//! `DIR/report.md`: one Markdown page that shows what a run found, with its plots in `DIR/plots/`.
+//!
+//! The report reads only the output folder (`scene.toml`, `summary.json`, `timeseries.csv`,
+//! `frames/`), so it can be written for any run after the fact, including one that stopped early:
+//! whatever is missing is listed at the top and the rest is still shown.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use crate::analysis::{self, DampedSine, LinearFit};
+use crate::plot::{self, Contact, ContactKind, Disk, ForceChains, LinePlot, Marker, Series};
+
+/// Why no report could be written.
+#[derive(Debug)]
+pub enum ReportError {
+    /// The folder holds none of the files a run writes.
+    NotAnOutputFolder(PathBuf),
+    /// A file could not be read or written.
+    Io(String),
+    /// A plot could not be drawn.
+    Plot(plot::PlotError),
+}
+
+impl std::fmt::Display for ReportError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ReportError::NotAnOutputFolder(d) => write!(
+                f,
+                "{} holds no scene.toml, summary.json or timeseries.csv: not a run's output folder",
+                d.display()
+            ),
+            ReportError::Io(m) => write!(f, "report: {m}"),
+            ReportError::Plot(e) => write!(f, "report: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for ReportError {}
+
+impl From<plot::PlotError> for ReportError {
+    fn from(e: plot::PlotError) -> Self {
+        ReportError::Plot(e)
+    }
+}
+
+/// At most this many force-chain pictures, evenly spaced over the frames.
+pub const MAX_PICTURES: usize = 6;
+
+/// A CSV file with a header: cells as text, looked up by column name.
+#[derive(Debug, Clone, Default)]
+pub struct Table {
+    /// Column names.
+    pub columns: Vec<String>,
+    /// Rows with as many cells as there are columns.
+    pub rows: Vec<Vec<String>>,
+    /// Rows left out because their cell count did not match the header (a row cut short by a
+    /// run that stopped while writing).
+    pub malformed: usize,
+}
+
+impl Table {
+    /// Parse CSV text without quoting (every file of a run is numbers and bare words).
+    pub fn parse(text: &str) -> Table {
+        let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+        let Some(header) = lines.next() else {
+            return Table::default();
+        };
+        let columns: Vec<String> = header.split(',').map(|c| c.trim().to_string()).collect();
+        let mut table = Table {
+            columns,
+            ..Table::default()
+        };
+        for line in lines {
+            let cells: Vec<String> = line.split(',').map(|c| c.trim().to_string()).collect();
+            if cells.len() == table.columns.len() {
+                table.rows.push(cells);
+            } else {
+                table.malformed += 1;
+            }
+        }
+        table
+    }
+
+    /// Read and parse `path`.
+    pub fn read(path: &Path) -> std::io::Result<Table> {
+        Ok(Table::parse(&std::fs::read_to_string(path)?))
+    }
+
+    fn index(&self, name: &str) -> Option<usize> {
+        self.columns.iter().position(|c| c == name)
+    }
+
+    /// The column `name` as numbers (`NaN` where a cell is not a number), if present.
+    pub fn numbers(&self, name: &str) -> Option<Vec<f64>> {
+        let i = self.index(name)?;
+        Some(
+            self.rows
+                .iter()
+                .map(|r| r[i].parse().unwrap_or(f64::NAN))
+                .collect(),
+        )
+    }
+
+    /// The column `name` as text, if present.
+    pub fn words(&self, name: &str) -> Option<Vec<&str>> {
+        let i = self.index(name)?;
+        Some(self.rows.iter().map(|r| r[i].as_str()).collect())
+    }
+}
+
+/// One frame of the layer: disks, contacts and the beam surface.
+#[derive(Debug, Clone, Default)]
+pub struct Frame {
+    /// Frame number.
+    pub index: u64,
+    /// Simulated time, s.
+    pub t: f64,
+    /// Disks (`frames/dem_particles_NNNNNN.csv`).
+    pub disks: Vec<Disk>,
+    /// Contacts (`frames/dem_contacts_NNNNNN.csv`).
+    pub contacts: Vec<Contact>,
+    /// Beam top-surface samples (`frames/beam_NNNNNN.csv`).
+    pub beam: Vec<(f64, f64)>,
+}
+
+/// The frames `(number, time)` listed in `DIR/frames/index.csv`.
+pub fn frame_index(dir: &Path) -> std::io::Result<Vec<(u64, f64)>> {
+    let table = Table::read(&dir.join("frames").join("index.csv"))?;
+    let numbers = table.numbers("frame").unwrap_or_default();
+    let times = table.numbers("t").unwrap_or_default();
+    Ok(numbers
+        .into_iter()
+        .zip(times)
+        .filter(|(n, t)| n.is_finite() && *n >= 0.0 && t.is_finite())
+        .map(|(n, t)| (n as u64, t))
+        .collect())
+}
+
+fn frame_file(dir: &Path, stem: &str, index: u64) -> PathBuf {
+    dir.join("frames").join(format!("{stem}_{index:06}.csv"))
+}
+
+fn columns<const N: usize>(table: &Table, names: [&str; N]) -> Option<[Vec<f64>; N]> {
+    let mut out: [Vec<f64>; N] = std::array::from_fn(|_| Vec::new());
+    for (slot, name) in out.iter_mut().zip(names) {
+        *slot = table.numbers(name)?;
+    }
+    Some(out)
+}
+
+/// Disks from a `dem_particles` file (`x,y,radius,vx,vy,omega`; only position and radius used).
+pub fn parse_particles(table: &Table) -> Option<Vec<Disk>> {
+    let [x, y, r] = columns(table, ["x", "y", "radius"])?;
+    Some(
+        (0..x.len())
+            .map(|i| Disk {
+                x: x[i],
+                y: y[i],
+                radius: r[i],
+            })
+            .filter(|d| d.x.is_finite() && d.y.is_finite() && d.radius > 0.0)
+            .collect(),
+    )
+}
+
+/// Contacts from a `dem_contacts` file (`x1,y1,x2,y2,normal_force,tangential_force,kind`).
+pub fn parse_contacts(table: &Table) -> Option<Vec<Contact>> {
+    let [x1, y1, x2, y2, f] = columns(table, ["x1", "y1", "x2", "y2", "normal_force"])?;
+    let kinds = table.words("kind")?;
+    Some(
+        (0..x1.len())
+            .filter_map(|i| {
+                let kind = match kinds[i] {
+                    "particle" => ContactKind::Particle,
+                    "wall" => ContactKind::Wall,
+                    "boundary" => ContactKind::Boundary,
+                    _ => return None,
+                };
+                let c = Contact {
+                    from: (x1[i], y1[i]),
+                    to: (x2[i], y2[i]),
+                    normal_force: f[i],
+                    kind,
+                };
+                [x1[i], y1[i], x2[i], y2[i], f[i]]
+                    .iter()
+                    .all(|v| v.is_finite())
+                    .then_some(c)
+            })
+            .collect(),
+    )
+}
+
+/// Beam surface points from a `beam` file (`x,y`).
+pub fn parse_beam(table: &Table) -> Option<Vec<(f64, f64)>> {
+    let [x, y] = columns(table, ["x", "y"])?;
+    Some(
+        x.into_iter()
+            .zip(y)
+            .filter(|(a, b)| a.is_finite() && b.is_finite())
+            .collect(),
+    )
+}
+
+/// Read frame `index` at time `t`; what is missing or unreadable is added to `notes`.
+pub fn read_frame(dir: &Path, index: u64, t: f64, notes: &mut Vec<String>) -> Frame {
+    let mut frame = Frame {
+        index,
+        t,
+        ..Frame::default()
+    };
+    let mut load = |stem: &str, what: &str| -> Option<Table> {
+        let path = frame_file(dir, stem, index);
+        match Table::read(&path) {
+            Ok(t) => Some(t),
+            Err(_) => {
+                notes.push(format!(
+                    "frame {index}: no {what} (`{}`)",
+                    relative(dir, &path)
+                ));
+                None
+            }
+        }
+    };
+    let particles = load("dem_particles", "particles");
+    let contacts = load("dem_contacts", "contacts");
+    let beam = load("beam", "beam surface");
+    let mut unreadable =
+        |what: &str| notes.push(format!("frame {index}: the {what} file lacks columns"));
+    if let Some(t) = particles {
+        frame.disks = parse_particles(&t).unwrap_or_else(|| {
+            unreadable("particles");
+            Vec::new()
+        });
+    }
+    if let Some(t) = contacts {
+        frame.contacts = parse_contacts(&t).unwrap_or_else(|| {
+            unreadable("contacts");
+            Vec::new()
+        });
+    }
+    if let Some(t) = beam {
+        frame.beam = parse_beam(&t).unwrap_or_else(|| {
+            unreadable("beam surface");
+            Vec::new()
+        });
+    }
+    frame
+}
+
+fn relative(dir: &Path, path: &Path) -> String {
+    path.strip_prefix(dir).unwrap_or(path).display().to_string()
+}
+
+/// Up to `max` of `n` items, evenly spaced and always including the first and the last.
+pub fn evenly_spaced(n: usize, max: usize) -> Vec<usize> {
+    if n <= max {
+        return (0..n).collect();
+    }
+    if max <= 1 {
+        return vec![n - 1][..max].to_vec();
+    }
+    let mut picks: Vec<usize> = (0..max)
+        .map(|k| ((k * (n - 1)) as f64 / (max - 1) as f64).round() as usize)
+        .collect();
+    picks.dedup();
+    picks
+}
+
+/// Everything the report is made of, as it is gathered.
+struct Page {
+    dir: PathBuf,
+    notes: Vec<String>,
+    body: String,
+}
+
+impl Page {
+    fn section(&mut self, title: &str) {
+        let _ = write!(self.body, "\n## {title}\n\n");
+    }
+
+    fn text(&mut self, text: &str) {
+        let _ = writeln!(self.body, "{text}\n");
+    }
+
+    /// Embed a plot: the PNG shows everywhere, the SVG is linked for zooming.
+    fn image(&mut self, caption: &str, files: &[PathBuf]) {
+        let png = files
+            .iter()
+            .find(|p| p.extension().is_some_and(|e| e == "png"));
+        let svg = files
+            .iter()
+            .find(|p| p.extension().is_some_and(|e| e == "svg"));
+        if let Some(png) = png {
+            let _ = write!(self.body, "![{caption}]({})", relative(&self.dir, png));
+        }
+        if let Some(svg) = svg {
+            let _ = write!(self.body, " ([SVG]({}))", relative(&self.dir, svg));
+        }
+        let _ = write!(self.body, "\n\n*{caption}*\n\n");
+    }
+
+    fn table(&mut self, header: [&str; 2], rows: &[(String, String)]) {
+        let _ = writeln!(self.body, "| {} | {} |\n|---|---|", header[0], header[1]);
+        for (k, v) in rows {
+            let _ = writeln!(self.body, "| {} | {} |", escape(k), escape(v));
+        }
+        self.body.push('\n');
+    }
+
+    fn plot_stem(&self, name: &str) -> PathBuf {
+        self.dir.join("plots").join(name)
+    }
+}
+
+/// A number for a legend: four significant digits.
+fn short(v: f64) -> String {
+    let digits = if v == 0.0 {
+        0
+    } else {
+        (3 - v.abs().log10().floor() as i32).max(0) as usize
+    };
+    format!("{v:.digits$}")
+}
+
+fn escape(cell: &str) -> String {
+    cell.replace('|', "\\|").replace('\n', " ")
+}
+
+/// A number as a table shows it: integers plain, others to five significant digits.
+fn number(v: f64) -> String {
+    if v.fract() == 0.0 && v.abs() < 1e15 {
+        format!("{v:.0}")
+    } else if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e5) {
+        format!("{v:.4e}")
+    } else {
+        format!("{v:.5}")
+    }
+}
+
+/// Leaves of a TOML table as `dotted.key = value` rows; long arrays are summarised.
+fn flatten_toml(prefix: &str, value: &toml::Value, rows: &mut Vec<(String, String)>) {
+    match value {
+        toml::Value::Table(t) => {
+            for (k, v) in t {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                flatten_toml(&key, v, rows);
+            }
+        }
+        toml::Value::Array(a) if a.iter().all(|v| v.is_table()) => {
+            for (i, v) in a.iter().enumerate() {
+                flatten_toml(&format!("{prefix}[{i}]"), v, rows);
+            }
+        }
+        toml::Value::Array(a) if a.len() > 8 => {
+            rows.push((prefix.into(), format!("[{} values]", a.len())))
+        }
+        toml::Value::Float(f) => rows.push((prefix.into(), number(*f))),
+        toml::Value::String(s) => rows.push((prefix.into(), s.clone())),
+        other => rows.push((prefix.into(), other.to_string())),
+    }
+}
+
+/// Leaves of a JSON object as `dotted.key = value` rows (nulls left out).
+fn flatten_json(prefix: &str, value: &serde_json::Value, rows: &mut Vec<(String, String)>) {
+    use serde_json::Value;
+    match value {
+        Value::Object(m) => {
+            for (k, v) in m {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                flatten_json(&key, v, rows);
+            }
+        }
+        Value::Null => {}
+        Value::Number(n) => rows.push((prefix.into(), n.as_f64().map_or(n.to_string(), number))),
+        Value::String(s) => rows.push((prefix.into(), s.clone())),
+        Value::Array(a) if a.len() > 8 => {
+            rows.push((prefix.into(), format!("[{} values]", a.len())))
+        }
+        Value::Array(a) => rows.push((
+            prefix.into(),
+            a.iter()
+                .map(|v| v.as_f64().map_or(v.to_string(), number))
+                .collect::<Vec<_>>()
+                .join(", "),
+        )),
+        Value::Bool(b) => rows.push((prefix.into(), b.to_string())),
+    }
+}
+
+fn scene_figure(summary: Option<&serde_json::Value>, key: &str) -> Option<f64> {
+    summary?.get("figures")?.get("scene")?.get(key)?.as_f64()
+}
+
+/// Write `dir/report.md` and its plots in `dir/plots/`; returns the report's path.
+pub fn write_report(dir: &Path) -> Result<PathBuf, ReportError> {
+    let has = |name: &str| dir.join(name).is_file();
+    if !has("scene.toml") && !has("summary.json") && !has("timeseries.csv") {
+        return Err(ReportError::NotAnOutputFolder(dir.to_path_buf()));
+    }
+    let mut page = Page {
+        dir: dir.to_path_buf(),
+        notes: Vec::new(),
+        body: String::new(),
+    };
+    let summary = read_summary(&mut page);
+    scene_section(&mut page);
+    figures_section(&mut page, summary.as_ref());
+    match Table::read(&dir.join("timeseries.csv")) {
+        Ok(series) => series_sections(&mut page, &series, summary.as_ref())?,
+        Err(_) => page
+            .notes
+            .push("no `timeseries.csv`: no histories, spectra or fits".into()),
+    }
+    frames_section(&mut page)?;
+    let path = dir.join("report.md");
+    std::fs::write(&path, assemble(&page, summary.as_ref()))
+        .map_err(|e| ReportError::Io(format!("{}: {e}", path.display())))?;
+    Ok(path)
+}
+
+fn assemble(page: &Page, summary: Option<&serde_json::Value>) -> String {
+    let name = summary
+        .and_then(|s| s.get("scene"))
+        .and_then(|s| s.as_str())
+        .unwrap_or("a run");
+    let mut out = format!(
+        "# Report: {name}\n\nOutput folder `{}`.\n",
+        page.dir.display()
+    );
+    if !page.notes.is_empty() {
+        out.push_str("\n## Missing or partial data\n\n");
+        for n in &page.notes {
+            let _ = writeln!(out, "- {n}");
+        }
+    }
+    out.push_str(&page.body);
+    out
+}
+
+fn read_summary(page: &mut Page) -> Option<serde_json::Value> {
+    let path = page.dir.join("summary.json");
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        page.notes.push(
+            "no `summary.json`: the run did not finish (figures of merit, timing and final values \
+             are unknown)"
+                .into(),
+        );
+        return None;
+    };
+    match serde_json::from_str(&text) {
+        Ok(v) => Some(v),
+        Err(e) => {
+            page.notes
+                .push(format!("`summary.json` does not parse: {e}"));
+            None
+        }
+    }
+}
+
+fn scene_section(page: &mut Page) {
+    let Ok(text) = std::fs::read_to_string(page.dir.join("scene.toml")) else {
+        page.notes
+            .push("no `scene.toml`: the scene's parameters are unknown".into());
+        return;
+    };
+    match text.parse::<toml::Table>() {
+        Ok(table) => {
+            let mut rows = Vec::new();
+            flatten_toml("", &toml::Value::Table(table), &mut rows);
+            page.section("Scene");
+            page.table(["parameter", "value"], &rows);
+        }
+        Err(e) => page.notes.push(format!("`scene.toml` does not parse: {e}")),
+    }
+}
+
+fn figures_section(page: &mut Page, summary: Option<&serde_json::Value>) {
+    let Some(summary) = summary else { return };
+    let mut rows = Vec::new();
+    flatten_json("", summary, &mut rows);
+    page.section("Figures of merit (summary.json)");
+    page.table(["quantity", "value"], &rows);
+}
+
+/// The time-series parts: histories, spectrum and fit, energy, force-deflection, wall share.
+fn series_sections(
+    page: &mut Page,
+    series: &Table,
+    summary: Option<&serde_json::Value>,
+) -> Result<(), ReportError> {
+    if series.malformed > 0 {
+        page.notes.push(format!(
+            "`timeseries.csv`: {} row(s) cut short were left out",
+            series.malformed
+        ));
+    }
+    let Some(t) = series.numbers("t") else {
+        page.notes.push("`timeseries.csv` has no `t` column".into());
+        return Ok(());
+    };
+    if t.len() < 2 {
+        page.notes.push(format!(
+            "`timeseries.csv` has {} row(s): too few for histories",
+            t.len()
+        ));
+        return Ok(());
+    }
+    let mut derived = Vec::new();
+    match series.numbers("beam.w_mid") {
+        Some(w) => {
+            deflection_plots(page, &t, &w, series, summary, &mut derived)?;
+            force_deflection(page, &w, series, summary, &mut derived)?;
+        }
+        None => page
+            .notes
+            .push("no `beam.w_mid` column: no deflection history or spectrum".into()),
+    }
+    energy_plot(page, &t, series)?;
+    wall_share(page, &t, series, &mut derived)?;
+    if !derived.is_empty() {
+        page.section("Derived from the time series");
+        page.table(["quantity", "value"], &derived);
+    }
+    Ok(())
+}
+
+/// Whether the record is a quasi-static push-up (a varying applied load) rather than a free
+/// vibration: it decides which of the two experiments' analyses applies.
+fn is_loaded(series: &Table) -> bool {
+    series.numbers("beam.load").is_some_and(|load| {
+        let finite = load.iter().filter(|v| v.is_finite());
+        let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+        hi > lo
+    })
+}
+
+fn deflection_plots(
+    page: &mut Page,
+    t: &[f64],
+    w: &[f64],
+    series: &Table,
+    summary: Option<&serde_json::Value>,
+    derived: &mut Vec<(String, String)>,
+) -> Result<(), ReportError> {
+    let mm: Vec<f64> = w.iter().map(|v| v * 1e3).collect();
+    page.section("Midspan deflection");
+    let history = LinePlot {
+        title: "Midspan deflection".into(),
+        x_label: "time t (s)".into(),
+        y_label: "midspan deflection w (mm)".into(),
+        series: vec![Series::new("w_mid", t, &mm)],
+        markers: Vec::new(),
+    };
+    let files = plot::line_plot(&history, &page.plot_stem("w_mid"))?;
+    page.image("Midspan deflection against time", &files);
+
+    let n = analysis::uniform_prefix(t);
+    if n < 16 {
+        page.notes
+            .push(format!("only {n} uniformly spaced rows: no spectrum"));
+        return Ok(());
+    }
+    let (t, w) = (&t[..n], &w[..n]);
+    let spectrum = analysis::spectrum(w, t[1] - t[0], 8);
+    let peak = analysis::peak(&spectrum, None);
+    let predicted = scene_figure(summary, "mass_loaded_frequency_hz");
+    let bare = scene_figure(summary, "bare_beam_frequency_hz");
+    let fit = (!is_loaded(series)).then(|| analysis::fit_damped_sine(t, w));
+    spectrum_plot(
+        page,
+        &spectrum,
+        peak,
+        predicted,
+        bare,
+        fit.as_ref().and_then(|f| f.as_ref().ok()),
+    )?;
+    if let Some(p) = peak {
+        derived.push(("spectral peak of w_mid (Hz)".into(), number(p.frequency_hz)));
+    }
+    match fit {
+        Some(Ok(fit)) => vibration_figures(&fit, predicted, derived),
+        Some(Err(e)) => page.notes.push(format!("no damped-sine fit of w_mid: {e}")),
+        None => {}
+    }
+    Ok(())
+}
+
+fn vibration_figures(
+    fit: &DampedSine,
+    predicted: Option<f64>,
+    derived: &mut Vec<(String, String)>,
+) {
+    derived.push((
+        "fitted damped frequency (Hz)".into(),
+        number(fit.frequency_hz),
+    ));
+    derived.push((
+        "fitted natural frequency (Hz)".into(),
+        number(fit.natural_frequency_hz),
+    ));
+    derived.push(("fitted damping ratio".into(), number(fit.damping_ratio)));
+    derived.push(("fitted amplitude (m)".into(), number(fit.amplitude)));
+    derived.push((
+        "fitted equilibrium deflection (m)".into(),
+        number(fit.offset),
+    ));
+    derived.push(("fit rms residual (m)".into(), number(fit.rms_residual)));
+    if let Some(f) = predicted {
+        derived.push((
+            "fitted / mass-loaded prediction".into(),
+            number(fit.natural_frequency_hz / f),
+        ));
+    }
+}
+
+fn spectrum_plot(
+    page: &mut Page,
+    spectrum: &analysis::Spectrum,
+    peak: Option<analysis::Peak>,
+    predicted: Option<f64>,
+    bare: Option<f64>,
+    fit: Option<&DampedSine>,
+) -> Result<(), ReportError> {
+    let mut markers = Vec::new();
+    if let Some(f) = predicted {
+        markers.push(Marker {
+            x: f,
+            label: format!("mass-loaded beam {} Hz", short(f)),
+        });
+    }
+    if let Some(f) = bare {
+        markers.push(Marker {
+            x: f,
+            label: format!("bare beam {} Hz", short(f)),
+        });
+    }
+    if let Some(fit) = fit {
+        markers.push(Marker {
+            x: fit.frequency_hz,
+            label: format!("damped-sine fit {} Hz", short(fit.frequency_hz)),
+        });
+    }
+    // Show the band around what matters, not every bin up to the Nyquist frequency.
+    let focus = markers
+        .iter()
+        .map(|m| m.x)
+        .chain(peak.map(|p| p.frequency_hz))
+        .fold(0.0, f64::max);
+    let top = if focus > 0.0 {
+        4.0 * focus
+    } else {
+        f64::INFINITY
+    };
+    let keep = spectrum
+        .frequency_hz
+        .iter()
+        .take_while(|f| **f <= top)
+        .count()
+        .max(2);
+    let amplitude: Vec<f64> = spectrum.amplitude[..keep].iter().map(|a| a * 1e3).collect();
+    let plot = LinePlot {
+        title: "Spectrum of the midspan deflection".into(),
+        x_label: "frequency f (Hz)".into(),
+        y_label: "amplitude (mm)".into(),
+        series: vec![Series::new(
+            "w_mid",
+            &spectrum.frequency_hz[..keep],
+            &amplitude,
+        )],
+        markers,
+    };
+    let files = plot::line_plot(&plot, &page.plot_stem("w_mid_spectrum"))?;
+    page.image(
+        "Amplitude spectrum of w_mid (mean removed, Hann window)",
+        &files,
+    );
+    Ok(())
+}
+
+fn force_deflection(
+    page: &mut Page,
+    w: &[f64],
+    series: &Table,
+    summary: Option<&serde_json::Value>,
+    derived: &mut Vec<(String, String)>,
+) -> Result<(), ReportError> {
+    let Some(load) = series.numbers("beam.load") else {
+        return Ok(());
+    };
+    if !is_loaded(series) {
+        return Ok(());
+    }
+    let mm: Vec<f64> = w.iter().map(|v| v * 1e3).collect();
+    let mut curves = vec![Series::new("layer on beam", &mm, &load)];
+    let fit = analysis::fit_line(w, &load);
+    if let Some(k) = scene_figure(summary, "bare_beam_stiffness_n_per_m") {
+        let (lo, hi) = w
+            .iter()
+            .filter(|v| v.is_finite())
+            .fold((0.0f64, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+        curves.push(Series::new(
+            format!("bare beam {} N/m", number(k)),
+            &[lo * 1e3, hi * 1e3],
+            &[k * lo, k * hi],
+        ));
+        if let Some(fit) = fit {
+            derived.push(("stiffness / bare beam".into(), number(fit.slope / k)));
+        }
+    }
+    if let Some(cycle) = analysis::load_cycle(w, &load) {
+        derived.push((
+            "loading secant stiffness (N/m)".into(),
+            number(cycle.loading_secant),
+        ));
+        if cycle.unloading_secant.is_finite() {
+            derived.push((
+                "unloading secant stiffness (N/m)".into(),
+                number(cycle.unloading_secant),
+            ));
+        }
+        derived.push((
+            "net work of the load over the record (J)".into(),
+            number(cycle.net_work),
+        ));
+    }
+    if let Some(LinearFit {
+        slope, r_squared, ..
+    }) = fit
+    {
+        derived.push((
+            "bending stiffness, line fit of load vs w_mid (N/m)".into(),
+            number(slope),
+        ));
+        derived.push(("r^2 of that fit".into(), number(r_squared)));
+    }
+    page.section("Force against deflection");
+    let plot = LinePlot {
+        title: "Push-up force against midspan deflection".into(),
+        x_label: "midspan deflection w (mm)".into(),
+        y_label: "applied force F (N)".into(),
+        series: curves,
+        markers: Vec::new(),
+    };
+    let files = plot::line_plot(&plot, &page.plot_stem("force_deflection"))?;
+    page.image("Applied push-up force against midspan deflection", &files);
+    Ok(())
+}
+
+/// The energy terms of both sides: every `beam.*` and `dem.*` column named `*_energy` or `*_work`.
+fn energy_plot(page: &mut Page, t: &[f64], series: &Table) -> Result<(), ReportError> {
+    let terms: Vec<Series> = series
+        .columns
+        .iter()
+        .filter(|c| c.starts_with("beam.") || c.starts_with("dem."))
+        .filter(|c| c.ends_with("_energy") || c.ends_with("_work"))
+        .filter_map(|c| series.numbers(c).map(|v| Series::new(c.as_str(), t, &v)))
+        .collect();
+    if terms.is_empty() {
+        page.notes
+            .push("no energy columns in `timeseries.csv`".into());
+        return Ok(());
+    }
+    page.section("Energy");
+    let plot = LinePlot {
+        title: "Energy terms of the beam and the layer".into(),
+        x_label: "time t (s)".into(),
+        y_label: "energy (J)".into(),
+        series: terms,
+        markers: Vec::new(),
+    };
+    let files = plot::line_plot(&plot, &page.plot_stem("energy"))?;
+    page.image("Energy terms against time", &files);
+    Ok(())
+}
+
+/// The share of the layer's vertical load carried by the side walls,
+/// `sum |wall_fy| / (sum |wall_fy| + |F_beam,y|)`, with the beam force from the rate of the
+/// impulse handed to it: arching shifts weight from the beam to the walls.
+pub fn wall_force_fraction(t: &[f64], series: &Table) -> Option<Vec<f64>> {
+    let walls: Vec<Vec<f64>> = (0..)
+        .map_while(|i| series.numbers(&format!("dem.wall{i}_fy")))
+        .collect();
+    if walls.is_empty() {
+        return None;
+    }
+    let beam = analysis::rate(t, &series.numbers("impulse_to_beam_y")?);
+    Some(
+        (0..t.len())
+            .map(|k| {
+                let on_walls: f64 = walls.iter().map(|w| w[k].abs()).sum();
+                let total = on_walls + beam[k].abs();
+                if total > 0.0 {
+                    on_walls / total
+                } else {
+                    f64::NAN
+                }
+            })
+            .collect(),
+    )
+}
+
+fn wall_share(
+    page: &mut Page,
+    t: &[f64],
+    series: &Table,
+    derived: &mut Vec<(String, String)>,
+) -> Result<(), ReportError> {
+    let Some(fraction) = wall_force_fraction(t, series) else {
+        page.notes.push(
+            "no `dem.wall<i>_fy` or `impulse_to_beam_y` columns: no wall force fraction".into(),
+        );
+        return Ok(());
+    };
+    let tail: Vec<f64> = fraction[fraction.len() / 2..]
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .collect();
+    if !tail.is_empty() {
+        derived.push((
+            "wall force fraction, mean over the second half".into(),
+            number(tail.iter().sum::<f64>() / tail.len() as f64),
+        ));
+    }
+    page.section("Load carried by the walls");
+    let plot = LinePlot {
+        title: "Share of the vertical load carried by the side walls".into(),
+        x_label: "time t (s)".into(),
+        y_label: "wall force fraction (-)".into(),
+        series: vec![Series::new("walls / (walls + beam)", t, &fraction)],
+        markers: Vec::new(),
+    };
+    let files = plot::line_plot(&plot, &page.plot_stem("wall_force_fraction"))?;
+    page.image(
+        "Vertical wall force over the sum of wall and beam forces",
+        &files,
+    );
+    Ok(())
+}
+
+fn frames_section(page: &mut Page) -> Result<(), ReportError> {
+    let index = match frame_index(&page.dir) {
+        Ok(i) if !i.is_empty() => i,
+        Ok(_) => {
+            page.notes
+                .push("`frames/index.csv` lists no frames: no force-chain pictures".into());
+            return Ok(());
+        }
+        Err(_) => {
+            page.notes
+                .push("no `frames/index.csv`: no force-chain pictures".into());
+            return Ok(());
+        }
+    };
+    let dir = page.dir.clone();
+    let frames: Vec<Frame> = evenly_spaced(index.len(), MAX_PICTURES)
+        .into_iter()
+        .map(|k| read_frame(&dir, index[k].0, index[k].1, &mut page.notes))
+        .filter(|f| !f.disks.is_empty() || !f.contacts.is_empty() || !f.beam.is_empty())
+        .collect();
+    if frames.is_empty() {
+        return Ok(());
+    }
+    // One scale for all pictures, so line weights compare between frames.
+    let scale = frames
+        .iter()
+        .flat_map(|f| f.contacts.iter().map(|c| c.normal_force.abs()))
+        .fold(0.0, f64::max);
+    page.section("Force chains");
+    page.text(&format!(
+        "{} of {} frames. Contacts are drawn centre to centre (to the contact point on a wall or \
+         the beam); colour and width grow with the normal force, on one scale for all pictures \
+         (full colour at {} N). The beam's top surface is the blue line.",
+        frames.len(),
+        index.len(),
+        number(scale)
+    ));
+    let mut rows = Vec::new();
+    for f in &frames {
+        let picture = ForceChains {
+            title: format!("Force chains at t = {} s (frame {})", number(f.t), f.index),
+            disks: f.disks.clone(),
+            contacts: f.contacts.clone(),
+            beam: f.beam.clone(),
+            force_scale_n: scale,
+        };
+        let files = plot::force_chains(
+            &picture,
+            &page.plot_stem(&format!("force_chains_{:06}", f.index)),
+        )?;
+        page.image(&picture.title, &files);
+        rows.push((
+            format!("frame {} (t = {} s)", f.index, number(f.t)),
+            frame_counts(f),
+        ));
+    }
+    page.table(
+        [
+            "frame",
+            "disks; contacts (particle / wall / boundary); largest normal force",
+        ],
+        &rows,
+    );
+    Ok(())
+}
+
+fn frame_counts(f: &Frame) -> String {
+    let mut counts = BTreeMap::new();
+    for c in &f.contacts {
+        *counts.entry(format!("{:?}", c.kind)).or_insert(0usize) += 1;
+    }
+    let get = |k: &str| counts.get(k).copied().unwrap_or(0);
+    let max = f
+        .contacts
+        .iter()
+        .map(|c| c.normal_force.abs())
+        .fold(0.0, f64::max);
+    format!(
+        "{} disks; {} / {} / {}; {} N",
+        f.disks.len(),
+        get("Particle"),
+        get("Wall"),
+        get("Boundary"),
+        number(max)
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn evenly_spaced_keeps_both_ends() {
+        assert_eq!(evenly_spaced(3, 6), vec![0, 1, 2]);
+        assert_eq!(evenly_spaced(11, 6), vec![0, 2, 4, 6, 8, 10]);
+        assert_eq!(evenly_spaced(100, 1), vec![99]);
+        assert_eq!(evenly_spaced(5, 0), Vec::<usize>::new());
+    }
+
+    #[test]
+    fn a_cut_short_row_is_counted_not_parsed() {
+        let t = Table::parse("a,b\n1,2\n3\n");
+        assert_eq!(t.rows.len(), 1);
+        assert_eq!(t.malformed, 1);
+        assert_eq!(t.numbers("b"), Some(vec![2.0]));
+        assert_eq!(t.numbers("c"), None);
+    }
+}

@@ -1,0 +1,407 @@
+//! The report and the sweep, on output folders made here: a free vibration, a quasi-static
+//! push-up, a run that stopped early, and a real sweep of the dummy scene.
+
+use std::f64::consts::PI;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use coordinator::report::{ReportError, write_report};
+
+fn out_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("gleb-report-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn write(dir: &Path, name: &str, text: &str) {
+    let path = dir.join(name);
+    std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+    std::fs::write(path, text).unwrap();
+}
+
+const SCENE: &str = "duration = 1.0\n[coupling]\ndt = 1e-4\n[beam]\nlength = 0.3\nelements = 40\n";
+
+/// Ringing of the beam at `f` Hz with damping ratio `zeta`, rows every `dt`; two walls hold a
+/// share `wall_share` of a 10 N layer weight, the beam the rest.
+fn free_vibration_csv(f: f64, zeta: f64, dt: f64, rows: usize, wall_share: f64) -> String {
+    let mut s = String::from(
+        "step,t,beam.w_mid,beam.kinetic_energy,beam.elastic_energy,dem.kinetic_energy,\
+         dem.stored_energy,dem.wall0_fx,dem.wall0_fy,dem.wall1_fx,dem.wall1_fy,\
+         impulse_to_beam_x,impulse_to_beam_y,impulse_from_dem_x,impulse_from_dem_y\n",
+    );
+    let wn = 2.0 * PI * f;
+    let wd = wn * (1.0 - zeta * zeta).sqrt();
+    for i in 1..=rows {
+        let t = i as f64 * dt;
+        let w = -1e-4 + 2e-4 * (-zeta * wn * t).exp() * (wd * t).cos();
+        let wall = 0.5 * 10.0 * wall_share;
+        let impulse = -10.0 * (1.0 - wall_share) * t;
+        let _ = writeln!(
+            s,
+            "{i},{t},{w},{},{},{},{},1.0,{wall},-1.0,{wall},0,{impulse},0,{impulse}",
+            1e-3 * (wd * t).sin().powi(2),
+            1e-3 * (wd * t).cos().powi(2),
+            1e-4,
+            2e-4
+        );
+    }
+    s
+}
+
+/// A frame of a 6 x 3 square packing of 5 mm disks on a flat beam: particle contacts between
+/// neighbours, boundary contacts under the bottom row, wall contacts at both ends.
+fn write_frame(dir: &Path, frame: u64, load: f64) {
+    let r = 0.005;
+    let mut particles = String::from("x,y,radius,vx,vy,omega\n");
+    let mut contacts = String::from("x1,y1,x2,y2,normal_force,tangential_force,kind\n");
+    let centre = |i: usize, j: usize| (r + 2.0 * r * i as f64, r + 2.0 * r * j as f64);
+    for j in 0..3 {
+        for i in 0..6 {
+            let (x, y) = centre(i, j);
+            let _ = writeln!(particles, "{x},{y},{r},0,0,0");
+            let weight = load * (3 - j) as f64;
+            if i + 1 < 6 {
+                let (x2, y2) = centre(i + 1, j);
+                let _ = writeln!(contacts, "{x},{y},{x2},{y2},{},0,particle", 0.2 * weight);
+            }
+            if j + 1 < 3 {
+                let (x2, y2) = centre(i, j + 1);
+                let _ = writeln!(contacts, "{x},{y},{x2},{y2},{weight},0.1,particle");
+            }
+            if j == 0 {
+                let _ = writeln!(contacts, "{x},{y},{x},0,{},0,boundary", weight + load);
+            }
+        }
+        let (x, y) = centre(0, j);
+        let _ = writeln!(contacts, "{x},{y},0,{y},{},0,wall", 0.5 * load);
+        let (x, y) = centre(5, j);
+        let _ = writeln!(contacts, "{x},{y},0.06,{y},{},0,wall", 0.5 * load);
+    }
+    let beam: String = (0..=12)
+        .map(|k| format!("{},0\n", k as f64 * 0.005))
+        .fold("x,y\n".to_string(), |a, b| a + &b);
+    write(
+        dir,
+        &format!("frames/dem_particles_{frame:06}.csv"),
+        &particles,
+    );
+    write(
+        dir,
+        &format!("frames/dem_contacts_{frame:06}.csv"),
+        &contacts,
+    );
+    write(dir, &format!("frames/beam_{frame:06}.csv"), &beam);
+}
+
+fn write_frames(dir: &Path, count: u64) {
+    let mut index = String::from("frame,t\n");
+    for k in 0..count {
+        write_frame(dir, k, 1.0 + k as f64);
+        let _ = writeln!(index, "{k},{}", k as f64 * 0.1);
+    }
+    write(dir, "frames/index.csv", &index);
+}
+
+fn summary(figures_scene: serde_json::Value) -> String {
+    serde_json::json!({
+        "mode": "monolithic",
+        "scheme": "serial-dem-first",
+        "scene": "synthetic test scene",
+        "steps": 10000,
+        "wall_time_s": 1.25,
+        "figures": { "scene": figures_scene, "beam": null, "dem": null },
+    })
+    .to_string()
+}
+
+/// Every plot the report references exists, is non-empty, and the PNG ones are PNGs.
+fn referenced_files(dir: &Path, report: &str) -> Vec<PathBuf> {
+    let mut files = Vec::new();
+    for piece in report.split("](").skip(1) {
+        let target = &piece[..piece.find(')').unwrap()];
+        let path = dir.join(target);
+        let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{target}: {e}"));
+        assert!(bytes.len() > 1000, "{target} is only {} bytes", bytes.len());
+        if target.ends_with(".png") {
+            assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{target}");
+        }
+        files.push(path);
+    }
+    files
+}
+
+fn derived_value(report: &str, quantity: &str) -> f64 {
+    let line = report
+        .lines()
+        .find(|l| l.starts_with(&format!("| {quantity} |")))
+        .unwrap_or_else(|| panic!("no row `{quantity}` in\n{report}"));
+    line.split('|').nth(2).unwrap().trim().parse().unwrap()
+}
+
+#[test]
+fn a_free_vibration_report_shows_every_plot_and_the_fitted_frequency() {
+    let dir = out_dir("free");
+    write(&dir, "scene.toml", SCENE);
+    write(
+        &dir,
+        "summary.json",
+        &summary(serde_json::json!({ "mass_loaded_frequency_hz": 24.0, "layer_mass_kg": 0.4 })),
+    );
+    write(
+        &dir,
+        "timeseries.csv",
+        &free_vibration_csv(25.0, 0.03, 1e-3, 1000, 0.3),
+    );
+    write_frames(&dir, 3);
+    let path = write_report(&dir).unwrap();
+    assert_eq!(path, dir.join("report.md"));
+    let report = std::fs::read_to_string(&path).unwrap();
+    let files = referenced_files(&dir, &report);
+    for stem in [
+        "w_mid",
+        "w_mid_spectrum",
+        "energy",
+        "wall_force_fraction",
+        "force_chains_000000",
+        "force_chains_000001",
+        "force_chains_000002",
+    ] {
+        for ext in ["png", "svg"] {
+            let want = dir.join("plots").join(format!("{stem}.{ext}"));
+            assert!(
+                files.contains(&want),
+                "report.md does not show {}",
+                want.display()
+            );
+        }
+    }
+    assert!(
+        !report.contains("force_deflection"),
+        "no load, no force-deflection plot"
+    );
+    // Scene parameters and summary figures are tabulated.
+    assert!(report.contains("| beam.length | 0.30000 |"), "{report}");
+    assert!(
+        report.contains("| figures.scene.mass_loaded_frequency_hz | 24 |"),
+        "{report}"
+    );
+    // The analysis found the ringing: the fit is exact data, so to the table's digits.
+    let f = derived_value(&report, "fitted natural frequency (Hz)");
+    assert!((f - 25.0).abs() < 1e-3, "{f}");
+    let zeta = derived_value(&report, "fitted damping ratio");
+    assert!((zeta - 0.03).abs() < 1e-4, "{zeta}");
+    let ratio = derived_value(&report, "fitted / mass-loaded prediction");
+    assert!((ratio - 25.0 / 24.0).abs() < 1e-4, "{ratio}");
+    // 30 % of the weight on the walls, by construction.
+    let share = derived_value(&report, "wall force fraction, mean over the second half");
+    assert!((share - 0.3).abs() < 1e-6, "{share}");
+    // The prediction is marked on the spectrum.
+    let svg = std::fs::read_to_string(dir.join("plots/w_mid_spectrum.svg")).unwrap();
+    assert!(
+        svg.contains("mass-loaded beam 24.00 Hz"),
+        "marker missing from the spectrum"
+    );
+    assert!(
+        !report.contains("## Missing"),
+        "nothing is missing:\n{report}"
+    );
+}
+
+#[test]
+fn a_quasi_static_report_gives_the_stiffness_against_the_bare_beam() {
+    let dir = out_dir("static");
+    write(&dir, "scene.toml", SCENE);
+    write(
+        &dir,
+        "summary.json",
+        &summary(serde_json::json!({ "bare_beam_stiffness_n_per_m": 2.0e5 })),
+    );
+    // Load to 30 N at 3e5 N/m, then unload along a stiffer 6e5 N/m branch.
+    let mut csv = String::from("step,t,beam.load,beam.w_mid\n");
+    let mut w_peak = 0.0;
+    for i in 0..=60 {
+        let (load, w) = if i <= 30 {
+            let load = i as f64;
+            w_peak = load / 3e5;
+            (load, w_peak)
+        } else {
+            let load = (60 - i) as f64;
+            (load, w_peak - (30.0 - load) / 6e5)
+        };
+        let _ = writeln!(csv, "{i},{},{load},{w}", i as f64 * 0.01);
+    }
+    write(&dir, "timeseries.csv", &csv);
+    let report = std::fs::read_to_string(write_report(&dir).unwrap()).unwrap();
+    referenced_files(&dir, &report);
+    assert!(report.contains("plots/force_deflection.png"), "{report}");
+    let loading = derived_value(&report, "loading secant stiffness (N/m)");
+    let unloading = derived_value(&report, "unloading secant stiffness (N/m)");
+    assert!(
+        (loading - 3e5).abs() < 1.0 && (unloading - 6e5).abs() < 1.0,
+        "{report}"
+    );
+    // The loop: 0.5 * 30 N * (1e-4 m - 5e-5 m) of work is not returned.
+    let work = derived_value(&report, "net work of the load over the record (J)");
+    assert!((work - 7.5e-4).abs() < 1e-9, "{work}");
+    let svg = std::fs::read_to_string(dir.join("plots/force_deflection.svg")).unwrap();
+    assert!(svg.contains("bare beam"), "no bare-beam line");
+    // A quasi-static record gets no damped-sine fit.
+    assert!(!report.contains("fitted natural frequency"), "{report}");
+}
+
+#[test]
+fn a_run_that_stopped_early_still_gets_a_report_that_says_what_is_missing() {
+    let dir = out_dir("partial");
+    write(&dir, "scene.toml", SCENE);
+    let mut csv = free_vibration_csv(25.0, 0.03, 1e-3, 300, 0.3);
+    csv.push_str("301,0.301,-0.0001"); // the row being written when the run died
+    write(&dir, "timeseries.csv", &csv);
+    let report = std::fs::read_to_string(write_report(&dir).unwrap()).unwrap();
+    referenced_files(&dir, &report);
+    let missing = &report[report
+        .find("## Missing or partial data")
+        .expect("no missing list")..];
+    assert!(missing.contains("no `summary.json`"), "{missing}");
+    assert!(missing.contains("1 row(s) cut short"), "{missing}");
+    assert!(missing.contains("no `frames/index.csv`"), "{missing}");
+    assert!(report.contains("plots/w_mid.png") && report.contains("plots/energy.png"));
+    assert!(
+        !report.contains("Figures of merit"),
+        "no summary, no figures"
+    );
+}
+
+#[test]
+fn a_missing_frame_file_is_reported_and_the_rest_drawn() {
+    let dir = out_dir("frames");
+    write(&dir, "scene.toml", SCENE);
+    write_frames(&dir, 10);
+    std::fs::remove_file(dir.join("frames/beam_000000.csv")).unwrap();
+    let report = std::fs::read_to_string(write_report(&dir).unwrap()).unwrap();
+    let pictures: Vec<PathBuf> = referenced_files(&dir, &report)
+        .into_iter()
+        .filter(|p| p.to_string_lossy().contains("force_chains") && p.extension().unwrap() == "png")
+        .collect();
+    // At most six pictures, evenly spaced over ten frames, the first and the last among them.
+    assert_eq!(pictures.len(), 6, "{pictures:?}");
+    assert!(pictures[0].ends_with("plots/force_chains_000000.png"));
+    assert!(pictures[5].ends_with("plots/force_chains_000009.png"));
+    assert!(report.contains("frame 0: no beam surface"), "{report}");
+    assert!(report.contains("6 of 10 frames"), "{report}");
+}
+
+#[test]
+fn a_folder_without_run_output_is_refused() {
+    let dir = out_dir("empty");
+    assert!(matches!(
+        write_report(&dir),
+        Err(ReportError::NotAnOutputFolder(_))
+    ));
+}
+
+fn sweep_params() -> Vec<(String, Vec<String>)> {
+    vec![
+        ("coupling.dt".into(), vec!["1e-4".into(), "2e-4".into()]),
+        (
+            "coupling.scheme".into(),
+            vec!["serial-dem-first".into(), "\"parallel\"".into()],
+        ),
+    ]
+}
+
+#[test]
+fn a_sweep_runs_every_case_and_tabulates_them() {
+    use coordinator::sweep::sweep_with;
+    let out = out_dir("sweep");
+    let exe = Path::new(env!("CARGO_BIN_EXE_coordinator"));
+    let base = vec!["duration=0.1".to_string()];
+    let table = sweep_with(
+        exe,
+        "dummy-oscillator",
+        &sweep_params(),
+        &base,
+        &out,
+        2,
+        "monolithic",
+    )
+    .unwrap();
+    assert_eq!(table, out.join("sweep.md"));
+    // Each case ran with its own values (and the base override): the summaries say so.
+    let expected = [
+        ("1e-4", "serial-dem-first", 1000),
+        ("1e-4", "parallel", 1000),
+        ("2e-4", "serial-dem-first", 500),
+        ("2e-4", "parallel", 500),
+    ];
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(
+        lines[0],
+        "case,coupling.dt,coupling.scheme,status,wall_time_s,throughput"
+    );
+    assert_eq!(lines.len(), 5, "{csv}");
+    for (line, (dt, scheme, steps)) in lines[1..].iter().zip(expected) {
+        let cells: Vec<&str> = line.split(',').collect();
+        assert_eq!(&cells[1..4], &[dt, scheme, "ok"], "{line}");
+        let summary: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join(cells[0]).join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(summary["scheme"], scheme);
+        assert_eq!(summary["steps"], steps);
+        assert_eq!(summary["coupling_dt_s"], dt.parse::<f64>().unwrap());
+        let wall = summary["wall_time_s"].as_f64().unwrap();
+        assert_eq!(cells[4].parse::<f64>().unwrap(), wall);
+        assert!((cells[5].parse::<f64>().unwrap() - 0.1 / wall).abs() < 1e-9 / wall);
+    }
+    let md = std::fs::read_to_string(&table).unwrap();
+    assert!(
+        md.contains("| case | coupling.dt | coupling.scheme | status | wall_time_s | throughput |"),
+        "{md}"
+    );
+    assert_eq!(
+        md.lines().filter(|l| l.contains("| ok |")).count(),
+        4,
+        "{md}"
+    );
+}
+
+#[test]
+fn a_failing_case_is_listed_and_the_others_still_run() {
+    use coordinator::sweep::{SweepError, sweep_with};
+    let out = out_dir("sweep-fail");
+    let exe = Path::new(env!("CARGO_BIN_EXE_coordinator"));
+    let params = vec![(
+        "coupling.dt".to_string(),
+        vec!["1e-4".into(), "-1.0".into()],
+    )];
+    let base = vec!["duration=0.05".to_string()];
+    let err = sweep_with(
+        exe,
+        "dummy-oscillator",
+        &params,
+        &base,
+        &out,
+        2,
+        "monolithic",
+    )
+    .unwrap_err();
+    let SweepError::CasesFailed { table, failed } = err else {
+        panic!("{err}")
+    };
+    assert_eq!(failed, vec!["case001_coupling.dt=-1.0".to_string()]);
+    let md = std::fs::read_to_string(table).unwrap();
+    let bad = md.lines().find(|l| l.contains("case001")).unwrap();
+    assert!(
+        bad.contains("failed: exited with status 2") && bad.contains("coupling.dt"),
+        "{bad}"
+    );
+    assert!(
+        md.lines()
+            .any(|l| l.contains("case000") && l.contains("| ok |")),
+        "{md}"
+    );
+    let log = std::fs::read_to_string(out.join("case001_coupling.dt=-1.0/run.log")).unwrap();
+    assert!(log.contains("coupling.dt"), "{log}");
+}
