@@ -14,7 +14,6 @@ pub mod run;
 pub mod scene;
 pub mod scheme;
 pub mod sweep;
-pub mod study;
 
 pub use run::{Mode, RunError, RunOptions, RunReport, run};
 pub use scene::{Scene, Scheme};
