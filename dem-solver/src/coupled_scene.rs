@@ -10,8 +10,9 @@ use interface::scene::{FieldError, SceneError, SceneErrorKind};
 use crate::config::SceneConfig;
 use crate::participant::DemParticipant;
 
-/// Tables of a coupled scene that belong to others (the coordinator, the beam, the dummies).
-const FOREIGN: [&str; 4] = ["beam", "coupling", "output", "dummy"];
+/// Tables of a coupled scene that belong to others (the coordinator, the beam, the dummies,
+/// the study).
+const FOREIGN: [&str; 5] = ["beam", "coupling", "output", "dummy", "study"];
 
 /// Build the DEM participant from the scene `table` (its top-level DEM keys, and
 /// `coupling.dem_substeps`); `source` names the scene in errors.
