@@ -7,7 +7,7 @@
 
 use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
-use faer::sparse::{SparseColMat, Triplet};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{Mat, Side};
 use nalgebra::Matrix6;
 
@@ -76,22 +76,57 @@ pub struct SymMatrix {
 
 impl SymMatrix {
     /// Assemble `blocks[e]` at the global DOFs `3e..3e+6`, keeping only the rows and columns
-    /// `keep` maps to `Some` (renumbered). Every block entry is inserted, zeros included, so all
-    /// matrices assembled over the same mesh and map share one sparsity pattern.
+    /// `keep` maps to `Some` (renumbered, increasing). The CSC pattern is built directly from
+    /// the mesh: column `g` (a DOF of node `i`) holds every row of nodes `i-1..=i+1`, explicit
+    /// zeros included, so all matrices of one mesh and map share one pattern and assembly is
+    /// O(elements) (no triplet sort).
     pub fn assemble(blocks: &[Matrix6<f64>], keep: &[Option<usize>], n: usize) -> Self {
-        let mut triplets = Vec::with_capacity(36 * blocks.len());
+        let total = keep.len();
+        debug_assert_eq!(total, 3 * (blocks.len() + 1));
+        // kept_before[g]: how many kept DOFs precede g.
+        let mut kept_before = Vec::with_capacity(total + 1);
+        let mut count = 0;
+        for k in keep {
+            kept_before.push(count);
+            count += usize::from(k.is_some());
+        }
+        kept_before.push(count);
+        debug_assert_eq!(count, n);
+        let band = |g: usize| {
+            let node = g / 3;
+            let first = 3 * node.saturating_sub(1);
+            let last = (3 * (node + 1) + 3).min(total);
+            (first, last)
+        };
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        let mut row_idx = Vec::with_capacity(9 * n);
+        col_ptr.push(0);
+        for (g, k) in keep.iter().enumerate() {
+            if k.is_none() {
+                continue;
+            }
+            let (first, last) = band(g);
+            row_idx.extend(keep[first..last].iter().flatten());
+            col_ptr.push(row_idx.len());
+        }
+        let mut val = vec![0.0; row_idx.len()];
         for (e, block) in blocks.iter().enumerate() {
-            for i in 0..6 {
-                let Some(r) = keep[3 * e + i] else { continue };
-                for j in 0..6 {
-                    let Some(c) = keep[3 * e + j] else { continue };
-                    triplets.push(Triplet::new(r, c, block[(i, j)]));
+            for b in 0..6 {
+                let cg = 3 * e + b;
+                let Some(c) = keep[cg] else { continue };
+                let first = kept_before[band(cg).0];
+                for a in 0..6 {
+                    let rg = 3 * e + a;
+                    if keep[rg].is_some() {
+                        val[col_ptr[c] + kept_before[rg] - first] += block[(a, b)];
+                    }
                 }
             }
         }
-        let inner = SparseColMat::try_new_from_triplets(n, n, &triplets)
-            .expect("triplet indices are within the matrix by construction");
-        Self { inner }
+        let pattern = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+        Self {
+            inner: SparseColMat::new(pattern, val),
+        }
     }
 
     /// Dimension.
@@ -221,5 +256,43 @@ impl Cholesky {
     /// Solve `A X = B` for a dense block of right-hand sides in place.
     pub fn solve_mat_in_place(&self, b: &mut Mat<f64>) {
         self.llt.solve_in_place(b.as_mut());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The banded CSC assembly equals a plain dense assembly, with and without eliminated DOFs
+    /// (exact: the same additions in the same order per entry).
+    #[test]
+    fn banded_assembly_matches_dense_assembly() {
+        let blocks: Vec<Matrix6<f64>> = (0..4)
+            .map(|e| {
+                Matrix6::from_fn(|i, j| {
+                    (1 + e * 36 + i * 6 + j) as f64 + if i == j { 100.0 } else { 0.0 }
+                })
+            })
+            .map(|m| m + m.transpose())
+            .collect();
+        let total = 15;
+        for removed in [vec![], vec![0, 1, 2, 13], vec![4, 7, 14]] {
+            let map = DofMap::new(total, removed.iter().map(|&d| (d, 0.0)).collect());
+            let n = map.free.len();
+            let a = SymMatrix::assemble(&blocks, &map.free_index, n).to_dense();
+            let mut full = vec![vec![0.0; total]; total];
+            for (e, b) in blocks.iter().enumerate() {
+                for i in 0..6 {
+                    for j in 0..6 {
+                        full[3 * e + i][3 * e + j] += b[(i, j)];
+                    }
+                }
+            }
+            for (r, &gr) in map.free.iter().enumerate() {
+                for (c, &gc) in map.free.iter().enumerate() {
+                    assert_eq!(a[(r, c)], full[gr][gc], "removed {removed:?}: ({gr}, {gc})");
+                }
+            }
+        }
     }
 }

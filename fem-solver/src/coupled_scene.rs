@@ -34,7 +34,10 @@ fn parse<T: serde::de::DeserializeOwned>(
     key: &str,
 ) -> Result<T, SceneError> {
     let value = table.get(key).cloned().ok_or_else(|| {
-        SceneError::field(source, FieldError::new(key, format!("missing table [{key}]")))
+        SceneError::field(
+            source,
+            FieldError::new(key, format!("missing table [{key}]")),
+        )
     })?;
     value.try_into().map_err(|e: toml::de::Error| SceneError {
         source: source.to_string(),

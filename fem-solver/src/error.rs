@@ -18,6 +18,11 @@ pub enum SolveError {
         /// The critical step, s.
         limit: f64,
     },
+    /// A step size that is not positive and finite.
+    InvalidStep {
+        /// The requested step, s.
+        dt: f64,
+    },
     /// The state became NaN or infinite.
     NonFinite {
         /// Time at which it was detected, s.
@@ -42,6 +47,9 @@ impl fmt::Display for SolveError {
                  mesh is {limit:e} s (2 / omega_max); use dt <= {limit:e} s, fewer elements, \
                  lumped mass, or an implicit scheme (newmark, generalized-alpha)"
             ),
+            SolveError::InvalidStep { dt } => {
+                write!(f, "the time step must be positive and finite, got {dt} s")
+            }
             SolveError::NonFinite { t } => write!(
                 f,
                 "the beam's state became non-finite at t = {t:e} s; check the loads and the \

@@ -246,7 +246,7 @@ impl Integrator {
         f_end: &[f64],
     ) -> Result<StepWork, SolveError> {
         if !(dt > 0.0 && dt.is_finite()) {
-            return Err(SolveError::NonFinite { t: self.state.t });
+            return Err(SolveError::InvalidStep { dt });
         }
         if self.scheme == Scheme::CentralDifference {
             let limit = self.critical_step();
