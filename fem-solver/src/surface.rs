@@ -78,3 +78,91 @@ pub fn samples(beam: &Beam, per_element: usize) -> Vec<SurfacePoint> {
     points.push(SurfacePoint::at_element(beam, beam.elements() - 1, 1.0));
     points
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{BeamConfig, MassKind, RayleighDamping, Support};
+
+    /// Consistent kinematics: for any surface forces F_i and any nodal displacement d, the work
+    /// of the mapped nodal loads on d equals the work of F_i on the surface displacements S_i d
+    /// (to round-off, 1e-12 relative), over pseudo-random cases and sample densities.
+    #[test]
+    fn force_mapping_is_the_transpose_of_sampling() {
+        let beam = Beam::new(&BeamConfig {
+            length: 0.7,
+            width: 0.02,
+            thickness: 0.01,
+            youngs_modulus: 1e9,
+            density: 1000.0,
+            elements: 7,
+            ends: [Support::Free, Support::Free],
+            added_mass_per_length: 0.0,
+            origin: [0.3, 0.1],
+            mass: MassKind::Consistent,
+            damping: RayleighDamping::default(),
+            loads: Vec::new(),
+            prescribed: Vec::new(),
+        })
+        .unwrap();
+        let mut state: u64 = 12345;
+        let mut random = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for per_element in 1..5 {
+            let points = samples(&beam, per_element);
+            assert_eq!(points.len(), 7 * per_element + 1);
+            for _ in 0..20 {
+                let d: Vec<f64> = (0..beam.dof_count()).map(|_| random()).collect();
+                let forces: Vec<[f64; 2]> = points.iter().map(|_| [random(), random()]).collect();
+                let mut nodal = vec![0.0; beam.dof_count()];
+                let mut surface_work = 0.0;
+                for (p, f) in points.iter().zip(&forces) {
+                    p.add_force(&beam, *f, &mut nodal);
+                    let u = p.displacement(&beam, &d);
+                    surface_work += f[0] * u[0] + f[1] * u[1];
+                }
+                let nodal_work = crate::assembly::dot(&nodal, &d);
+                assert!((nodal_work - surface_work).abs() < 1e-12 * surface_work.abs().max(1.0));
+            }
+        }
+    }
+
+    /// A rigid rotation by a small angle a about the left end moves the surface point above x
+    /// by (-a h/2, a x): the offset-point rows see the section rotate.
+    #[test]
+    fn surface_follows_a_rigid_rotation() {
+        let beam = Beam::new(&BeamConfig {
+            length: 1.0,
+            width: 0.1,
+            thickness: 0.2,
+            youngs_modulus: 1e9,
+            density: 1000.0,
+            elements: 4,
+            ends: [Support::Free, Support::Free],
+            added_mass_per_length: 0.0,
+            origin: [0.0, 0.0],
+            mass: MassKind::Consistent,
+            damping: RayleighDamping::default(),
+            loads: Vec::new(),
+            prescribed: Vec::new(),
+        })
+        .unwrap();
+        let a = 1e-3;
+        let mut d = vec![0.0; beam.dof_count()];
+        for i in 0..beam.nodes() {
+            d[3 * i + 1] = a * beam.node_x(i);
+            d[3 * i + 2] = a;
+        }
+        for x in [0.0, 0.13, 0.5, 0.77, 1.0] {
+            let u = SurfacePoint::new(&beam, x).displacement(&beam, &d);
+            assert!(
+                (u[0] + a * 0.1).abs() < 1e-15 && (u[1] - a * x).abs() < 1e-15,
+                "{x}: {u:?}"
+            );
+        }
+    }
+}

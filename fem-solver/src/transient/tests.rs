@@ -92,3 +92,37 @@ fn element_bound_is_safe_and_tight() {
     let bound = beam.element_max_frequency();
     assert!(bound >= exact && bound < 2.0 * exact, "{bound} vs {exact}");
 }
+
+/// Changing the step size refactorizes: a run that switches from dt to dt/2 equals, bit for
+/// bit, a run whose second half starts from the same state in an integrator that never saw dt.
+#[test]
+fn a_new_step_size_refactorizes() {
+    let beam = strip(
+        6,
+        RayleighDamping {
+            alpha: 3.0,
+            beta: 1e-6,
+        },
+        MassKind::Consistent,
+    );
+    let n = beam.dof_count();
+    let mut f = vec![0.0; n];
+    f[3 * 3 + 1] = 2.0;
+    for scheme in [Scheme::Newmark, Scheme::GeneralizedAlpha { rho_inf: 0.7 }] {
+        let zero = vec![0.0; n];
+        let mut a =
+            Integrator::new(beam.clone(), scheme, 0.0, zero.clone(), zero.clone(), &f).unwrap();
+        for _ in 0..10 {
+            a.step(1e-4, &f, &f).unwrap();
+        }
+        let mid = a.state().clone();
+        let mut b =
+            Integrator::new(beam.clone(), scheme, 0.0, zero.clone(), zero.clone(), &f).unwrap();
+        b.set_state(mid);
+        for _ in 0..10 {
+            a.step(5e-5, &f, &f).unwrap();
+            b.step(5e-5, &f, &f).unwrap();
+        }
+        assert_eq!(a.state(), b.state(), "{}", scheme.name());
+    }
+}
