@@ -48,7 +48,7 @@ pub fn centreline_vtp(beam: &Beam, d: &[f64], v: &[f64]) -> String {
     let _ = writeln!(s, "<Points>");
     let _ = write!(
         s,
-        r#"<DataArray type="Float64" NumberOfComponents="3" format="ascii">"#
+        r#"<DataArray type="Float64" Name="Points" NumberOfComponents="3" format="ascii">"#
     );
     for i in 0..n {
         let x = o[0] + beam.node_x(i) + d[3 * i];

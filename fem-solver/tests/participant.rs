@@ -341,4 +341,5 @@ fn frames_and_figures_are_written() {
         .as_f64()
         .unwrap();
     assert!(rel(f1, 62.806943) < 1e-4, "{f1}");
+    std::fs::remove_dir_all(&dir).unwrap();
 }
