@@ -93,6 +93,38 @@ fn display(value: &str) -> &str {
     value.trim_matches('"')
 }
 
+/// Parse a command-line parameter `key=v1,v2,...` into its key and values. Commas inside
+/// brackets or quotes belong to the value, so `beam.load=[0, 1],[0, 2]` gives two arrays.
+pub fn parse_param(spec: &str) -> Result<(String, Vec<String>), SweepError> {
+    let (key, list) = spec.split_once('=').ok_or_else(|| {
+        SweepError::Invalid(format!("`{spec}`: a parameter looks like key=v1,v2"))
+    })?;
+    let key = key.trim();
+    if key.is_empty() {
+        return Err(SweepError::Invalid(format!("`{spec}`: empty key")));
+    }
+    let mut values = Vec::new();
+    let (mut depth, mut quoted, mut current) = (0i32, false, String::new());
+    for c in list.chars() {
+        match c {
+            '"' => quoted = !quoted,
+            '[' | '{' if !quoted => depth += 1,
+            ']' | '}' if !quoted => depth -= 1,
+            ',' if !quoted && depth == 0 => {
+                values.push(std::mem::take(&mut current).trim().to_string());
+                continue;
+            }
+            _ => {}
+        }
+        current.push(c);
+    }
+    values.push(current.trim().to_string());
+    if values.iter().any(String::is_empty) {
+        return Err(SweepError::Invalid(format!("`{spec}`: an empty value")));
+    }
+    Ok((key.to_string(), values))
+}
+
 /// The cartesian product of the parameters' values, the last parameter varying fastest.
 pub fn cases(params: &[(String, Vec<String>)]) -> Vec<Case> {
     let mut product: Vec<Vec<(String, String)>> = vec![Vec::new()];
@@ -426,6 +458,15 @@ mod tests {
             vec![("a".into(), "1".into()), ("b.c".into(), "\"y z\"".into())]
         );
         assert_eq!(c[1].name, "case001_a=1_b.c=y_z");
+    }
+
+    #[test]
+    fn a_parameter_splits_at_top_level_commas_only() {
+        let (k, v) = parse_param("beam.load=[0, 1],[0, 2], \"a,b\"").unwrap();
+        assert_eq!(k, "beam.load");
+        assert_eq!(v, vec!["[0, 1]", "[0, 2]", "\"a,b\""]);
+        assert!(parse_param("coupling.dt").is_err());
+        assert!(parse_param("coupling.dt=1e-4,").is_err());
     }
 
     #[test]

@@ -405,3 +405,42 @@ fn a_failing_case_is_listed_and_the_others_still_run() {
     let log = std::fs::read_to_string(out.join("case001_coupling.dt=-1.0/run.log")).unwrap();
     assert!(log.contains("coupling.dt"), "{log}");
 }
+
+#[test]
+fn the_speed_error_front_labels_every_drawable_point() {
+    use coordinator::plot::{FrontPoint, SpeedErrorFront, speed_error_front};
+    let dir = out_dir("front");
+    let point = |label: &str, error: f64, throughput: f64| FrontPoint {
+        label: label.into(),
+        error,
+        throughput,
+    };
+    let front = SpeedErrorFront {
+        title: "Coupling schemes".into(),
+        x_label: "frequency error (-)".into(),
+        y_label: "simulated s per wall s".into(),
+        points: vec![
+            point("serial dt=1e-4", 2e-5, 0.8),
+            point("serial dt=4e-4", 3e-4, 3.1),
+            point("parallel dt=1e-4", 1e-4, 1.4),
+            point("parallel dt=4e-4", 2e-3, 5.2),
+            point("diverged", f64::NAN, 9.0),
+        ],
+    };
+    let files = speed_error_front(&front, &dir.join("front")).unwrap();
+    assert_eq!(files, vec![dir.join("front.svg"), dir.join("front.png")]);
+    let svg = std::fs::read_to_string(&files[0]).unwrap();
+    for label in [
+        "serial dt=1e-4",
+        "parallel dt=4e-4",
+        "Pareto front",
+        "frequency error (-)",
+    ] {
+        assert!(svg.contains(label), "{label} missing");
+    }
+    assert!(
+        !svg.contains("diverged"),
+        "a NaN error cannot sit on a log axis"
+    );
+    assert_eq!(&std::fs::read(&files[1]).unwrap()[..4], b"\x89PNG");
+}
