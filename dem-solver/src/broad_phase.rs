@@ -337,7 +337,8 @@ impl BroadPhase {
         p.dashpot.clear();
         p.dashpot.resize(m, 0.0);
         p.extra.clear();
-        p.extra.resize(if self.extra { m } else { 0 }, Extra::default());
+        p.extra
+            .resize(if self.extra { m } else { 0 }, Extra::default());
         p.track.clear();
         p.track.resize(m, Track::IDLE);
         if !s.carried.is_empty() {

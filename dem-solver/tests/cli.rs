@@ -38,7 +38,10 @@ fn write(name: &str, text: &str) -> PathBuf {
 }
 
 fn run(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_dem-solver")).args(args).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_dem-solver"))
+        .args(args)
+        .output()
+        .unwrap();
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),
@@ -74,10 +77,19 @@ fn run_prints_the_documented_keys() {
 #[test]
 fn malformed_scenes_name_the_field_and_exit_non_zero() {
     let cases = [
-        (SCENE.replace("radius = 0.001", "radius = -0.001"), "particles[0].radius"),
+        (
+            SCENE.replace("radius = 0.001", "radius = -0.001"),
+            "particles[0].radius",
+        ),
         (SCENE.replace("dt = 1e-7", "dt = 1e-4"), "`dt`"),
-        (SCENE.replace("restitution = 0.9", "restitution = 1.5"), "contact.restitution"),
-        (SCENE.replace("friction = 0.3\n", "friction = 0.3\nfriktion = 1\n"), "friktion"),
+        (
+            SCENE.replace("restitution = 0.9", "restitution = 1.5"),
+            "contact.restitution",
+        ),
+        (
+            SCENE.replace("friction = 0.3\n", "friction = 0.3\nfriktion = 1\n"),
+            "friktion",
+        ),
         (
             SCENE.to_string()
                 + "[[particles]]\nx = 0.0005\ny = 0.0015\nradius = 0.001\ndensity = 2650.0\n",
@@ -89,12 +101,18 @@ fn malformed_scenes_name_the_field_and_exit_non_zero() {
         let (code, out, err) = run(&["run", p.to_str().unwrap()]);
         assert_ne!(code, 0, "case {k} accepted");
         assert!(out.is_empty());
-        assert!(err.contains(field), "case {k}: `{err}` does not name {field}");
+        assert!(
+            err.contains(field),
+            "case {k}: `{err}` does not name {field}"
+        );
     }
     // The step message gives the numbers.
     let p = write("fast.toml", &SCENE.replace("dt = 1e-7", "dt = 1e-4"));
     let (_, _, err) = run(&["run", p.to_str().unwrap()]);
-    assert!(err.contains("stability limit") && err.contains("omega_max"), "{err}");
+    assert!(
+        err.contains("stability limit") && err.contains("omega_max"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -116,9 +134,20 @@ fn a_converted_lammps_bed_runs() {
         .iter()
         .map(|p| std::f64::consts::PI * p["radius"].as_f64().unwrap().powi(2))
         .sum();
-    let carried: f64 = v["walls"].as_array().unwrap().iter().map(|w| -w["fy_mean"].as_f64().unwrap()).sum();
-    assert!((carried - weight).abs() < 0.05 * weight, "walls carry {carried} of {weight}");
+    let carried: f64 = v["walls"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| -w["fy_mean"].as_f64().unwrap())
+        .sum();
+    assert!(
+        (carried - weight).abs() < 0.05 * weight,
+        "walls carry {carried} of {weight}"
+    );
     let balance = v["energy"]["balance_error"].as_f64().unwrap();
     let stored = v["energy"]["stored"].as_f64().unwrap();
-    assert!(balance.abs() < 1e-3 * stored, "balance {balance} of {stored}");
+    assert!(
+        balance.abs() < 1e-3 * stored,
+        "balance {balance} of {stored}"
+    );
 }

@@ -36,7 +36,10 @@ fn averaged_vertex_forces_carry_a_resting_disk_on_a_flat_and_a_tilted_polyline()
         let w = mass(R) * G;
         // At rest (damped for 0.5 s): the disk presses its weight down on the boundary, up to
         // the momentum change over the window, < 1e-9.
-        assert!((sum[1] + w).abs() < 1e-9 * w, "slope {slope}: {sum:?} vs {w}");
+        assert!(
+            (sum[1] + w).abs() < 1e-9 * w,
+            "slope {slope}: {sum:?} vs {w}"
+        );
         assert!(sum[0].abs() < 1e-9 * w, "slope {slope}: {sum:?}");
         // Split by linear weights: only the two vertices of the segment under the disk load.
         let loaded = f.iter().filter(|v| v[1].abs() > 1e-12).count();
@@ -55,7 +58,12 @@ fn the_impulse_handed_over_equals_the_momentum_change() {
     // A disk falls onto a boundary that moves up at 0.05 m/s; over every window the impulse the
     // disks gave the vertices equals minus the disk's momentum change less gravity's impulse.
     let xs = [-4e-3, -2e-3, 0.0, 2e-3, 4e-3];
-    let mut s = sim(&[disk(0.5e-3, 3e-3, R, 0.0, -0.2, 0.0)], linear(KN, 0.5, 0.5, 0.8), &[], [0.0, -G]);
+    let mut s = sim(
+        &[disk(0.5e-3, 3e-3, R, 0.0, -0.2, 0.0)],
+        linear(KN, 0.5, 0.5, 0.8),
+        &[],
+        [0.0, -G],
+    );
     let dt = s.step_limits().default_step;
     let (t, v) = (2e-3, 0.05);
     let mut y = 0.0;
@@ -63,10 +71,19 @@ fn the_impulse_handed_over_equals_the_momentum_change() {
     for _ in 0..40 {
         let (a, b) = (line(&xs, |_| y), line(&xs, |_| y + v * t));
         s.set_boundary_window(&a, &b, t).unwrap();
-        let p0 = [s.disks.mass[0] * s.disks.vx[0], s.disks.mass[0] * s.disks.vy[0]];
+        let p0 = [
+            s.disks.mass[0] * s.disks.vx[0],
+            s.disks.mass[0] * s.disks.vy[0],
+        ];
         s.advance((t / dt).round() as usize, dt);
-        let p1 = [s.disks.mass[0] * s.disks.vx[0], s.disks.mass[0] * s.disks.vy[0]];
-        let imp = s.vertex_impulses().iter().fold([0.0, 0.0], |a, v| [a[0] + v[0], a[1] + v[1]]);
+        let p1 = [
+            s.disks.mass[0] * s.disks.vx[0],
+            s.disks.mass[0] * s.disks.vy[0],
+        ];
+        let imp = s
+            .vertex_impulses()
+            .iter()
+            .fold([0.0, 0.0], |a, v| [a[0] + v[0], a[1] + v[1]]);
         let gravity = -mass(R) * G * s.averaged_over;
         let expected = [-(p1[0] - p0[0]), -(p1[1] - p0[1] - gravity)];
         if imp[1].abs() > 0.0 {
@@ -74,17 +91,29 @@ fn the_impulse_handed_over_equals_the_momentum_change() {
         }
         // The trapezoidal impulse is exactly what the integrator applied: round-off only.
         let scale = p0[1].abs().max(p1[1].abs()).max(1e-12);
-        assert!((imp[0] - expected[0]).abs() < 1e-12 * scale, "{imp:?} vs {expected:?}");
-        assert!((imp[1] - expected[1]).abs() < 1e-12 * scale, "{imp:?} vs {expected:?}");
+        assert!(
+            (imp[0] - expected[0]).abs() < 1e-12 * scale,
+            "{imp:?} vs {expected:?}"
+        );
+        assert!(
+            (imp[1] - expected[1]).abs() < 1e-12 * scale,
+            "{imp:?} vs {expected:?}"
+        );
         y += v * t;
     }
-    assert!(hits > 10, "the disk must have been carried: {hits} windows in contact");
+    assert!(
+        hits > 10,
+        "the disk must have been carried: {hits} windows in contact"
+    );
     // Carried along: it moves with the boundary now, and the boundary did positive work.
     assert!((s.disks.vy[0] - v).abs() < 1e-3, "vy {}", s.disks.vy[0]);
     assert!(s.boundary_work > 0.0);
     // The energy balance includes the boundary's work: it closes to O(dt^2).
     let e = s.energy();
-    assert!(e.balance_error.abs() < 1e-3 * e.boundary_work.abs().max(e.gravity_work.abs()), "{e:?}");
+    assert!(
+        e.balance_error.abs() < 1e-3 * e.boundary_work.abs().max(e.gravity_work.abs()),
+        "{e:?}"
+    );
 }
 
 /// Distance from `c` to the polyline `b`, m.
@@ -130,19 +159,39 @@ fn a_disk_sliding_across_joints_is_pushed_once_and_keeps_its_history() {
                 .filter(|c| matches!(c.feature, dem_solver::boundary::Feature::Corner(_)))
                 .count();
         }
-        assert!(s.disks.x[0] >= 3.0e-3, "sag {sag}: did not cross, x = {}", s.disks.x[0]);
-        assert!(s.completed.is_empty(), "the contact restarted: {:?}", s.completed);
+        assert!(
+            s.disks.x[0] >= 3.0e-3,
+            "sag {sag}: did not cross, x = {}",
+            s.disks.x[0]
+        );
+        assert!(
+            s.completed.is_empty(),
+            "the contact restarted: {:?}",
+            s.completed
+        );
         assert_eq!(s.boundary_contacts.len(), 1);
-        assert_eq!(s.boundary_contacts[0].track.since, since, "history lost across segments");
+        assert_eq!(
+            s.boundary_contacts[0].track.since, since,
+            "history lost across segments"
+        );
         if sag == 0.0 {
-            assert_eq!(corners, 0, "a straight joint is a face contact on either side");
+            assert_eq!(
+                corners, 0,
+                "a straight joint is a face contact on either side"
+            );
         }
         // A second push at a joint would halve the overlap (and double the support while it
         // lasts). Flat: round-off. Sagging: each kink turns the velocity by 2e-3 rad, a normal
         // velocity jump of 4e-5 m/s that rings the contact spring by ~4 % of its overlap.
         let (ft, ot) = if sag == 0.0 { (1e-9, 1e-6) } else { (0.1, 0.1) };
-        assert!(worst_force < ft, "sag {sag}: support off by {worst_force} of the weight");
-        assert!(worst_overlap < ot, "sag {sag}: overlap off by {worst_overlap}");
+        assert!(
+            worst_force < ft,
+            "sag {sag}: support off by {worst_force} of the weight"
+        );
+        assert!(
+            worst_overlap < ot,
+            "sag {sag}: overlap off by {worst_overlap}"
+        );
     }
 }
 
@@ -155,14 +204,27 @@ fn rolling_history_carries_across_segments() {
     let (mu_r, v0) = (0.05, 0.1);
     let overlap = mass(R) * G / KN;
     let model = with_rolling(linear(KN, 0.5, 0.5, 0.8), mu_r);
-    let mut s = sim(&[disk(-3.5e-3, R - overlap, R, v0, 0.0, -v0 / R)], model, &[], [0.0, -G]);
+    let mut s = sim(
+        &[disk(-3.5e-3, R - overlap, R, v0, 0.0, -v0 / R)],
+        model,
+        &[],
+        [0.0, -G],
+    );
     let dt = s.step_limits().default_step;
     let t = 1e-3;
     let a = 2.0 / 3.0 * mu_r * G;
     hold(&mut s, &b, t, dt, 50);
     let expected = v0 - a * s.time;
-    assert!(s.disks.x[0] > 0.5e-3, "crossed vertices: x = {}", s.disks.x[0]);
+    assert!(
+        s.disks.x[0] > 0.5e-3,
+        "crossed vertices: x = {}",
+        s.disks.x[0]
+    );
     assert!(s.completed.is_empty(), "the contact restarted");
     // Same tolerance as the flat rolling test (< 0.5 % of v0).
-    assert!((s.disks.vx[0] - expected).abs() < 5e-3 * v0, "v {} vs {expected}", s.disks.vx[0]);
+    assert!(
+        (s.disks.vx[0] - expected).abs() < 5e-3 * v0,
+        "v {} vs {expected}",
+        s.disks.vx[0]
+    );
 }

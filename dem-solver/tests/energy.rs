@@ -97,4 +97,3 @@ fn the_balance_closes_with_damping_friction_and_rolling() {
     assert!(e1 < 1e-2, "relative error {e1}");
     assert!(e2 < e1 / 2.0, "not converging: {e1} -> {e2}");
 }
-

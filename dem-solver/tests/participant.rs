@@ -76,7 +76,11 @@ fn a_resting_disk_weighs_on_the_boundary_and_a_rising_boundary_lifts_it() {
     let sum: f64 = f.iter().map(|v| v[1]).sum();
     // At rest after 0.3 s: the window-averaged forces sum to the weight, up to the momentum
     // change over one window, < 1e-9.
-    assert!((sum + MASS * G).abs() < 1e-9 * MASS * G, "{sum} vs {}", MASS * G);
+    assert!(
+        (sum + MASS * G).abs() < 1e-9 * MASS * G,
+        "{sum} vs {}",
+        MASS * G
+    );
     let mut obs = vec![0.0; 6];
     p.observe(&mut obs);
     assert_eq!(obs[5], 1.0, "one contact");
@@ -94,10 +98,16 @@ fn a_resting_disk_weighs_on_the_boundary_and_a_rising_boundary_lifts_it() {
     // The boundary did the work of lifting the weight (m g h) plus the kinetic energy it gave;
     // the dissipation of the start-up takes a little: within 1 %.
     let work = obs[4];
-    assert!((work - MASS * G * lift).abs() < 1e-2 * MASS * G * lift, "work {work}");
+    assert!(
+        (work - MASS * G * lift).abs() < 1e-2 * MASS * G * lift,
+        "work {work}"
+    );
     p.write(Field::Force, &mut f).unwrap();
     let sum: f64 = f.iter().map(|v| v[1]).sum();
-    assert!((sum + MASS * G).abs() < 1e-3 * MASS * G, "moving at constant speed: {sum}");
+    assert!(
+        (sum + MASS * G).abs() < 1e-3 * MASS * G,
+        "moving at constant speed: {sum}"
+    );
 }
 
 #[test]
@@ -130,8 +140,14 @@ fn save_restore_continues_bit_identically_and_discard_changes_nothing() {
     p.read(Field::WindowEnd, &boundary(0.0)).unwrap();
     let before = p.save_state();
     let outcome = p.do_step(t, 1e3 * dt).unwrap();
-    assert!(matches!(outcome, StepOutcome::Discard(ref m) if m.contains("stability limit")), "{outcome:?}");
-    assert!(p.save_state() == before, "a discarded step changed the state");
+    assert!(
+        matches!(outcome, StepOutcome::Discard(ref m) if m.contains("stability limit")),
+        "{outcome:?}"
+    );
+    assert!(
+        p.save_state() == before,
+        "a discarded step changed the state"
+    );
     assert!(p.restore_state(b"not a snapshot").is_err());
 }
 
@@ -145,7 +161,9 @@ fn frames_and_figures_are_written() {
     p.write_frame(3).unwrap();
     p.terminate().unwrap();
     let particles = std::fs::read_to_string(dir.join("frames/dem_particles_000003.vtp")).unwrap();
-    assert!(particles.contains("<VTKFile type=\"PolyData\"") && particles.contains("Name=\"radius\""));
+    assert!(
+        particles.contains("<VTKFile type=\"PolyData\"") && particles.contains("Name=\"radius\"")
+    );
     let contacts = std::fs::read_to_string(dir.join("frames/dem_contacts_000003.vtp")).unwrap();
     assert!(contacts.contains("NumberOfLines=\"1\"") && contacts.contains("normal_force"));
     let figures: serde_json::Value =
