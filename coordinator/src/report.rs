@@ -518,8 +518,11 @@ fn series_sections(
     let mut derived = Vec::new();
     match series.numbers("beam.w_mid") {
         Some(w) => {
-            deflection_plots(page, &t, &w, series, summary, &mut derived)?;
-            force_deflection(page, &w, series, summary, &mut derived)?;
+            let study = Study::read(&page.dir);
+            deflection_plots(page, &t, &w, &study, series, summary, &mut derived)?;
+            if study.bends(series) {
+                force_deflection(page, &t, &w, &study, series, summary, &mut derived)?;
+            }
         }
         None => page
             .notes
@@ -534,8 +537,8 @@ fn series_sections(
     Ok(())
 }
 
-/// Whether the record is a quasi-static push-up (a varying applied load) rather than a free
-/// vibration: it decides which of the two experiments' analyses applies.
+/// Whether `beam.load` varies: without a `[study]`, a varying load means a quasi-static push-up
+/// and a constant one a free vibration.
 fn is_loaded(series: &Table) -> bool {
     series.numbers("beam.load").is_some_and(|load| {
         let finite = load.iter().filter(|v| v.is_finite());
@@ -546,10 +549,86 @@ fn is_loaded(series: &Table) -> bool {
     })
 }
 
+/// The scene's `[study]`: which of the paper's experiments the run is, and its phases. It decides
+/// which rows each analysis uses: a free vibration is fitted only after the release, a bending
+/// record is measured from the settled state.
+#[derive(Debug, Clone, Default)]
+struct Study {
+    kind: Option<String>,
+    settle_time: Option<f64>,
+    release_time: Option<f64>,
+}
+
+impl Study {
+    fn read(dir: &Path) -> Study {
+        let table = std::fs::read_to_string(dir.join("scene.toml"))
+            .ok()
+            .and_then(|t| t.parse::<toml::Table>().ok());
+        let study = table.as_ref().and_then(|t| t.get("study"));
+        let float = |k: &str| {
+            study
+                .and_then(|s| s.get(k))
+                .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
+        };
+        Study {
+            kind: study
+                .and_then(|s| s.get("kind"))
+                .and_then(|v| v.as_str())
+                .map(String::from),
+            settle_time: float("settle_time"),
+            release_time: float("release_time"),
+        }
+    }
+
+    fn vibrates(&self, series: &Table) -> bool {
+        match self.kind.as_deref() {
+            Some(kind) => kind == "free-vibration",
+            None => !is_loaded(series),
+        }
+    }
+
+    fn bends(&self, series: &Table) -> bool {
+        match self.kind.as_deref() {
+            Some(kind) => kind == "bending",
+            None => is_loaded(series),
+        }
+    }
+
+    /// Phase boundaries as markers on a time axis.
+    fn markers(&self) -> Vec<Marker> {
+        let mut m = Vec::new();
+        if let Some(t) = self.settle_time {
+            m.push(Marker {
+                x: t,
+                label: format!("settled, {} s", short(t)),
+            });
+        }
+        if let Some(t) = self.release_time {
+            m.push(Marker {
+                x: t,
+                label: format!("released, {} s", short(t)),
+            });
+        }
+        m
+    }
+
+    /// The first row of the free vibration: two rows after the release, since the load drops
+    /// within one step and the row at the release still carries it.
+    fn free_start(&self, t: &[f64]) -> usize {
+        let Some(release) = self.release_time else {
+            return 0;
+        };
+        t.iter()
+            .position(|&x| x > release)
+            .map_or(t.len(), |i| (i + 2).min(t.len()))
+    }
+}
+
 fn deflection_plots(
     page: &mut Page,
     t: &[f64],
     w: &[f64],
+    study: &Study,
     series: &Table,
     summary: Option<&serde_json::Value>,
     derived: &mut Vec<(String, String)>,
@@ -561,15 +640,20 @@ fn deflection_plots(
         x_label: "time t (s)".into(),
         y_label: "midspan deflection w (mm)".into(),
         series: vec![Series::new("w_mid", t, &mm)],
-        markers: Vec::new(),
+        markers: study.markers(),
     };
     let files = plot::line_plot(&history, &page.plot_stem("w_mid"))?;
     page.image("Midspan deflection against time", &files);
 
+    let vibrates = study.vibrates(series);
+    let start = if vibrates { study.free_start(t) } else { 0 };
+    let (t, w) = (&t[start..], &w[start..]);
     let n = analysis::uniform_prefix(t);
     if n < 16 {
-        page.notes
-            .push(format!("only {n} uniformly spaced rows: no spectrum"));
+        let after = if start > 0 { " after the release" } else { "" };
+        page.notes.push(format!(
+            "only {n} uniformly spaced rows{after}: no spectrum or fit of w_mid"
+        ));
         return Ok(());
     }
     let (t, w) = (&t[..n], &w[..n]);
@@ -577,15 +661,21 @@ fn deflection_plots(
     let peak = analysis::peak(&spectrum, None);
     let predicted = scene_figure(summary, "mass_loaded_frequency_hz");
     let bare = scene_figure(summary, "bare_beam_frequency_hz");
-    let fit = (!is_loaded(series)).then(|| analysis::fit_damped_sine(t, w));
+    let fit = vibrates.then(|| analysis::fit_damped_sine(t, w));
+    let window = if start > 0 {
+        format!("from t = {} s (after the release)", short(t[0]))
+    } else {
+        "over the whole record".to_string()
+    };
     spectrum_plot(
         page,
         &spectrum,
         peak,
-        predicted,
-        bare,
+        (predicted, bare),
         fit.as_ref().and_then(|f| f.as_ref().ok()),
+        &window,
     )?;
+    derived.push(("rows of w_mid analysed".into(), format!("{n}, {window}")));
     if let Some(p) = peak {
         derived.push(("spectral peak of w_mid (Hz)".into(), number(p.frequency_hz)));
     }
@@ -629,9 +719,9 @@ fn spectrum_plot(
     page: &mut Page,
     spectrum: &analysis::Spectrum,
     peak: Option<analysis::Peak>,
-    predicted: Option<f64>,
-    bare: Option<f64>,
+    (predicted, bare): (Option<f64>, Option<f64>),
     fit: Option<&DampedSine>,
+    window: &str,
 ) -> Result<(), ReportError> {
     let mut markers = Vec::new();
     if let Some(f) = predicted {
@@ -683,24 +773,62 @@ fn spectrum_plot(
     };
     let files = plot::line_plot(&plot, &page.plot_stem("w_mid_spectrum"))?;
     page.image(
-        "Amplitude spectrum of w_mid (mean removed, Hann window)",
+        &format!("Amplitude spectrum of w_mid {window} (mean removed, Hann window)"),
         &files,
     );
     Ok(())
 }
 
+/// The push-up record: rows after the settling, deflection gained since the settled state (the
+/// mean over the last fifth of the settling), so the stiffness is the layer-on-beam response to
+/// the push alone.
+fn push_up(t: &[f64], w: &[f64], load: &[f64], study: &Study) -> (Vec<f64>, Vec<f64>, f64) {
+    let Some(settle) = study.settle_time else {
+        return (w.to_vec(), load.to_vec(), 0.0);
+    };
+    let settled: Vec<f64> = t
+        .iter()
+        .zip(w)
+        .filter(|(ti, wi)| **ti >= 0.8 * settle && **ti <= settle && wi.is_finite())
+        .map(|(_, wi)| *wi)
+        .collect();
+    let reference = if settled.is_empty() {
+        0.0
+    } else {
+        settled.iter().sum::<f64>() / settled.len() as f64
+    };
+    let (dw, p) = t
+        .iter()
+        .zip(w.iter().zip(load))
+        .filter(|(ti, _)| **ti > settle)
+        .map(|(_, (wi, li))| (wi - reference, *li))
+        .unzip();
+    (dw, p, reference)
+}
+
 fn force_deflection(
     page: &mut Page,
-    w: &[f64],
+    t: &[f64],
+    w_mid: &[f64],
+    study: &Study,
     series: &Table,
     summary: Option<&serde_json::Value>,
     derived: &mut Vec<(String, String)>,
 ) -> Result<(), ReportError> {
     let Some(load) = series.numbers("beam.load") else {
+        page.notes
+            .push("no `beam.load` column: no force-deflection curve".into());
         return Ok(());
     };
-    if !is_loaded(series) {
+    let (w, load, reference) = push_up(t, w_mid, &load, study);
+    if w.len() < 2 {
+        page.notes
+            .push("the run ended before the push-up: no force-deflection curve".into());
         return Ok(());
+    }
+    let w = w.as_slice();
+    if reference != 0.0 {
+        derived.push(("settled midspan deflection (m)".into(), number(reference)));
     }
     let mm: Vec<f64> = w.iter().map(|v| v * 1e3).collect();
     let mut curves = vec![Series::new("layer on beam", &mm, &load)];
@@ -746,9 +874,14 @@ fn force_deflection(
         derived.push(("r^2 of that fit".into(), number(r_squared)));
     }
     page.section("Force against deflection");
+    let x_label = if reference != 0.0 {
+        "midspan deflection since the settled state w - w_settled (mm)"
+    } else {
+        "midspan deflection w (mm)"
+    };
     let plot = LinePlot {
         title: "Push-up force against midspan deflection".into(),
-        x_label: "midspan deflection w (mm)".into(),
+        x_label: x_label.into(),
         y_label: "applied force F (N)".into(),
         series: curves,
         markers: Vec::new(),

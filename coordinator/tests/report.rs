@@ -444,3 +444,35 @@ fn the_speed_error_front_labels_every_drawable_point() {
     );
     assert_eq!(&std::fs::read(&files[1]).unwrap()[..4], b"\x89PNG");
 }
+
+#[test]
+fn the_report_of_a_real_run_finds_the_lower_mode_of_the_two_mass_oscillator() {
+    use coordinator::{Mode, RunOptions, Scene, run};
+    let dir = out_dir("dummy-run");
+    let scene = Scene::load("dummy-oscillator", &[]).unwrap();
+    let opts = RunOptions {
+        mode: Mode::Monolithic,
+        out: dir.clone(),
+        progress: false,
+        restart: None,
+    };
+    run(&scene, &opts).unwrap();
+    let report = std::fs::read_to_string(write_report(&dir).unwrap()).unwrap();
+    referenced_files(&dir, &report);
+    // Plate M = 1 kg on K = 4e4 N/m, layer m = 0.5 kg on kc = 1e5 N/m: the roots of
+    // (K + kc - M w^2)(kc - m w^2) = kc^2.
+    let (big_m, k, m, kc) = (1.0f64, 4.0e4f64, 0.5f64, 1.0e5f64);
+    let (a, b, c) = (big_m * m, -(big_m * kc + m * (k + kc)), k * kc);
+    let lower = ((-b - (b * b - 4.0 * a * c).sqrt()) / (2.0 * a)).sqrt() / (2.0 * PI);
+    let peak = derived_value(&report, "spectral peak of w_mid (Hz)");
+    // 12.7 cycles of the lower mode plus the upper one at 89 Hz: the log-parabola and the fit
+    // land within 5e-5 of the closed form; 0.1 % leaves room for the coupling's own error.
+    assert!((peak / lower - 1.0).abs() < 1e-3, "{peak} vs {lower}");
+    let fitted = derived_value(&report, "fitted natural frequency (Hz)");
+    assert!((fitted / lower - 1.0).abs() < 1e-3, "{fitted} vs {lower}");
+    // The dummies conserve energy: no damping to speak of.
+    assert!(
+        derived_value(&report, "fitted damping ratio").abs() < 1e-3,
+        "{report}"
+    );
+}
