@@ -605,3 +605,68 @@ impl SceneFile {
             .map_err(|e| e.within("analysis"))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn time_functions() {
+        assert_eq!(TimeFunction::Constant.value(123.0), 1.0);
+        let ramp = TimeFunction::Ramp {
+            duration: 2.0,
+            start: 1.0,
+        };
+        assert_eq!(
+            [ramp.value(0.5), ramp.value(2.0), ramp.value(9.0)],
+            [0.0, 0.5, 1.0]
+        );
+        let sine = TimeFunction::Sine {
+            frequency: 0.25,
+            phase: 0.0,
+        };
+        assert!((sine.value(1.0) - 1.0).abs() < 1e-15);
+        let table = TimeFunction::Table {
+            points: vec![[0.0, 0.0], [1.0, 2.0], [3.0, -2.0]],
+        };
+        let v: Vec<f64> = [-1.0, 0.5, 1.0, 2.0, 5.0]
+            .iter()
+            .map(|&t| table.value(t))
+            .collect();
+        assert_eq!(v, [0.0, 1.0, 2.0, 0.0, -2.0]);
+        let bad = TimeFunction::Table {
+            points: vec![[0.0, 0.0], [0.0, 1.0]],
+        };
+        assert_eq!(bad.validate().unwrap_err().field, "points[1]");
+    }
+
+    #[test]
+    fn validation_names_the_field() {
+        let text = r#"
+            length = 1.0
+            width = 0.1
+            thickness = 0.01
+            youngs_modulus = 1e9
+            density = 1000.0
+            elements = 10
+            ends = ["clamped", "free"]
+            [[loads]]
+            kind = "distributed"
+            fy = 1.0
+            from = 0.6
+            to = 0.4
+        "#;
+        let c: BeamConfig = toml::from_str(text).unwrap();
+        let e = c.validate().unwrap_err().within("beam");
+        assert_eq!(e.field, "beam.loads[0].to");
+        assert!(e.reason.contains("0.6"), "{}", e.reason);
+        let mut c: BeamConfig = toml::from_str(&text.replace("to = 0.4", "to = 0.8")).unwrap();
+        c.validate().unwrap();
+        c.prescribed.push(PrescribedConfig {
+            x: 0.0,
+            dof: Dof::Theta,
+            value: 0.0,
+        });
+        assert_eq!(c.validate().unwrap_err().field, "prescribed[0].dof");
+    }
+}

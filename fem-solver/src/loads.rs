@@ -123,3 +123,58 @@ impl SceneLoads {
         self.loads.is_empty()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{BeamConfig, MassKind, RayleighDamping, Support};
+
+    fn beam() -> Beam {
+        Beam::new(&BeamConfig {
+            length: 1.3,
+            width: 0.1,
+            thickness: 0.01,
+            youngs_modulus: 1e9,
+            density: 1000.0,
+            elements: 5,
+            ends: [Support::Free, Support::Free],
+            added_mass_per_length: 0.0,
+            origin: [0.0, 0.0],
+            mass: MassKind::Consistent,
+            damping: RayleighDamping::default(),
+            loads: Vec::new(),
+            prescribed: Vec::new(),
+        })
+        .unwrap()
+    }
+
+    /// Work-equivalence on the rigid motions (which the elements represent exactly): the nodal
+    /// loads must have the load's resultant force and its moment about the left end, to
+    /// round-off, for loads between nodes and on partial spans.
+    fn resultants(beam: &Beam, f: &[f64]) -> [f64; 3] {
+        let mut r = [0.0; 3];
+        for i in 0..beam.nodes() {
+            r[0] += f[3 * i];
+            r[1] += f[3 * i + 1];
+            r[2] += f[3 * i + 1] * beam.node_x(i) + f[3 * i + 2];
+        }
+        r
+    }
+
+    #[test]
+    fn nodal_loads_keep_force_and_moment_resultants() {
+        let b = beam();
+        let mut f = vec![0.0; b.dof_count()];
+        add_point(&b, 0.37, 2.0, -3.0, 0.5, &mut f);
+        let [fx, fy, m] = resultants(&b, &f);
+        assert!((fx - 2.0).abs() < 1e-14 && (fy + 3.0).abs() < 1e-14);
+        assert!((m - (-3.0 * 0.37 + 0.5)).abs() < 1e-14, "{m}");
+        let mut f = vec![0.0; b.dof_count()];
+        let (a, e, q) = (0.11, 0.93, 4.0);
+        add_distributed(&b, a, e, 1.5, q, &mut f);
+        let [fx, fy, m] = resultants(&b, &f);
+        assert!((fx - 1.5 * (e - a)).abs() < 1e-14);
+        assert!((fy - q * (e - a)).abs() < 1e-14);
+        assert!((m - q * (e * e - a * a) / 2.0).abs() < 1e-14, "{m}");
+    }
+}
