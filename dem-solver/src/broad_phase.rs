@@ -38,6 +38,51 @@ impl Track {
     }
 }
 
+/// A listed pair's history and bookkeeping, together so one cache line serves two pairs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PairState {
+    /// Tangential spring displacement `s` (contact history), m.
+    pub spring: f64,
+    /// Normal dashpot force at the last step, N (for the trapezoidal energy booking).
+    pub dashpot: f64,
+    /// Time the contact began, s; NaN while the pair is not in contact.
+    pub since: f64,
+    /// Largest overlap so far, m (single precision: a report, not state the motion uses).
+    pub max_overlap: f32,
+    /// Largest normal force so far, N (single precision, likewise).
+    pub max_force: f32,
+}
+
+impl PairState {
+    /// A pair not in contact.
+    pub const IDLE: PairState = PairState {
+        spring: 0.0,
+        dashpot: 0.0,
+        since: f64::NAN,
+        max_overlap: 0.0,
+        max_force: 0.0,
+    };
+
+    /// Whether the pair is in contact.
+    #[inline]
+    pub fn active(&self) -> bool {
+        !self.since.is_nan()
+    }
+
+    /// Update the bookkeeping with this step's overlap and normal force.
+    #[inline(always)]
+    pub fn track(&mut self, time: f64, overlap: f64, force: f64) {
+        if self.active() {
+            self.max_overlap = self.max_overlap.max(overlap as f32);
+            self.max_force = self.max_force.max(force as f32);
+        } else {
+            self.since = time;
+            self.max_overlap = overlap as f32;
+            self.max_force = force as f32;
+        }
+    }
+}
+
 /// The Verlet half list in CSR form: the neighbours `j > i` of slot `i` are
 /// `j[start[i]..start[i + 1]]`; the history arrays run parallel to `j`.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
@@ -46,15 +91,11 @@ pub struct PairList {
     pub start: Vec<u32>,
     /// Neighbour slot.
     pub j: Vec<u32>,
-    /// Tangential spring displacement `s` (contact history), m.
-    pub spring: Vec<f64>,
-    /// Normal dashpot force at the last step, N (for the trapezoidal energy booking).
-    pub dashpot: Vec<f64>,
+    /// History and bookkeeping.
+    pub state: Vec<PairState>,
     /// Rolling spring and the tangential and rolling dashpots at the last step; empty unless
     /// rolling resistance or the tangential dashpot is on.
     pub extra: Vec<Extra>,
-    /// Contact bookkeeping.
-    pub track: Vec<Track>,
 }
 
 impl PairList {
@@ -85,10 +126,8 @@ pub struct CandidateGroup {
 #[derive(Debug, Clone, Copy)]
 struct Carried {
     key: u64,
-    spring: f64,
-    dashpot: f64,
+    state: PairState,
     extra: Extra,
-    track: Track,
 }
 
 /// Neighbour structures and the reference positions that decide when to rebuild them.
@@ -210,6 +249,15 @@ impl BroadPhase {
         }
     }
 
+    /// Heap bytes of the rebuild's scratch arrays.
+    pub fn scratch_bytes(&self) -> usize {
+        let s = &self.scratch;
+        4 * (s.cell_of.capacity() + s.order.capacity() + s.inverse.capacity() + s.cell_start.capacity())
+            + std::mem::size_of::<Carried>() * s.carried.capacity()
+            + 8 * s.floats.capacity()
+            + std::mem::size_of::<(u32, u8, u32)>() * s.cand.capacity()
+    }
+
     /// Whether the list must be rebuilt: a disk moved more than half the skin since the last
     /// build, or a disk and a boundary vertex together closed more than the skin.
     pub fn due(&self, max_disk_d2: f64, deformable: &SegmentSet) -> bool {
@@ -241,19 +289,17 @@ impl BroadPhase {
         s.carried.clear();
         for i in 0..self.pairs.start.len().saturating_sub(1) {
             for k in self.pairs.start[i] as usize..self.pairs.start[i + 1] as usize {
-                let t = self.pairs.track[k];
+                let t = self.pairs.state[k];
                 if t.active() {
                     let j = self.pairs.j[k] as usize;
                     s.carried.push(Carried {
                         key: pair_key(disks.id[i], disks.id[j]),
-                        spring: self.pairs.spring[k],
-                        dashpot: self.pairs.dashpot[k],
+                        state: t,
                         extra: if self.extra {
                             self.pairs.extra[k]
                         } else {
                             Extra::default()
                         },
-                        track: t,
                     });
                 }
             }
@@ -332,27 +378,21 @@ impl BroadPhase {
 
         // 4. Carry the history over by key.
         let m = p.j.len();
-        p.spring.clear();
-        p.spring.resize(m, 0.0);
-        p.dashpot.clear();
-        p.dashpot.resize(m, 0.0);
+        p.state.clear();
+        p.state.resize(m, PairState::IDLE);
         p.extra.clear();
         p.extra
             .resize(if self.extra { m } else { 0 }, Extra::default());
-        p.track.clear();
-        p.track.resize(m, Track::IDLE);
         if !s.carried.is_empty() {
             for i in 0..n {
                 for k in p.start[i] as usize..p.start[i + 1] as usize {
                     let key = pair_key(disks.id[i], disks.id[p.j[k] as usize]);
                     if let Ok(at) = s.carried.binary_search_by_key(&key, |c| c.key) {
                         let c = s.carried[at];
-                        p.spring[k] = c.spring;
-                        p.dashpot[k] = c.dashpot;
+                        p.state[k] = c.state;
                         if self.extra {
                             p.extra[k] = c.extra;
                         }
-                        p.track[k] = c.track;
                     }
                 }
             }

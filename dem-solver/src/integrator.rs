@@ -8,8 +8,9 @@
 use crate::body::DiskSet;
 use crate::contact_law::ContactModel;
 
-/// First half kick and drift; returns the largest squared displacement since `ref_x/ref_y`.
-pub fn kick_drift(disks: &mut DiskSet, ref_x: &[f64], ref_y: &[f64], dt: f64) -> f64 {
+/// First half kick and drift, then the forces reset to the weight (one pass over the disks);
+/// returns the largest squared displacement since `ref_x/ref_y`.
+pub fn kick_drift(disks: &mut DiskSet, ref_x: &[f64], ref_y: &[f64], dt: f64, g: [f64; 2]) -> f64 {
     let h = 0.5 * dt;
     let n = disks.len();
     let DiskSet {
@@ -22,6 +23,7 @@ pub fn kick_drift(disks: &mut DiskSet, ref_x: &[f64], ref_y: &[f64], dt: f64) ->
         fx,
         fy,
         torque,
+        mass,
         inv_mass,
         inv_inertia,
         ..
@@ -30,11 +32,11 @@ pub fn kick_drift(disks: &mut DiskSet, ref_x: &[f64], ref_y: &[f64], dt: f64) ->
     let (theta, omega, fx, fy, torque) = (
         &mut theta[..n],
         &mut omega[..n],
-        &fx[..n],
-        &fy[..n],
-        &torque[..n],
+        &mut fx[..n],
+        &mut fy[..n],
+        &mut torque[..n],
     );
-    let (inv_mass, inv_inertia) = (&inv_mass[..n], &inv_inertia[..n]);
+    let (mass, inv_mass, inv_inertia) = (&mass[..n], &inv_mass[..n], &inv_inertia[..n]);
     let (ref_x, ref_y) = (&ref_x[..n], &ref_y[..n]);
     let mut max_d2 = 0.0_f64;
     for k in 0..n {
@@ -44,6 +46,9 @@ pub fn kick_drift(disks: &mut DiskSet, ref_x: &[f64], ref_y: &[f64], dt: f64) ->
         x[k] += dt * vx[k];
         y[k] += dt * vy[k];
         theta[k] += dt * omega[k];
+        fx[k] = mass[k] * g[0];
+        fy[k] = mass[k] * g[1];
+        torque[k] = 0.0;
         let (dx, dy) = (x[k] - ref_x[k], y[k] - ref_y[k]);
         max_d2 = max_d2.max(dx * dx + dy * dy);
     }

@@ -6,7 +6,7 @@
 
 use crate::body::DiskSet;
 use crate::boundary::{Feature, MAX_TOUCHES, SegmentSet, Touch};
-use crate::broad_phase::{BroadPhase, Track};
+use crate::broad_phase::{BroadPhase, PairState, Track};
 use crate::contact_law::NormalLaw;
 use crate::energy::{Dissipation, Stored};
 use serde::{Deserialize, Serialize};
@@ -279,7 +279,7 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool>(
     let p = &mut bp.pairs;
     let m = p.j.len();
     let (start, nj) = (&p.start[..n + 1], &p.j[..m]);
-    let (spring, dashpot, tr) = (&mut p.spring[..m], &mut p.dashpot[..m], &mut p.track[..m]);
+    let st = &mut p.state[..m];
     let extra_on = ROLL || c.ct_ratio > 0.0;
     let extra = &mut p.extra[..if extra_on { m } else { 0 }];
     let mut acc = Dissipation::default();
@@ -299,10 +299,10 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool>(
             let rsum = ri + rj;
             let r2 = dx * dx + dy * dy;
             if r2 >= rsum * rsum {
-                if tr[k].active() {
+                if st[k].active() {
                     let h = History {
-                        spring: spring[k],
-                        dashpot_n: dashpot[k],
+                        spring: st[k].spring,
+                        dashpot_n: st[k].dashpot,
                         extra: if extra_on { extra[k] } else { Extra::default() },
                     };
                     let inv_r = 1.0 / r2.sqrt();
@@ -313,18 +313,16 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool>(
                     let (m_eff, r_eff) = (1.0 / (imi + inv_mass[j]), ri * rj / rsum);
                     let vel = [vn, vt, wi - omega[j]];
                     book_separation::<L, ROLL>(law, c, &h, m_eff, r_eff, vel, dt, &mut acc);
-                    let t = tr[k];
+                    let t = st[k];
                     completed.push(CompletedContact {
                         a: Body::Disk(id[i]),
                         b: Body::Disk(id[j]),
                         start: t.since,
                         end: time,
-                        max_overlap: t.max_overlap,
-                        max_normal_force: t.max_force,
+                        max_overlap: t.max_overlap as f64,
+                        max_normal_force: t.max_force as f64,
                     });
-                    tr[k] = Track::IDLE;
-                    spring[k] = 0.0;
-                    dashpot[k] = 0.0;
+                    st[k] = PairState::IDLE;
                     if extra_on {
                         extra[k] = Extra::default();
                     }
@@ -349,17 +347,17 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool>(
                 },
             };
             let mut h = History {
-                spring: spring[k],
-                dashpot_n: dashpot[k],
+                spring: st[k].spring,
+                dashpot_n: st[k].dashpot,
                 extra: if extra_on { extra[k] } else { Extra::default() },
             };
             let (fnormal, ft, moment) = resolve::<L, ROLL>(law, c, &kin, &mut h, dt, &mut acc);
-            spring[k] = h.spring;
-            dashpot[k] = h.dashpot_n;
+            st[k].spring = h.spring;
+            st[k].dashpot = h.dashpot_n;
             if extra_on {
                 extra[k] = h.extra;
             }
-            track(&mut tr[k], time, kin.overlap, fnormal);
+            st[k].track(time, kin.overlap, fnormal);
             let fxk = fnormal * nx - ft * ny;
             let fyk = fnormal * ny + ft * nx;
             fxi += fxk;
@@ -566,7 +564,7 @@ pub fn visit_pairs<L: NormalLaw>(
     let n = disks.len();
     for i in 0..n.min(p.start.len().saturating_sub(1)) {
         for k in p.start[i] as usize..p.start[i + 1] as usize {
-            if !p.track[k].active() {
+            if !p.state[k].active() {
                 continue;
             }
             let j = p.j[k] as usize;
@@ -587,7 +585,8 @@ pub fn visit_pairs<L: NormalLaw>(
             let vt = dvy * nx - dvx * ny - (ri * disks.omega[i] + rj * disks.omega[j]);
             let fabs = (resp.force - resp.damping * vn).abs();
             stored.normal += law.normal_energy(overlap, r_eff);
-            stored.tangential += 0.5 * resp.kt * p.spring[k] * p.spring[k];
+            let spring = p.state[k].spring;
+            stored.tangential += 0.5 * resp.kt * spring * spring;
             if c.mu_r > 0.0 {
                 let kr = 2.25 * resp.kn * c.mu_r * c.mu_r * r_eff * r_eff;
                 let th = p.extra[k].roll;
@@ -598,7 +597,7 @@ pub fn visit_pairs<L: NormalLaw>(
                 j,
                 normal: [nx, ny],
                 normal_force: resp.force - resp.damping * vn,
-                tangential_force: (-resp.kt * p.spring[k] - c.ct_ratio * resp.damping * vt)
+                tangential_force: (-resp.kt * spring - c.ct_ratio * resp.damping * vt)
                     .clamp(-c.mu * fabs, c.mu * fabs),
                 overlap,
             });

@@ -226,7 +226,13 @@ impl Simulation {
         if !self.forces_valid {
             self.prepare();
         }
-        let d2 = integrator::kick_drift(&mut self.disks, &self.broad.ref_x, &self.broad.ref_y, dt);
+        let d2 = integrator::kick_drift(
+            &mut self.disks,
+            &self.broad.ref_x,
+            &self.broad.ref_y,
+            dt,
+            self.gravity,
+        );
         self.time += dt;
         self.steps += 1;
         self.averaged_over += dt;
@@ -258,6 +264,7 @@ impl Simulation {
             self.rebuild();
         }
         let first = self.steps == 0 && self.balance_ref == 0.0;
+        integrator::reset_forces(&mut self.disks, self.gravity);
         self.compute_forces(0.0);
         self.wall_forces.prev.clone_from(&self.wall_forces.now);
         self.vertex_forces.prev.clone_from(&self.vertex_forces.now);
@@ -292,8 +299,9 @@ impl Simulation {
         }
     }
 
+    /// Forces at the current state; `disks.fx/fy/torque` must hold the weights (reset by the
+    /// drift or by [`integrator::reset_forces`]).
     fn compute_forces(&mut self, dt: f64) {
-        integrator::reset_forces(&mut self.disks, self.gravity);
         for l in [&mut self.wall_forces, &mut self.vertex_forces] {
             l.now.iter_mut().for_each(|v| *v = [0.0; 2]);
         }
@@ -412,7 +420,7 @@ impl Simulation {
 
     /// Number of contacts (disk-disk and disk-boundary) at the current state.
     pub fn contact_count(&self) -> usize {
-        self.broad.pairs.track.iter().filter(|t| t.active()).count() + self.boundary_contacts.len()
+        self.broad.pairs.state.iter().filter(|t| t.active()).count() + self.boundary_contacts.len()
     }
 
     /// Force the disks exert on each rigid wall at the current state, N.
@@ -464,6 +472,33 @@ impl Simulation {
         let g = self.gravity[0].hypot(self.gravity[1]);
         let fall = if y1 > y0 { 2.0 * g * (y1 - y0) } else { 0.0 };
         (v2.sqrt() + fall.sqrt()).max(1e-3)
+    }
+
+    /// Heap bytes held by the state (disks, pair list with histories, candidates, contacts),
+    /// by the capacity of every array: the memory the solver needs, without the allocator's
+    /// overhead.
+    pub fn memory_bytes(&self) -> usize {
+        fn v<T>(x: &Vec<T>) -> usize {
+            x.capacity() * std::mem::size_of::<T>()
+        }
+        let d = &self.disks;
+        let disks = [
+            &d.x, &d.y, &d.vx, &d.vy, &d.theta, &d.omega, &d.fx, &d.fy, &d.torque, &d.radius,
+            &d.density, &d.mass, &d.inv_mass, &d.inv_inertia, &d.inv_roll_inertia,
+        ]
+        .iter()
+        .map(|a| v(a))
+        .sum::<usize>()
+            + v(&d.id);
+        let b = &self.broad;
+        let p = &b.pairs;
+        let pairs = v(&p.start) + v(&p.j) + v(&p.state) + v(&p.extra);
+        let rest = v(&b.ref_x) + v(&b.ref_y) + v(&b.groups) + v(&b.segments)
+            + b.scratch_bytes()
+            + v(&self.boundary_contacts)
+            + v(&self.contacts_next)
+            + v(&self.completed);
+        disks + pairs + rest
     }
 
     /// Index of each disk's slot, by scene index.

@@ -1,0 +1,129 @@
+//! Throughput on the LAMMPS peer's settled 2D bed (`benches/data/`, see its README) with the
+//! peer's exact model: particle-steps per second on one core, memory per disk, for 1k, 10k and
+//! a 100k bed built from ten copies of the 10k bed side by side and re-settled (cached under
+//! `target/dem-bench/`).
+//!
+//! `cargo bench -p dem-solver --bench bed` (add `-- 1k 10k` to choose beds). Run LAMMPS beside
+//! it on the same machine: `OMP_NUM_THREADS=1 lmp -in in.bench -var tag 10k -var nsteps 2000`
+//! in a copy of `benches/data/`.
+
+use dem_solver::Simulation;
+use dem_solver::body::DiskInit;
+use dem_solver::cli::{LammpsBed, parse_lammps};
+use dem_solver::contact_law::{ContactModel, Linear, LinearDamping, NormalModel};
+use dem_solver::packing::{Packing, snapshot};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+const DT: f64 = 2.25e-4;
+
+/// The peer's model.inc: kn = 1e5, kt = 2/7 kn, gamma_n = 100 (mass-proportional), mu = 0.5.
+fn model() -> ContactModel {
+    ContactModel {
+        normal: NormalModel::Linear(Linear {
+            kn: 1e5,
+            kt: 2.0 / 7.0 * 1e5,
+            damping: LinearDamping::MassProportional { gamma_n: 100.0 },
+        }),
+        friction: 0.5,
+        tangential_damping: 0.0,
+        rolling: None,
+    }
+}
+
+/// The peer's box: side walls at x = 0 and x = width, floor at y = 0 (unit depth, g = 1).
+fn bed(disks: &[DiskInit], width: f64, top: f64) -> Simulation {
+    let walls = [
+        ([0.0, 0.0], [width, 0.0]),
+        ([0.0, 0.0], [0.0, 2.0 * top]),
+        ([width, 0.0], [width, 2.0 * top]),
+    ];
+    Simulation::new(disks, 1.0, [0.0, -1.0], model(), &walls, 0.2)
+}
+
+fn load(name: &str) -> LammpsBed {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/data").join(name);
+    parse_lammps(&std::fs::read_to_string(&p).expect("bed file")).expect("bed")
+}
+
+/// Ten copies of the 10k bed side by side, the inner walls removed, re-settled until the kinetic
+/// energy per disk is below the peer's 1e-6; cached.
+fn bed_100k() -> (Vec<DiskInit>, f64, f64) {
+    let cache: PathBuf = Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/dem-bench/settled_100k.json");
+    let b = load("settled_10k.data");
+    let width = 10.0 * b.xhi;
+    if let Ok(p) = Packing::load(&cache) {
+        return (p.disks, width, b.yhi);
+    }
+    eprintln!("building the 100k bed (once; cached in {})", cache.display());
+    let mut disks = Vec::new();
+    for k in 0..10 {
+        disks.extend(b.disks.iter().map(|d| DiskInit { x: d.x + k as f64 * b.xhi, ..*d }));
+    }
+    let mut s = bed(&disks, width, b.yhi);
+    let clock = Instant::now();
+    loop {
+        s.advance(500, DT);
+        let (t, r) = s.disks.kinetic_energy();
+        let ke = (t + r) / s.disks.len() as f64;
+        eprintln!("  t = {:.2}: kinetic energy per disk {ke:.2e} ({:.0} s)", s.time, clock.elapsed().as_secs_f64());
+        if ke < 1e-6 && s.time > 2.0 {
+            break;
+        }
+    }
+    let disks = snapshot(&s);
+    Packing { depth: 1.0, disks: disks.clone() }.save(&cache).expect("cache the bed");
+    (disks, width, b.yhi)
+}
+
+fn peak_rss_kib() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+fn measure(name: &str, disks: &[DiskInit], width: f64, top: f64, steps: usize) {
+    let mut s = bed(disks, width, top);
+    // Warm up: the first steps build the list and let the history reload (the data files hold
+    // none).
+    s.advance(200, DT);
+    let rebuilds = s.broad.rebuilds;
+    let mut best = f64::MAX;
+    for _ in 0..3 {
+        let clock = Instant::now();
+        s.advance(steps, DT);
+        best = best.min(clock.elapsed().as_secs_f64());
+    }
+    let n = s.disks.len();
+    let rate = (steps * n) as f64 / best;
+    let contacts = s.contact_count() as f64 / n as f64;
+    let pairs = s.broad.pairs.len() as f64 / n as f64;
+    println!(
+        "{name:>5}: {n:>6} disks, {steps} steps in {best:.3} s (best of 3): {rate:.3e} particle-steps/s, \
+         {:.1} ns per particle-step, {:.0} B/disk, {pairs:.2} listed pairs and {contacts:.2} contacts per disk, \
+         {} rebuilds in the timed steps",
+        1e9 / rate,
+        s.memory_bytes() as f64 / n as f64,
+        s.broad.rebuilds - rebuilds
+    );
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with('-')).collect();
+    let want = |k: &str| args.is_empty() || args.iter().any(|a| a == k);
+    if want("1k") {
+        let b = load("settled_1k.data");
+        measure("1k", &b.disks, b.xhi, b.yhi, 10_000);
+    }
+    if want("10k") {
+        let b = load("settled_10k.data");
+        measure("10k", &b.disks, b.xhi, b.yhi, 2_000);
+    }
+    if want("100k") {
+        let (d, w, top) = bed_100k();
+        measure("100k", &d, w, top, 200);
+    }
+    if let Some(kib) = peak_rss_kib() {
+        println!("peak resident memory of the process: {:.1} MiB", kib as f64 / 1024.0);
+    }
+}
