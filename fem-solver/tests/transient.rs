@@ -295,3 +295,35 @@ fn free_vibration_matches_modal_series_and_calculix() {
         }
     }
 }
+
+/// Loads with time functions act during a transient from rest: a point load ramped over 0.05 s
+/// on a damped beam (alpha = 300 1/s) settles on the static deflection of the full load
+/// (tolerance 1e-6 relative at 0.2 s: after the ramp the slowest mode, xi omega = alpha/2 =
+/// 150 1/s, has decayed by e^-22).
+#[test]
+fn a_ramped_load_settles_on_the_static_deflection() {
+    let mut c = strip(CC, 20);
+    c.damping.alpha = 300.0;
+    c.loads = vec![fem_solver::config::LoadConfig::Point {
+        x: 0.2,
+        fx: 0.0,
+        fy: -4.0,
+        moment: 0.1,
+        time: fem_solver::config::TimeFunction::Ramp {
+            duration: 0.05,
+            start: 0.0,
+        },
+    }];
+    let beam = Beam::new(&c).unwrap();
+    let d_static = analysis::static_deflection(&beam).unwrap();
+    let w_static = beam.centreline(0.2, &d_static)[1];
+    let s = TransientSettings {
+        start: StartKind::Rest,
+        output_every: 100,
+        ..settings(SchemeName::GeneralizedAlpha, 1e-4, 0.2)
+    };
+    let h = analysis::integrate(beam, &[0.2], &s).unwrap();
+    assert_eq!(h.w[0][0], 0.0, "starts at rest");
+    let w_end = *h.w[0].last().unwrap();
+    assert!(rel(w_end, w_static) < 1e-6, "{w_end} vs {w_static}");
+}
