@@ -998,14 +998,23 @@ fn frames_section(page: &mut Page) -> Result<(), ReportError> {
         }
     };
     let dir = page.dir.clone();
+    let mut notes = Vec::new();
     let frames: Vec<Frame> = evenly_spaced(index.len(), MAX_PICTURES)
         .into_iter()
-        .map(|k| read_frame(&dir, index[k].0, index[k].1, &mut page.notes))
+        .map(|k| read_frame(&dir, index[k].0, index[k].1, &mut notes))
         .filter(|f| !f.disks.is_empty() || !f.contacts.is_empty() || !f.beam.is_empty())
         .collect();
     if frames.is_empty() {
+        // One line rather than three per frame: the frames were written in another format.
+        page.notes.push(format!(
+            "`frames/index.csv` lists {} frame(s) but none of the chosen ones has CSV frame files \
+             (`frames/dem_particles_NNNNNN.csv`, `dem_contacts_`, `beam_`): no force-chain \
+             pictures",
+            index.len()
+        ));
         return Ok(());
     }
+    page.notes.extend(notes);
     // One scale for all pictures, so line weights compare between frames.
     let scale = frames
         .iter()

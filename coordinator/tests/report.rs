@@ -476,3 +476,104 @@ fn the_report_of_a_real_run_finds_the_lower_mode_of_the_two_mass_oscillator() {
         "{report}"
     );
 }
+
+/// A run through the free-vibration study's phases: settling at w = -1e-4 m until 0.1 s, a
+/// push-up ramp to +2e-4 m until the release at 0.2 s, then ringing at `f` about -1e-4 m.
+fn study_csv(f: f64, zeta: f64, dt: f64, end: f64) -> String {
+    let mut s = String::from("step,t,beam.w_mid,beam.load\n");
+    let wn = 2.0 * PI * f;
+    let wd = wn * (1.0 - zeta * zeta).sqrt();
+    let rows = (end / dt).round() as usize;
+    for i in 0..=rows {
+        let t = i as f64 * dt;
+        let (w, load) = if t <= 0.1 {
+            (-1e-4, 0.0)
+        } else if t <= 0.2 {
+            (-1e-4 + 3e-4 * (t - 0.1) / 0.1, 3.0 * (t - 0.1) / 0.1)
+        } else {
+            let tau = t - 0.2;
+            (
+                -1e-4 + 3e-4 * (-zeta * wn * tau).exp() * (wd * tau).cos(),
+                0.0,
+            )
+        };
+        let _ = writeln!(s, "{i},{t},{w},{load}");
+    }
+    s
+}
+
+#[test]
+fn a_free_vibration_study_is_fitted_after_the_release_only() {
+    let dir = out_dir("study-free");
+    let scene = format!(
+        "{SCENE}[study]\nkind = \"free-vibration\"\nsettle_time = 0.1\nrelease_time = 0.2\n"
+    );
+    write(&dir, "scene.toml", &scene);
+    write(&dir, "timeseries.csv", &study_csv(40.0, 0.02, 5e-4, 0.7));
+    let report = std::fs::read_to_string(write_report(&dir).unwrap()).unwrap();
+    referenced_files(&dir, &report);
+    // The settling and the ramp would spoil a fit of the whole record; after the release the
+    // record is an exact damped sine.
+    let f = derived_value(&report, "fitted natural frequency (Hz)");
+    assert!((f - 40.0).abs() < 1e-3, "{f}\n{report}");
+    let zeta = derived_value(&report, "fitted damping ratio");
+    assert!((zeta - 0.02).abs() < 1e-5, "{zeta}");
+    assert!(
+        report.contains("from t = 0.2015 s (after the release)"),
+        "{report}"
+    );
+    assert!(
+        !report.contains("force_deflection"),
+        "a free vibration is not a push-up"
+    );
+    let history = std::fs::read_to_string(dir.join("plots/w_mid.svg")).unwrap();
+    assert!(history.contains("released, 0.2000 s"), "no release marker");
+}
+
+#[test]
+fn a_free_vibration_that_ends_at_the_release_says_so() {
+    let dir = out_dir("study-short");
+    let scene = format!(
+        "{SCENE}[study]\nkind = \"free-vibration\"\nsettle_time = 0.1\nrelease_time = 0.2\n"
+    );
+    write(&dir, "scene.toml", &scene);
+    write(&dir, "timeseries.csv", &study_csv(40.0, 0.02, 5e-4, 0.203));
+    let report = std::fs::read_to_string(write_report(&dir).unwrap()).unwrap();
+    assert!(
+        report.contains("uniformly spaced rows after the release: no spectrum or fit"),
+        "{report}"
+    );
+    assert!(
+        report.contains("plots/w_mid.png"),
+        "the history is still shown"
+    );
+}
+
+#[test]
+fn a_bending_study_measures_the_push_from_the_settled_state() {
+    let dir = out_dir("study-bending");
+    write(
+        &dir,
+        "scene.toml",
+        &format!("{SCENE}[study]\nkind = \"bending\"\nsettle_time = 0.1\n"),
+    );
+    // The record stops at the end of the ramp: 3 N over 3e-4 m from the settled -1e-4 m, 1e4 N/m.
+    // Measured from w = 0 instead of the settled state, the line would not pass through zero
+    // force at zero deflection, and the settling rows would add a vertical segment.
+    let csv: String = study_csv(40.0, 0.02, 5e-4, 0.2);
+    write(&dir, "timeseries.csv", &csv);
+    let report = std::fs::read_to_string(write_report(&dir).unwrap()).unwrap();
+    referenced_files(&dir, &report);
+    assert!(report.contains("plots/force_deflection.png"), "{report}");
+    let settled = derived_value(&report, "settled midspan deflection (m)");
+    assert!((settled + 1e-4).abs() < 1e-12, "{settled}");
+    let k = derived_value(
+        &report,
+        "bending stiffness, line fit of load vs w_mid (N/m)",
+    );
+    assert!((k - 1e4).abs() < 1e-3, "{k}");
+    assert!(
+        !report.contains("fitted natural frequency"),
+        "a push-up is not fitted as ringing"
+    );
+}
