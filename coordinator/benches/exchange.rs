@@ -36,7 +36,10 @@ fn main() {
     let quick = std::env::args().any(|a| a == "quick");
     let steps = if quick { 2_000 } else { 20_000 };
     println!("coupling step of the solver dummies, wall time per step (us), {steps} steps");
-    println!("{:<18} {:>9} {:>12} {:>16}", "scheme", "spin_us", "per step", "per round trip");
+    println!(
+        "{:<18} {:>9} {:>12} {:>16}",
+        "scheme", "spin_us", "per step", "per round trip"
+    );
     for scheme in ["serial-dem-first", "parallel"] {
         let mono = per_step_us(Mode::Monolithic, scheme, 0.0, steps);
         println!("{scheme:<18} {:>9} {mono:>12.2} {:>16}", "monolithic", "-");

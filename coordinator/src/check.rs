@@ -10,9 +10,14 @@ use crate::scene::Scene;
 
 /// Validate `scene` and describe it, or return the first error (naming file, field and reason).
 pub fn report(scene: &Scene) -> Result<String, SceneError> {
-    // Building the participants runs every solver's own validation of its tables.
-    participants::build(Role::Beam, scene, None)?;
-    participants::build(Role::Dem, scene, None)?;
+    // Building the participants runs every solver's own validation of its tables (the built-in
+    // solvers are built once, below, where their figures are read).
+    if scene.coupling.beam_solver != "fem-solver" {
+        participants::build(Role::Beam, scene, None)?;
+    }
+    if scene.coupling.dem_solver != "dem-solver" {
+        participants::build(Role::Dem, scene, None)?;
+    }
     let c = &scene.coupling;
     let mut s = String::new();
     let _ = writeln!(s, "scene: {} (valid)", scene.source);
@@ -47,6 +52,69 @@ pub fn report(scene: &Scene) -> Result<String, SceneError> {
 
 fn solver_figures(scene: &Scene) -> Result<Vec<String>, SceneError> {
     let mut lines = Vec::new();
+    let c = &scene.coupling;
+    let mut layer_mass = None;
+    if c.dem_solver == "dem-solver" {
+        let dem = dem_solver::coupled_scene::from_scene_table(&scene.source, &scene.table, None)?;
+        let substep = c.dt / c.dem_substeps as f64;
+        layer_mass = Some(dem.total_mass());
+        lines.push(format!(
+            "layer: {} disks, {:.6e} kg",
+            dem.simulation().disks.len(),
+            dem.total_mass()
+        ));
+        lines.push(format!(
+            "DEM: contact duration {:.6e} s, critical step {:.6e} s, largest accepted step \
+             {:.6e} s; the scene's step {:.6e} s is {:.1} % of the critical step (1/{:.0} of \
+             the contact duration){}",
+            dem.contact_duration(),
+            dem.critical_step(),
+            dem.max_substep(),
+            substep,
+            100.0 * substep / dem.critical_step(),
+            dem.contact_duration() / substep,
+            if substep > dem.max_substep() {
+                "  TOO LARGE: the DEM will refuse it"
+            } else {
+                ""
+            }
+        ));
+    }
+    if c.beam_solver == "fem-solver" {
+        let beam = fem_solver::coupled_scene::from_scene_table(&scene.source, &scene.table, None)?;
+        let freqs = beam.natural_frequencies_hz(3).unwrap_or_default();
+        lines.push(format!(
+            "beam: mass {:.6e} kg, {} interface vertices, lowest frequencies {} Hz",
+            beam.total_mass(),
+            beam.vertex_count(),
+            freqs
+                .iter()
+                .map(|f| format!("{f:.3}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+        lines.push(format!(
+            "beam: critical explicit (central-difference) step {:.6e} s; the coupling step is {:.1}x it",
+            beam.critical_time_step(),
+            c.dt / beam.critical_time_step()
+        ));
+        if let (Some(m), Some(cfg)) = (layer_mass, &scene.beam) {
+            let mut loaded = cfg.clone();
+            loaded.loads.clear();
+            loaded.added_mass_per_length += m / cfg.length;
+            if let Ok(b) = fem_solver::Beam::new(&loaded)
+                && let Ok(modes) = fem_solver::modal::solve(&b, 1)
+                && let Some(f) = modes.frequencies_hz().first()
+            {
+                lines.push(format!(
+                    "mass-loaded beam (layer mass {:.4e} kg/m added): first frequency {f:.3} Hz, \
+                     {:.0} coupling steps per period",
+                    m / cfg.length,
+                    1.0 / (f * c.dt)
+                ));
+            }
+        }
+    }
     let dummies =
         scene.coupling.beam_solver == "dummy-beam" || scene.coupling.dem_solver == "dummy-layer";
     if dummies

@@ -13,6 +13,7 @@ pub mod report;
 pub mod run;
 pub mod scene;
 pub mod scheme;
+pub mod study;
 pub mod sweep;
 
 pub use run::{Mode, RunError, RunOptions, RunReport, run};

@@ -74,7 +74,10 @@ impl FrameIndex {
         std::fs::create_dir_all(&frames)?;
         let path = frames.join("index.csv");
         let fresh = !path.exists();
-        let mut f = std::fs::OpenOptions::new().create(true).append(true).open(&path)?;
+        let mut f = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&path)?;
         if fresh {
             writeln!(f, "frame,t")?;
         }

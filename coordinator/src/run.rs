@@ -17,6 +17,7 @@ use crate::output::{FrameIndex, TimeSeries, participant_figures};
 use crate::participants::{self, Role};
 use crate::scene::Scene;
 use crate::scheme::{self, InterfaceState, Scratch};
+use crate::study;
 
 /// Where the participants run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -274,6 +275,10 @@ fn drive<B: Link, D: Link>(
         ]
         .map(String::from),
     );
+    // The push-up of the studies, from the scene's own load table (the same for any solver).
+    if scene.beam.is_some() {
+        columns.push("beam.load".into());
+    }
     let mut series = TimeSeries::create(&opts.out.join("timeseries.csv"), &columns)
         .map_err(io("cannot create timeseries.csv"))?;
     let mut row = Vec::with_capacity(columns.len());
@@ -285,6 +290,9 @@ fn drive<B: Link, D: Link>(
         row.extend_from_slice(dem_obs);
         row.extend_from_slice(&s.impulse_to_beam);
         row.extend_from_slice(&s.impulse_from_dem);
+        if let Some(beam) = &scene.beam {
+            row.push(study::applied_point_load(beam, step as f64 * dt));
+        }
         series.row(&row).map_err(io("cannot write timeseries.csv"))
     };
 
@@ -393,6 +401,11 @@ fn drive<B: Link, D: Link>(
     };
     let beam_final = observables(&beam_hs, &last_beam_obs);
     let dem_final = observables(&dem_hs, &last_dem_obs);
+    let scene_figures = match &scene.study {
+        Some(s) => study::figures(s, &scene.table, &opts.out)
+            .unwrap_or_else(|e| json!({ "study": s.name(), "error": e })),
+        None => json!(null),
+    };
     let summary = json!({
         "mode": opts.mode.name(),
         "scheme": scene.coupling.scheme.name(),
@@ -416,6 +429,7 @@ fn drive<B: Link, D: Link>(
         "figures": {
             "beam": participant_figures(&opts.out, &beam_hs.name),
             "dem": participant_figures(&opts.out, &dem_hs.name),
+            "scene": scene_figures,
         },
     });
     let text = serde_json::to_string_pretty(&summary).expect("JSON values serialize");

@@ -10,6 +10,7 @@ use interface::scene::{FieldError, SceneError, SceneErrorKind, non_negative, pos
 use serde::Deserialize;
 
 use crate::builtin;
+use crate::study::Study;
 
 /// How the two participants take turns within a coupling step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -123,6 +124,11 @@ pub struct Scene {
     pub coupling: CouplingConfig,
     /// `[output]`.
     pub output: OutputConfig,
+    /// `[study]`: the experiment whose figures are computed after the run, if any.
+    pub study: Option<Study>,
+    /// `[beam]` as the built-in beam solver reads it, if the scene has a beam it understands
+    /// (for the applied-load column and the studies' beam closed forms).
+    pub beam: Option<fem_solver::BeamConfig>,
 }
 
 fn parse_error(source: &str, message: String) -> SceneError {
@@ -137,7 +143,7 @@ impl Scene {
     /// (`key.path=value`, the value in TOML syntax) and validate what the coordinator owns.
     pub fn load(name_or_path: &str, overrides: &[String]) -> Result<Scene, SceneError> {
         let (source, text) = match builtin::find(name_or_path) {
-            Some(text) => (format!("built-in scene `{name_or_path}`"), text.to_string()),
+            Some(text) => (format!("built-in scene `{name_or_path}`"), text),
             None => {
                 let path = Path::new(name_or_path);
                 let text = std::fs::read_to_string(path).map_err(|e| SceneError {
@@ -179,12 +185,16 @@ impl Scene {
         let coupling: CouplingConfig = sub_table(source, &table, "coupling")?
             .ok_or_else(|| field(FieldError::new("coupling", "missing table [coupling]")))?;
         let output: OutputConfig = sub_table(source, &table, "output")?.unwrap_or_default();
+        let study: Option<Study> = sub_table(source, &table, "study")?;
+        let beam = table.get("beam").and_then(|b| b.clone().try_into().ok());
         let scene = Scene {
             source: source.to_string(),
             table,
             duration,
             coupling,
             output,
+            study,
+            beam,
         };
         scene.validate().map_err(field)?;
         Ok(scene)

@@ -269,7 +269,10 @@ impl Ports {
             }
             let waited = start.elapsed();
             if waited < spin {
-                std::hint::spin_loop();
+                // Yield rather than burn the core: on two cores a partner that computes must
+                // not be preempted by a waiter, but a waiter that yields is woken in
+                // microseconds instead of the tens a blocked process takes.
+                std::thread::yield_now();
                 continue;
             }
             if let Some(limit) = timeout

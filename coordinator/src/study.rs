@@ -1,0 +1,318 @@
+//! The paper's experiments: what a scene's `[study]` measures, computed from a finished run.
+//!
+//! Every study starts with the layer settling on the beam under gravity until `settle_time`.
+//! Then:
+//! - `settle`: the static deflection against a uniformly loaded beam carrying the same weight,
+//!   corrected by the share of the weight the side walls carry (friction on the walls, Janssen);
+//! - `bending`: a slow push-up force at midspan; force against the midspan deflection gained
+//!   since the settled state, against the bare beam's stiffness;
+//! - `free-vibration`: the layer-loaded beam is released from a push-up at `release_time`; its
+//!   first frequency (spectrum and fitted damped sine) against the mass-loaded beam: the beam
+//!   with the layer's mass per length added and no stiffness from the layer.
+//!
+//! The beam closed forms come from our FEM model of the scene's `[beam]` (static and modal
+//! analyses), so they hold for any supports and mesh the scene chooses.
+
+use std::path::Path;
+
+use fem_solver::config::{BeamConfig, LoadConfig};
+use fem_solver::{Beam, loads, modal, static_analysis};
+use serde::Deserialize;
+use serde_json::{Value, json};
+
+use crate::analysis;
+use crate::output::participant_figures;
+
+/// `[study]`: which experiment the scene is, and its phases.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Study {
+    /// The layer settles on the beam.
+    Settle {
+        /// End of the settling phase, s.
+        settle_time: f64,
+    },
+    /// Quasi-static bending by the scene's midspan point loads.
+    Bending {
+        /// End of the settling phase (the load starts after it), s.
+        settle_time: f64,
+    },
+    /// Free vibration after the push-up load is removed.
+    FreeVibration {
+        /// End of the settling phase, s.
+        settle_time: f64,
+        /// When the push-up is removed, s.
+        release_time: f64,
+    },
+}
+
+impl Study {
+    /// The study's name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Study::Settle { .. } => "settle",
+            Study::Bending { .. } => "bending",
+            Study::FreeVibration { .. } => "free-vibration",
+        }
+    }
+
+    /// The settling time.
+    pub fn settle_time(&self) -> f64 {
+        match self {
+            Study::Settle { settle_time }
+            | Study::Bending { settle_time }
+            | Study::FreeVibration { settle_time, .. } => *settle_time,
+        }
+    }
+}
+
+/// The applied transverse load of the scene's `[[beam.loads]]` point loads at time `t`, N
+/// (positive up): what pushes the beam in the bending and free-vibration studies.
+pub fn applied_point_load(beam: &BeamConfig, t: f64) -> f64 {
+    beam.loads
+        .iter()
+        .map(|l| match l {
+            LoadConfig::Point { fy, time, .. } => fy * time.value(t),
+            LoadConfig::Distributed { .. } => 0.0,
+        })
+        .sum()
+}
+
+struct Columns {
+    names: Vec<String>,
+    rows: Vec<Vec<f64>>,
+}
+
+impl Columns {
+    fn read(dir: &Path) -> Result<Columns, String> {
+        let text = std::fs::read_to_string(dir.join("timeseries.csv"))
+            .map_err(|e| format!("timeseries.csv: {e}"))?;
+        let mut lines = text.lines();
+        let names = lines
+            .next()
+            .ok_or("timeseries.csv is empty")?
+            .split(',')
+            .map(String::from)
+            .collect();
+        let rows = lines
+            .map(|l| {
+                l.split(',')
+                    .map(|v| v.parse().unwrap_or(f64::NAN))
+                    .collect()
+            })
+            .collect();
+        Ok(Columns { names, rows })
+    }
+
+    fn col(&self, name: &str) -> Option<Vec<f64>> {
+        let i = self.names.iter().position(|n| n == name)?;
+        Some(self.rows.iter().map(|r| r[i]).collect())
+    }
+
+    /// The sum of the columns whose names match `pred`.
+    fn sum_of(&self, pred: impl Fn(&str) -> bool) -> Vec<f64> {
+        let idx: Vec<usize> = (0..self.names.len())
+            .filter(|&i| pred(&self.names[i]))
+            .collect();
+        self.rows
+            .iter()
+            .map(|r| idx.iter().map(|&i| r[i]).sum())
+            .collect()
+    }
+}
+
+fn mean_over(t: &[f64], y: &[f64], lo: f64, hi: f64) -> Option<f64> {
+    let v: Vec<f64> = t
+        .iter()
+        .zip(y)
+        .filter(|(t, _)| **t >= lo && **t <= hi)
+        .map(|(_, y)| *y)
+        .collect();
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+fn value_at(t: &[f64], y: &[f64], at: f64) -> Option<f64> {
+    let i = t.iter().position(|s| *s >= at)?;
+    Some(y[i])
+}
+
+/// Midspan deflection of the scene's beam under a uniform load `q` (N/m, +up) alone.
+fn uniform_load_deflection(beam: &BeamConfig, q: f64) -> Result<f64, String> {
+    let mut cfg = beam.clone();
+    cfg.loads.clear();
+    let b = Beam::new(&cfg).map_err(|e| e.to_string())?;
+    let mut f = vec![0.0; b.dof_count()];
+    loads::add_distributed(&b, 0.0, b.length(), 0.0, q, &mut f);
+    let d = static_analysis::solve(&b, &f).map_err(|e| e.to_string())?;
+    Ok(b.centreline(0.5 * b.length(), &d)[1])
+}
+
+/// Stiffness `P / w` of the bare beam for a point load at `x`, N/m.
+fn point_load_stiffness(beam: &BeamConfig, x: f64) -> Result<f64, String> {
+    let mut cfg = beam.clone();
+    cfg.loads.clear();
+    let b = Beam::new(&cfg).map_err(|e| e.to_string())?;
+    let mut f = vec![0.0; b.dof_count()];
+    loads::add_point(&b, x, 0.0, 1.0, 0.0, &mut f);
+    let d = static_analysis::solve(&b, &f).map_err(|e| e.to_string())?;
+    Ok(1.0 / b.centreline(x, &d)[1])
+}
+
+/// First natural frequency of the scene's beam with `added` kg/m more non-structural mass, Hz.
+fn first_frequency(beam: &BeamConfig, added: f64) -> Result<f64, String> {
+    let mut cfg = beam.clone();
+    cfg.loads.clear();
+    cfg.added_mass_per_length += added;
+    let b = Beam::new(&cfg).map_err(|e| e.to_string())?;
+    let modes = modal::solve(&b, 1).map_err(|e| e.to_string())?;
+    modes
+        .frequencies_hz()
+        .first()
+        .copied()
+        .ok_or_else(|| "the beam has no free mode".into())
+}
+
+/// Compute the study's figures from the run in `dir`; `table` is the resolved scene.
+pub fn figures(study: &Study, table: &toml::Table, dir: &Path) -> Result<Value, String> {
+    let beam: BeamConfig = table
+        .get("beam")
+        .cloned()
+        .ok_or("the study needs a [beam] table")?
+        .try_into()
+        .map_err(|e: toml::de::Error| format!("[beam]: {e}"))?;
+    let g = table
+        .get("gravity")
+        .and_then(|v| v.as_array())
+        .and_then(|a| a.get(1))
+        .and_then(toml::Value::as_float)
+        .unwrap_or(-9.81);
+    let dem = participant_figures(dir, "dem").unwrap_or(Value::Null);
+    let layer_mass = dem["total_mass"]
+        .as_f64()
+        .ok_or("dem.json lacks total_mass")?;
+    let weight = layer_mass * g.abs();
+    let length = beam.length;
+    let s = Columns::read(dir)?;
+    let t = s.col("t").ok_or("no column t")?;
+    let w = s.col("beam.w_mid").ok_or("no column beam.w_mid")?;
+    let walls_fy = s.sum_of(|n| n.starts_with("dem.wall") && n.ends_with("_fy"));
+    let settle = study.settle_time();
+    let (lo, hi) = (0.8 * settle, settle);
+    let mut out = serde_json::Map::new();
+    out.insert("study".into(), json!(study.name()));
+    out.insert("layer_mass_kg".into(), json!(layer_mass));
+    out.insert(
+        "layer_mass_per_length_kg_per_m".into(),
+        json!(layer_mass / length),
+    );
+    out.insert(
+        "beam_mass_per_length_kg_per_m".into(),
+        json!(beam_mass_per_length(&beam)),
+    );
+
+    // The settled state (every study has one).
+    let w_settled = mean_over(&t, &w, lo, hi).ok_or("the run ended before the settling did")?;
+    let wall_fy = mean_over(&t, &walls_fy, lo, hi).unwrap_or(0.0);
+    let wall_fraction = -wall_fy / weight;
+    let impulse = s.col("impulse_to_beam_y");
+    let beam_fraction = impulse.and_then(|i| {
+        let (a, b) = (value_at(&t, &i, lo)?, value_at(&t, &i, hi)?);
+        Some(-(b - a) / (hi - lo) / weight)
+    });
+    out.insert("static_deflection_m".into(), json!(w_settled));
+    out.insert("wall_load_fraction".into(), json!(wall_fraction));
+    out.insert("beam_load_fraction".into(), json!(beam_fraction));
+
+    match study {
+        Study::Settle { .. } => {
+            let uniform = uniform_load_deflection(&beam, -weight / length)?;
+            let corrected = uniform * (1.0 - wall_fraction);
+            out.insert("uniform_load_deflection_m".into(), json!(uniform));
+            out.insert("corrected_uniform_deflection_m".into(), json!(corrected));
+            out.insert("deflection_ratio".into(), json!(w_settled / corrected));
+        }
+        Study::Bending { .. } => {
+            let x_load = beam
+                .loads
+                .iter()
+                .find_map(|l| match l {
+                    LoadConfig::Point { x, .. } => Some(*x),
+                    _ => None,
+                })
+                .ok_or("the bending study needs a point load in [[beam.loads]]")?;
+            let bare = point_load_stiffness(&beam, x_load)?;
+            let (mut dw, mut p) = (Vec::new(), Vec::new());
+            for (ti, wi) in t.iter().zip(&w) {
+                if *ti > settle {
+                    dw.push(wi - w_settled);
+                    p.push(applied_point_load(&beam, *ti));
+                }
+            }
+            out.insert("bare_beam_stiffness_n_per_m".into(), json!(bare));
+            if let Some(cycle) = analysis::load_cycle(&dw, &p) {
+                let turn = cycle.turning_point;
+                let loading = analysis::fit_line(&dw[..=turn], &p[..=turn]);
+                let unloading = analysis::fit_line(&dw[turn..], &p[turn..]);
+                let k = loading.map(|f| f.slope);
+                out.insert("bending_stiffness_n_per_m".into(), json!(k));
+                out.insert(
+                    "bending_stiffness_r_squared".into(),
+                    json!(loading.map(|f| f.r_squared)),
+                );
+                out.insert(
+                    "unloading_stiffness_n_per_m".into(),
+                    json!(unloading.map(|f| f.slope)),
+                );
+                out.insert("stiffness_ratio".into(), json!(k.map(|k| k / bare)));
+                out.insert("peak_load_n".into(), json!(p[turn]));
+                out.insert("peak_deflection_m".into(), json!(dw[turn]));
+                out.insert("cycle_work_j".into(), json!(cycle.net_work));
+            }
+        }
+        Study::FreeVibration { release_time, .. } => {
+            let bare = first_frequency(&beam, 0.0)?;
+            let loaded = first_frequency(&beam, layer_mass / length)?;
+            out.insert("bare_beam_frequency_hz".into(), json!(bare));
+            out.insert("mass_loaded_frequency_hz".into(), json!(loaded));
+            // Skip the first few samples after the release: the load drops within one step.
+            let start = release_time + 2.0 * (t.get(1).copied().unwrap_or(0.0) - t[0]).abs();
+            let (tv, wv): (Vec<f64>, Vec<f64>) = t
+                .iter()
+                .zip(&w)
+                .filter(|(ti, _)| **ti > start)
+                .map(|(a, b)| (*a, *b))
+                .unzip();
+            if tv.len() < 16 {
+                return Err("too few samples after the release to measure a frequency".into());
+            }
+            let dt = (tv[tv.len() - 1] - tv[0]) / (tv.len() - 1) as f64;
+            let spectrum = analysis::spectrum(&wv, dt, 8);
+            let peak = analysis::peak(&spectrum, Some((0.2 * loaded, 5.0 * bare)));
+            out.insert(
+                "spectral_peak_hz".into(),
+                json!(peak.map(|p| p.frequency_hz)),
+            );
+            match analysis::fit_damped_sine(&tv, &wv) {
+                Ok(fit) => {
+                    out.insert("first_frequency_hz".into(), json!(fit.frequency_hz));
+                    out.insert("damping_ratio".into(), json!(fit.damping_ratio));
+                    out.insert("fit_rms_residual_m".into(), json!(fit.rms_residual));
+                    out.insert("fit_amplitude_m".into(), json!(fit.amplitude));
+                    out.insert("frequency_ratio".into(), json!(fit.frequency_hz / loaded));
+                }
+                Err(e) => {
+                    out.insert("fit_error".into(), json!(format!("{e:?}")));
+                    if let Some(p) = peak {
+                        out.insert("first_frequency_hz".into(), json!(p.frequency_hz));
+                        out.insert("frequency_ratio".into(), json!(p.frequency_hz / loaded));
+                    }
+                }
+            }
+        }
+    }
+    Ok(Value::Object(out))
+}
+
+fn beam_mass_per_length(beam: &BeamConfig) -> f64 {
+    beam.density * beam.width * beam.thickness + beam.added_mass_per_length
+}
