@@ -477,7 +477,8 @@ fn the_report_of_a_real_run_finds_the_lower_mode_of_the_two_mass_oscillator() {
     );
 }
 
-/// A run through the free-vibration study's phases: settling at w = -1e-4 m until 0.1 s, a
+/// A run through the free-vibration study's phases: settling to w = -1e-4 m (reached at 0.05 s,
+/// held until 0.1 s), a
 /// push-up ramp to +2e-4 m until the release at 0.2 s, then ringing at `f` about -1e-4 m.
 fn study_csv(f: f64, zeta: f64, dt: f64, end: f64) -> String {
     let mut s = String::from("step,t,beam.w_mid,beam.load\n");
@@ -487,7 +488,7 @@ fn study_csv(f: f64, zeta: f64, dt: f64, end: f64) -> String {
     for i in 0..=rows {
         let t = i as f64 * dt;
         let (w, load) = if t <= 0.1 {
-            (-1e-4, 0.0)
+            (-1e-4 * (t / 0.05).min(1.0), 0.0)
         } else if t <= 0.2 {
             (-1e-4 + 3e-4 * (t - 0.1) / 0.1, 3.0 * (t - 0.1) / 0.1)
         } else {
@@ -558,8 +559,8 @@ fn a_bending_study_measures_the_push_from_the_settled_state() {
         &format!("{SCENE}[study]\nkind = \"bending\"\nsettle_time = 0.1\n"),
     );
     // The record stops at the end of the ramp: 3 N over 3e-4 m from the settled -1e-4 m, 1e4 N/m.
-    // Measured from w = 0 instead of the settled state, the line would not pass through zero
-    // force at zero deflection, and the settling rows would add a vertical segment.
+    // The settling rows (w from 0 to -1e-4 m at zero force) would tilt the line if they were
+    // included; only the rows after the settling count.
     let csv: String = study_csv(40.0, 0.02, 5e-4, 0.2);
     write(&dir, "timeseries.csv", &csv);
     let report = std::fs::read_to_string(write_report(&dir).unwrap()).unwrap();
