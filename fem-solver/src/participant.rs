@@ -42,19 +42,20 @@ pub const EXPLICIT_SAFETY: f64 = 0.95;
 
 impl Scheme {
     /// The scheme named like the coordinator's `coupling.beam_scheme` (`newmark` by default),
-    /// with `coupling.beam_rho_inf` for generalized-alpha (default 0.8).
+    /// with `coupling.beam_rho_inf` for generalized-alpha (default 0.8). Errors name
+    /// `coupling.beam_scheme` or `coupling.beam_rho_inf`.
     pub fn from_names(scheme: Option<&str>, rho_inf: Option<f64>) -> Result<Scheme, FieldError> {
         let s = match scheme.unwrap_or("newmark") {
             "newmark" => Scheme::Newmark,
             "generalized-alpha" => {
                 let rho = rho_inf.unwrap_or(DEFAULT_RHO_INF);
-                in_range("beam_rho_inf", rho, 0.0, 1.0)?;
+                in_range("coupling.beam_rho_inf", rho, 0.0, 1.0)?;
                 Scheme::GeneralizedAlpha { rho_inf: rho }
             }
             "central-difference" => Scheme::CentralDifference,
             other => {
                 return Err(FieldError::new(
-                    "beam_scheme",
+                    "coupling.beam_scheme",
                     format!(
                         "unknown scheme `{other}`; use newmark, generalized-alpha or \
                          central-difference"
@@ -64,7 +65,7 @@ impl Scheme {
         };
         if rho_inf.is_some() && !matches!(s, Scheme::GeneralizedAlpha { .. }) {
             return Err(FieldError::new(
-                "beam_rho_inf",
+                "coupling.beam_rho_inf",
                 "only applies to beam_scheme = \"generalized-alpha\"",
             ));
         }
@@ -138,14 +139,14 @@ const ENERGY_OBSERVABLES: [&str; 5] = [
 
 impl BeamParticipant {
     /// Build from the scene's `[beam]` table and the coupling settings; at rest, undeformed
-    /// (prescribed displacements applied). Field paths in errors are relative to `[beam]`
-    /// (`coupling.`-prefixed ones for the coupling settings).
+    /// (prescribed displacements applied). Errors carry full dotted paths: `beam.thickness`,
+    /// `coupling.samples_per_element`.
     pub fn new(
         config: &BeamConfig,
         coupling: &BeamCoupling,
         out_dir: Option<PathBuf>,
     ) -> Result<Self, FieldError> {
-        let beam = Beam::new(config)?;
+        let beam = Beam::new(config).map_err(|e| e.within("beam"))?;
         if coupling.samples_per_element == 0 {
             return Err(FieldError::new(
                 "coupling.samples_per_element",
@@ -166,7 +167,7 @@ impl BeamParticipant {
         let d0 = beam.dofs().prescribed_vector();
         let f0 = loads.at(0.0);
         let integrator = Integrator::new(beam, coupling.scheme, 0.0, d0, vec![0.0; n], &f0)
-            .map_err(|e| FieldError::new("", e.to_string()))?;
+            .map_err(|e| FieldError::new("beam", e.to_string()))?;
         let initial_energy = integrator.elastic_energy();
         Ok(Self {
             force: vec![[0.0; 2]; samples.len()],
@@ -470,6 +471,16 @@ impl Participant for BeamParticipant {
         let path = dir.join("frames").join(format!("fem_beam_{index:06}.vtp"));
         let s = self.integrator.state();
         output::write_centreline_vtp(&path, self.beam(), &s.d, &s.v)
+            .map_err(|e| error(format!("cannot write {}: {e}", path.display())))?;
+        // The top surface as plain CSV (`x,y`) for the coordinator's force-chain pictures.
+        let mut surface = vec![[0.0; 2]; self.samples.len()];
+        self.write(Field::Position, &mut surface)?;
+        let mut text = String::from("x,y\n");
+        for p in &surface {
+            text.push_str(&format!("{},{}\n", p[0], p[1]));
+        }
+        let path = dir.join("frames").join(format!("beam_{index:06}.csv"));
+        std::fs::write(&path, text)
             .map_err(|e| error(format!("cannot write {}: {e}", path.display())))
     }
 

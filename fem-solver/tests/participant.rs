@@ -343,3 +343,55 @@ fn frames_and_figures_are_written() {
     assert!(rel(f1, 62.806943) < 1e-4, "{f1}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// What the coordinator calls: the `[beam]` table of a whole scene (other tables ignored), the
+/// scheme from its `coupling.beam_scheme` / `beam_rho_inf` strings, and errors with full paths.
+#[test]
+fn built_from_a_coordinator_scene() {
+    let text = r#"
+        duration = 0.1
+        [coupling]
+        dt = 1e-4
+        beam_scheme = "generalized-alpha"
+        [particles]
+        radius = 0.001
+        [beam]
+        length = 0.5
+        width = 0.05
+        thickness = 0.003
+        youngs_modulus = 70e9
+        density = 2700.0
+        elements = 40
+        ends = ["clamped", "clamped"]
+        [[beam.loads]]
+        kind = "distributed"
+        fy = -1.0
+    "#;
+    let table: toml::Table = toml::from_str(text).unwrap();
+    let config = fem_solver::BeamConfig::from_scene_table("scene.toml", &table).unwrap();
+    assert_eq!(config.elements, 40);
+    let scheme = TimeScheme::from_names(Some("generalized-alpha"), None).unwrap();
+    assert_eq!(scheme, TimeScheme::GeneralizedAlpha { rho_inf: 0.8 });
+    let p = BeamParticipant::new(&config, &BeamCoupling::new(3, scheme), None).unwrap();
+    assert_eq!(p.vertex_count(), 121);
+    assert!(rel(p.total_mass(), RHO_A * L) < 1e-12);
+    assert!(rel(p.critical_time_step(), 1.415016e-6) < 1e-6);
+
+    let e = TimeScheme::from_names(Some("verlet"), None).unwrap_err();
+    assert_eq!(e.field, "coupling.beam_scheme");
+    let e = TimeScheme::from_names(Some("newmark"), Some(0.5)).unwrap_err();
+    assert_eq!(e.field, "coupling.beam_rho_inf");
+    let e = BeamParticipant::new(&config, &BeamCoupling::new(0, scheme), None).unwrap_err();
+    assert_eq!(e.field, "coupling.samples_per_element");
+    let mut bad = config.clone();
+    bad.thickness = 0.0;
+    let e = BeamParticipant::new(&bad, &BeamCoupling::new(2, scheme), None).unwrap_err();
+    assert_eq!(e.field, "beam.thickness");
+    let text = text.replace(
+        "thickness = 0.003",
+        "thickness = 0.003\n        thicknes = 1.0",
+    );
+    let table: toml::Table = toml::from_str(&text).unwrap();
+    let e = fem_solver::BeamConfig::from_scene_table("scene.toml", &table).unwrap_err();
+    assert!(e.to_string().contains("thicknes"), "{e}");
+}
