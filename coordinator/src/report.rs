@@ -488,8 +488,22 @@ fn figures_section(page: &mut Page, summary: Option<&serde_json::Value>) {
     let Some(summary) = summary else { return };
     let mut rows = Vec::new();
     flatten_json("", summary, &mut rows);
+    // The study's figures (the paper's numbers) first; the run's bookkeeping after.
+    let (study, run): (Vec<_>, Vec<_>) = rows
+        .into_iter()
+        .partition(|(k, _)| k.starts_with("figures.scene."));
     page.section("Figures of merit (summary.json)");
-    page.table(["quantity", "value"], &rows);
+    if study.is_empty() {
+        page.text("The summary has no `figures.scene`: the scene defines no study figures.");
+    } else {
+        let study: Vec<(String, String)> = study
+            .into_iter()
+            .map(|(k, v)| (k["figures.scene.".len()..].to_string(), v))
+            .collect();
+        page.table(["figure (figures.scene)", "value"], &study);
+    }
+    page.section("Run details (summary.json)");
+    page.table(["quantity", "value"], &run);
 }
 
 /// The time-series parts: histories, spectrum and fit, energy, force-deflection, wall share.

@@ -183,9 +183,10 @@ fn a_free_vibration_report_shows_every_plot_and_the_fitted_frequency() {
     // Scene parameters and summary figures are tabulated.
     assert!(report.contains("| beam.length | 0.30000 |"), "{report}");
     assert!(
-        report.contains("| figures.scene.mass_loaded_frequency_hz | 24 |"),
+        report.contains("| mass_loaded_frequency_hz | 24 |"),
         "{report}"
     );
+    assert!(report.contains("| wall_time_s | 1.25000 |"), "{report}");
     // The analysis found the ringing: the fit is exact data, so to the table's digits.
     let f = derived_value(&report, "fitted natural frequency (Hz)");
     assert!((f - 25.0).abs() < 1e-3, "{f}");
