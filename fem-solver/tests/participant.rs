@@ -395,3 +395,23 @@ fn built_from_a_coordinator_scene() {
     let e = fem_solver::BeamConfig::from_scene_table("scene.toml", &table).unwrap_err();
     assert!(e.to_string().contains("thicknes"), "{e}");
 }
+
+/// A step whose result is not finite (here a force of 1e308 N, whose response overflows) is an
+/// error, never a silent blow-up, and the beam keeps its last good state.
+#[test]
+fn a_non_finite_state_is_an_error_and_rolled_back() {
+    let c = strip(CC, 10);
+    let mut p = participant(&c, 1, TimeScheme::Newmark);
+    let n = p.declare().vertices.unwrap();
+    p.initialize(n).unwrap();
+    step(p.as_mut(), &vec![[0.0, 1.0]; n], 0.0, 1e-4);
+    let saved = p.save_state();
+    let mut huge = vec![[0.0, 1e308]; n];
+    huge[0] = [1e308, 1e308];
+    p.read(Field::Force, &huge).unwrap();
+    let e = p.do_step(1e-4, 1e-4).unwrap_err();
+    assert!(e.message.contains("non-finite"), "{e}");
+    // Only the held force differs from the saved state: the beam itself is where it was.
+    p.read(Field::Force, &vec![[0.0, 1.0]; n]).unwrap();
+    assert_eq!(p.save_state(), saved);
+}
