@@ -328,14 +328,18 @@ fn escape(cell: &str) -> String {
     cell.replace('|', "\\|").replace('\n', " ")
 }
 
-/// A number as a table shows it: integers plain, others to five significant digits.
+/// A number as a table shows it: integers plain, others to five significant digits (more than
+/// any figure here is known to, few enough to read).
 fn number(v: f64) -> String {
     if v.fract() == 0.0 && v.abs() < 1e15 {
         format!("{v:.0}")
-    } else if v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e5) {
+    } else if v.is_finite() && v != 0.0 && (v.abs() < 1e-3 || v.abs() >= 1e5) {
         format!("{v:.4e}")
+    } else if v.is_finite() {
+        let decimals = (4 - v.abs().log10().floor() as i32).max(0) as usize;
+        format!("{v:.decimals$}")
     } else {
-        format!("{v:.5}")
+        v.to_string()
     }
 }
 
@@ -659,6 +663,9 @@ fn deflection_plots(
     let files = plot::line_plot(&history, &page.plot_stem("w_mid"))?;
     page.image("Midspan deflection against time", &files);
 
+    if study.kind.as_deref() == Some("bending") {
+        return Ok(()); // a quasi-static push has no spectrum worth showing
+    }
     let vibrates = study.vibrates(series);
     let start = if vibrates { study.free_start(t) } else { 0 };
     let (t, w) = (&t[start..], &w[start..]);
@@ -763,34 +770,52 @@ fn spectrum_plot(
         .chain(peak.map(|p| p.frequency_hz))
         .fold(0.0, f64::max);
     let top = if focus > 0.0 {
-        4.0 * focus
+        1.5 * focus
     } else {
         f64::INFINITY
     };
-    let keep = spectrum
+    let caption = format!("Amplitude spectrum of w_mid {window} (mean removed, Hann window)");
+    let files = band_plot(page, spectrum, (0.0, top), &markers, "w_mid_spectrum")?;
+    page.image(&caption, &files);
+    // The prediction and the measurement differ by a few per cent: a close-up tells them apart.
+    if let Some(p) = peak {
+        let band = (0.8 * p.frequency_hz, 1.2 * p.frequency_hz);
+        let near: Vec<Marker> = markers
+            .iter()
+            .filter(|m| m.x >= band.0 && m.x <= band.1)
+            .cloned()
+            .collect();
+        if !near.is_empty() {
+            let files = band_plot(page, spectrum, band, &near, "w_mid_spectrum_zoom")?;
+            page.image("Close-up of the spectrum within 20 % of its peak", &files);
+        }
+    }
+    Ok(())
+}
+
+/// The spectrum between `lo` and `hi` Hz, amplitude in mm.
+fn band_plot(
+    page: &Page,
+    spectrum: &analysis::Spectrum,
+    (lo, hi): (f64, f64),
+    markers: &[Marker],
+    name: &str,
+) -> Result<Vec<PathBuf>, ReportError> {
+    let (f, a): (Vec<f64>, Vec<f64>) = spectrum
         .frequency_hz
         .iter()
-        .take_while(|f| **f <= top)
-        .count()
-        .max(2);
-    let amplitude: Vec<f64> = spectrum.amplitude[..keep].iter().map(|a| a * 1e3).collect();
+        .zip(&spectrum.amplitude)
+        .filter(|(f, _)| **f >= lo && **f <= hi)
+        .map(|(f, a)| (*f, a * 1e3))
+        .unzip();
     let plot = LinePlot {
         title: "Spectrum of the midspan deflection".into(),
         x_label: "frequency f (Hz)".into(),
         y_label: "amplitude (mm)".into(),
-        series: vec![Series::new(
-            "w_mid",
-            &spectrum.frequency_hz[..keep],
-            &amplitude,
-        )],
-        markers,
+        series: vec![Series::new("w_mid", &f, &a)],
+        markers: markers.to_vec(),
     };
-    let files = plot::line_plot(&plot, &page.plot_stem("w_mid_spectrum"))?;
-    page.image(
-        &format!("Amplitude spectrum of w_mid {window} (mean removed, Hann window)"),
-        &files,
-    );
-    Ok(())
+    Ok(plot::line_plot(&plot, &page.plot_stem(name))?)
 }
 
 /// The push-up record: rows after the settling, deflection gained since the settled state (the
@@ -1103,6 +1128,16 @@ mod tests {
         assert_eq!(evenly_spaced(11, 6), vec![0, 2, 4, 6, 8, 10]);
         assert_eq!(evenly_spaced(100, 1), vec![99]);
         assert_eq!(evenly_spaced(5, 0), Vec::<usize>::new());
+    }
+
+    #[test]
+    fn numbers_show_five_significant_digits() {
+        assert_eq!(number(1400.0000001), "1400.0");
+        assert_eq!(number(0.99954321), "0.99954");
+        assert_eq!(number(44.742419), "44.742");
+        assert_eq!(number(2.5e-5), "2.5000e-5");
+        assert_eq!(number(3.0), "3");
+        assert_eq!(number(f64::NAN), "NaN");
     }
 
     #[test]

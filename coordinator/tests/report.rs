@@ -161,6 +161,7 @@ fn a_free_vibration_report_shows_every_plot_and_the_fitted_frequency() {
     for stem in [
         "w_mid",
         "w_mid_spectrum",
+        "w_mid_spectrum_zoom",
         "energy",
         "wall_force_fraction",
         "force_chains_000000",
@@ -186,7 +187,7 @@ fn a_free_vibration_report_shows_every_plot_and_the_fitted_frequency() {
         report.contains("| mass_loaded_frequency_hz | 24 |"),
         "{report}"
     );
-    assert!(report.contains("| wall_time_s | 1.25000 |"), "{report}");
+    assert!(report.contains("| wall_time_s | 1.2500 |"), "{report}");
     // The analysis found the ringing: the fit is exact data, so to the table's digits.
     let f = derived_value(&report, "fitted natural frequency (Hz)");
     assert!((f - 25.0).abs() < 1e-3, "{f}");
