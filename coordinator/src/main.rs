@@ -50,8 +50,37 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
-    /// List the built-in scenes.
-    Scenes,
+    /// List the built-in scenes (or print one's full TOML).
+    Scenes {
+        /// Print this scene's TOML (base and own keys merged) instead of listing.
+        #[arg(long)]
+        print: Option<String>,
+    },
+    /// Write `DIR/report.md` (with plots in `DIR/plots/`) from a run's output folder.
+    Report {
+        /// The output folder of a run.
+        dir: PathBuf,
+    },
+    /// Run a scene over every combination of parameter values, two runs at a time.
+    Sweep {
+        /// Scene file or built-in scene name.
+        scene: String,
+        /// A parameter and its values, e.g. --param packing.layers=4,8,12 (repeatable).
+        #[arg(long = "param", value_name = "KEY=V1,V2,...", required = true)]
+        params: Vec<String>,
+        /// Override a scene value in every run (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Output folder of the sweep (one subfolder per run, plus sweep.csv and sweep.md).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Runs at once.
+        #[arg(long, default_value_t = 2)]
+        jobs: usize,
+        /// Where each run's participants run.
+        #[arg(long, value_enum, default_value = "coupled")]
+        mode: ModeArg,
+    },
     /// Validate a scene and print what follows from it.
     Check {
         /// Scene file or built-in scene name.
@@ -114,6 +143,11 @@ fn main() -> ExitCode {
             };
             match coordinator::run(&loaded, &opts) {
                 Ok(report) => {
+                    // The one-page report; a plotting failure must not fail a finished run.
+                    match coordinator::report::write_report(&report.out) {
+                        Ok(path) => eprintln!("report: {}", path.display()),
+                        Err(e) => eprintln!("warning: no report: {e}"),
+                    }
                     let s = &report.summary;
                     println!(
                         "{} run of {} finished: {} coupling steps in {:.2} s wall; results in {}",
@@ -131,11 +165,67 @@ fn main() -> ExitCode {
                 }
             }
         }
-        Command::Scenes => {
+        Command::Scenes { print: None } => {
             for s in builtin::SCENES {
                 println!("{:<24} {}", s.name, s.about);
             }
             ExitCode::SUCCESS
+        }
+        Command::Scenes { print: Some(name) } => match builtin::find(&name) {
+            Some(text) => {
+                print!("{text}");
+                ExitCode::SUCCESS
+            }
+            None => {
+                eprintln!("error: no built-in scene `{name}` (see `coordinator scenes`)");
+                ExitCode::from(2)
+            }
+        },
+        Command::Report { dir } => match coordinator::report::write_report(&dir) {
+            Ok(path) => {
+                println!("report written to {}", path.display());
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        },
+        Command::Sweep {
+            scene,
+            params,
+            set,
+            out,
+            jobs,
+            mode,
+        } => {
+            let mut parsed = Vec::new();
+            for p in &params {
+                let Some((key, values)) = p.split_once('=') else {
+                    eprintln!("error: --param `{p}` must look like key=v1,v2,...");
+                    return ExitCode::from(2);
+                };
+                parsed.push((
+                    key.trim().to_string(),
+                    values.split(',').map(|v| v.trim().to_string()).collect(),
+                ));
+            }
+            let out =
+                out.unwrap_or_else(|| PathBuf::from("out").join(format!("{}-sweep", stem(&scene))));
+            let mode = match mode {
+                ModeArg::Coupled => "coupled",
+                ModeArg::Monolithic => "monolithic",
+            };
+            match coordinator::sweep::sweep(&scene, &parsed, &set, &out, jobs, mode) {
+                Ok(table) => {
+                    println!("sweep table written to {}", table.display());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
+                }
+            }
         }
         Command::Check { scene, set } => match Scene::load(&scene, &set) {
             Ok(s) => match coordinator::check::report(&s) {

@@ -25,6 +25,7 @@ pub mod config;
 pub mod contact_law;
 pub mod coupled_scene;
 pub mod energy;
+pub mod frames_csv;
 pub mod integrator;
 pub mod narrow_phase;
 pub mod output;

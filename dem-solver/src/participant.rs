@@ -293,6 +293,8 @@ impl Participant for DemParticipant {
         let c = frames.join(format!("dem_contacts_{index:06}.vtp"));
         crate::output::write_contacts_vtp(&self.sim, &c)
             .map_err(|e| perr(format!("{}: {e}", c.display())))?;
+        crate::frames_csv::write(&self.sim, &frames, index)
+            .map_err(|e| perr(format!("{}: {e}", frames.display())))?;
         Ok(())
     }
 

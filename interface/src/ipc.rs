@@ -31,8 +31,10 @@ use crate::wire::Header;
 /// How often a blocked waiter checks that its partner is alive.
 pub const LIVENESS_PERIOD: Duration = Duration::from_millis(20);
 
-/// How long a participant may take to connect after its process starts.
-pub const CONNECT_TIMEOUT: Duration = Duration::from_secs(20);
+/// How long a participant may take to connect after its process starts: it builds its model
+/// first (a DEM settles its packing), which can take minutes; a participant that dies meanwhile
+/// is noticed at once, so the bound only catches one that hangs.
+pub const CONNECT_TIMEOUT: Duration = Duration::from_secs(1800);
 
 /// Initial slice capacity of a publisher, in `f64`; it grows by powers of two.
 const INITIAL_SLICE: usize = 4096;
