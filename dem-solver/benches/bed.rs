@@ -42,23 +42,32 @@ fn bed(disks: &[DiskInit], width: f64, top: f64) -> Simulation {
 }
 
 fn load(name: &str) -> LammpsBed {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/data").join(name);
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("benches/data")
+        .join(name);
     parse_lammps(&std::fs::read_to_string(&p).expect("bed file")).expect("bed")
 }
 
 /// Ten copies of the 10k bed side by side, the inner walls removed, re-settled until the kinetic
 /// energy per disk is below the peer's 1e-6; cached.
 fn bed_100k() -> (Vec<DiskInit>, f64, f64) {
-    let cache: PathBuf = Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/dem-bench/settled_100k.json");
+    let cache: PathBuf =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/dem-bench/settled_100k.json");
     let b = load("settled_10k.data");
     let width = 10.0 * b.xhi;
     if let Ok(p) = Packing::load(&cache) {
         return (p.disks, width, b.yhi);
     }
-    eprintln!("building the 100k bed (once; cached in {})", cache.display());
+    eprintln!(
+        "building the 100k bed (once; cached in {})",
+        cache.display()
+    );
     let mut disks = Vec::new();
     for k in 0..10 {
-        disks.extend(b.disks.iter().map(|d| DiskInit { x: d.x + k as f64 * b.xhi, ..*d }));
+        disks.extend(b.disks.iter().map(|d| DiskInit {
+            x: d.x + k as f64 * b.xhi,
+            ..*d
+        }));
     }
     let mut s = bed(&disks, width, b.yhi);
     let clock = Instant::now();
@@ -66,14 +75,32 @@ fn bed_100k() -> (Vec<DiskInit>, f64, f64) {
         s.advance(500, DT);
         let (t, r) = s.disks.kinetic_energy();
         let ke = (t + r) / s.disks.len() as f64;
-        eprintln!("  t = {:.2}: kinetic energy per disk {ke:.2e} ({:.0} s)", s.time, clock.elapsed().as_secs_f64());
+        eprintln!(
+            "  t = {:.2}: kinetic energy per disk {ke:.2e} ({:.0} s)",
+            s.time,
+            clock.elapsed().as_secs_f64()
+        );
         if ke < 1e-6 && s.time > 2.0 {
             break;
         }
     }
     let disks = snapshot(&s);
-    Packing { depth: 1.0, disks: disks.clone() }.save(&cache).expect("cache the bed");
+    Packing {
+        depth: 1.0,
+        disks: disks.clone(),
+    }
+    .save(&cache)
+    .expect("cache the bed");
     (disks, width, b.yhi)
+}
+
+/// CPU time of this thread, s (`/proc/thread-self/schedstat`, ns resolution): the machine is
+/// shared, so wall time alone would count other processes' time slices.
+fn cpu_time() -> f64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .map_or(f64::NAN, |ns| ns * 1e-9)
 }
 
 fn peak_rss_kib() -> Option<u64> {
@@ -88,20 +115,23 @@ fn measure(name: &str, disks: &[DiskInit], width: f64, top: f64, steps: usize) {
     // none).
     s.advance(200, DT);
     let rebuilds = s.broad.rebuilds;
-    let mut best = f64::MAX;
+    let (mut best, mut best_cpu) = (f64::MAX, f64::MAX);
     for _ in 0..3 {
-        let clock = Instant::now();
+        let (clock, cpu) = (Instant::now(), cpu_time());
         s.advance(steps, DT);
         best = best.min(clock.elapsed().as_secs_f64());
+        best_cpu = best_cpu.min(cpu_time() - cpu);
     }
     let n = s.disks.len();
-    let rate = (steps * n) as f64 / best;
+    let rate = (steps * n) as f64 / best_cpu;
+    let wall_rate = (steps * n) as f64 / best;
     let contacts = s.contact_count() as f64 / n as f64;
     let pairs = s.broad.pairs.len() as f64 / n as f64;
     println!(
-        "{name:>5}: {n:>6} disks, {steps} steps in {best:.3} s (best of 3): {rate:.3e} particle-steps/s, \
-         {:.1} ns per particle-step, {:.0} B/disk, {pairs:.2} listed pairs and {contacts:.2} contacts per disk, \
-         {} rebuilds in the timed steps",
+        "{name:>5}: {n:>6} disks, {steps} steps in {best_cpu:.3} s CPU (best of 3): {rate:.3e} \
+         particle-steps per CPU-second, {:.1} ns per particle-step (wall {best:.3} s: {wall_rate:.3e}/s), \
+         {:.0} B/disk, {pairs:.2} listed pairs and {contacts:.2} contacts per disk, {} rebuilds in the \
+         timed steps",
         1e9 / rate,
         s.memory_bytes() as f64 / n as f64,
         s.broad.rebuilds - rebuilds
@@ -109,7 +139,10 @@ fn measure(name: &str, disks: &[DiskInit], width: f64, top: f64, steps: usize) {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with('-')).collect();
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with('-'))
+        .collect();
     let want = |k: &str| args.is_empty() || args.iter().any(|a| a == k);
     if want("1k") {
         let b = load("settled_1k.data");
@@ -124,6 +157,9 @@ fn main() {
         measure("100k", &d, w, top, 200);
     }
     if let Some(kib) = peak_rss_kib() {
-        println!("peak resident memory of the process: {:.1} MiB", kib as f64 / 1024.0);
+        println!(
+            "peak resident memory of the process: {:.1} MiB",
+            kib as f64 / 1024.0
+        );
     }
 }

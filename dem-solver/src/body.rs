@@ -1,4 +1,6 @@
-//! The disk set, as structure-of-arrays so the force and integration loops stream through memory.
+//! The disk set: the state as structure-of-arrays, plus a packed copy of what the pair kernel
+//! reads of a neighbour (one 64-byte cache line per disk, refreshed by the drift) and the forces
+//! as one record per disk, so a neighbour costs two cache lines instead of ten.
 //!
 //! Disks are cylinders of the scene's common `depth`: mass `rho pi r^2 depth`, moment of inertia
 //! about the axis `m r^2 / 2`. The arrays are kept in cell order (see [`crate::broad_phase`]);
@@ -6,6 +8,28 @@
 
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
+
+/// What the pair kernel reads of a disk, in one cache line.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[repr(C, align(64))]
+pub struct Packed {
+    /// Centre x, m.
+    pub x: f64,
+    /// Centre y, m.
+    pub y: f64,
+    /// Velocity x, m/s.
+    pub vx: f64,
+    /// Velocity y, m/s.
+    pub vy: f64,
+    /// Angular velocity, rad/s.
+    pub omega: f64,
+    /// Radius, m.
+    pub radius: f64,
+    /// 1 / mass, 1/kg.
+    pub inv_mass: f64,
+    /// 1 / (I + m r^2), 1/(kg m^2).
+    pub inv_roll_inertia: f64,
+}
 
 /// All disks of a scene.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
@@ -22,12 +46,10 @@ pub struct DiskSet {
     pub theta: Vec<f64>,
     /// Angular velocity (counter-clockwise), rad/s.
     pub omega: Vec<f64>,
-    /// Force x (including gravity), N.
-    pub fx: Vec<f64>,
-    /// Force y (including gravity), N.
-    pub fy: Vec<f64>,
-    /// Torque, N m.
-    pub torque: Vec<f64>,
+    /// Force x, force y (including gravity), N, and torque, N m.
+    pub force: Vec<[f64; 3]>,
+    /// The kernel's copy of positions, velocities and constants (see [`Packed`]).
+    pub packed: Vec<Packed>,
     /// Radius, m.
     pub radius: Vec<f64>,
     /// Density, kg/m^3.
@@ -89,9 +111,7 @@ impl DiskSet {
             s.vy.push(d.vy);
             s.theta.push(0.0);
             s.omega.push(d.omega);
-            s.fx.push(0.0);
-            s.fy.push(0.0);
-            s.torque.push(0.0);
+            s.force.push([0.0; 3]);
             s.radius.push(d.radius);
             s.density.push(d.density);
             s.mass.push(m);
@@ -101,6 +121,7 @@ impl DiskSet {
                 .push(1.0 / (inertia + m * d.radius * d.radius));
             s.id.push(k as u32);
         }
+        s.pack();
         s
     }
 
@@ -118,9 +139,6 @@ impl DiskSet {
             &mut self.vy,
             &mut self.theta,
             &mut self.omega,
-            &mut self.fx,
-            &mut self.fy,
-            &mut self.torque,
             &mut self.radius,
             &mut self.density,
             &mut self.mass,
@@ -132,6 +150,27 @@ impl DiskSet {
         }
         let mut ids = Vec::with_capacity(order.len());
         apply(&mut self.id, order, &mut ids);
+        let mut forces = Vec::with_capacity(order.len());
+        apply(&mut self.force, order, &mut forces);
+        self.pack();
+    }
+
+    /// Refresh [`DiskSet::packed`] from the arrays.
+    pub fn pack(&mut self) {
+        let n = self.len();
+        self.packed.resize(n, Packed::default());
+        for k in 0..n {
+            self.packed[k] = Packed {
+                x: self.x[k],
+                y: self.y[k],
+                vx: self.vx[k],
+                vy: self.vy[k],
+                omega: self.omega[k],
+                radius: self.radius[k],
+                inv_mass: self.inv_mass[k],
+                inv_roll_inertia: self.inv_roll_inertia[k],
+            };
+        }
     }
 
     /// Slot of each scene index (the inverse of `id`).

@@ -252,7 +252,10 @@ impl BroadPhase {
     /// Heap bytes of the rebuild's scratch arrays.
     pub fn scratch_bytes(&self) -> usize {
         let s = &self.scratch;
-        4 * (s.cell_of.capacity() + s.order.capacity() + s.inverse.capacity() + s.cell_start.capacity())
+        4 * (s.cell_of.capacity()
+            + s.order.capacity()
+            + s.inverse.capacity()
+            + s.cell_start.capacity())
             + std::mem::size_of::<Carried>() * s.carried.capacity()
             + 8 * s.floats.capacity()
             + std::mem::size_of::<(u32, u8, u32)>() * s.cand.capacity()

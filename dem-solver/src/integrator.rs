@@ -8,8 +8,9 @@
 use crate::body::DiskSet;
 use crate::contact_law::ContactModel;
 
-/// First half kick and drift, then the forces reset to the weight (one pass over the disks);
-/// returns the largest squared displacement since `ref_x/ref_y`.
+/// First half kick and drift, then the forces reset to the weight and the kernel's packed copy
+/// refreshed (one pass over the disks); returns the largest squared displacement since
+/// `ref_x/ref_y`.
 pub fn kick_drift(disks: &mut DiskSet, ref_x: &[f64], ref_y: &[f64], dt: f64, g: [f64; 2]) -> f64 {
     let h = 0.5 * dt;
     let n = disks.len();
@@ -20,35 +21,38 @@ pub fn kick_drift(disks: &mut DiskSet, ref_x: &[f64], ref_y: &[f64], dt: f64, g:
         vy,
         theta,
         omega,
-        fx,
-        fy,
-        torque,
+        force,
+        packed,
         mass,
         inv_mass,
         inv_inertia,
         ..
     } = disks;
     let (x, y, vx, vy) = (&mut x[..n], &mut y[..n], &mut vx[..n], &mut vy[..n]);
-    let (theta, omega, fx, fy, torque) = (
+    let (theta, omega, force, packed) = (
         &mut theta[..n],
         &mut omega[..n],
-        &mut fx[..n],
-        &mut fy[..n],
-        &mut torque[..n],
+        &mut force[..n],
+        &mut packed[..n],
     );
     let (mass, inv_mass, inv_inertia) = (&mass[..n], &inv_mass[..n], &inv_inertia[..n]);
     let (ref_x, ref_y) = (&ref_x[..n], &ref_y[..n]);
     let mut max_d2 = 0.0_f64;
     for k in 0..n {
-        vx[k] += h * fx[k] * inv_mass[k];
-        vy[k] += h * fy[k] * inv_mass[k];
-        omega[k] += h * torque[k] * inv_inertia[k];
+        let f = force[k];
+        vx[k] += h * f[0] * inv_mass[k];
+        vy[k] += h * f[1] * inv_mass[k];
+        omega[k] += h * f[2] * inv_inertia[k];
         x[k] += dt * vx[k];
         y[k] += dt * vy[k];
         theta[k] += dt * omega[k];
-        fx[k] = mass[k] * g[0];
-        fy[k] = mass[k] * g[1];
-        torque[k] = 0.0;
+        force[k] = [mass[k] * g[0], mass[k] * g[1], 0.0];
+        let p = &mut packed[k];
+        p.x = x[k];
+        p.y = y[k];
+        p.vx = vx[k];
+        p.vy = vy[k];
+        p.omega = omega[k];
         let (dx, dy) = (x[k] - ref_x[k], y[k] - ref_y[k]);
         max_d2 = max_d2.max(dx * dx + dy * dy);
     }
@@ -63,38 +67,27 @@ pub fn kick(disks: &mut DiskSet, dt: f64) {
         vx,
         vy,
         omega,
-        fx,
-        fy,
-        torque,
+        force,
         inv_mass,
         inv_inertia,
         ..
     } = disks;
-    let (vx, vy, omega) = (&mut vx[..n], &mut vy[..n], &mut omega[..n]);
-    let (fx, fy, torque) = (&fx[..n], &fy[..n], &torque[..n]);
+    let (vx, vy, omega, force) = (&mut vx[..n], &mut vy[..n], &mut omega[..n], &force[..n]);
     let (inv_mass, inv_inertia) = (&inv_mass[..n], &inv_inertia[..n]);
     for k in 0..n {
-        vx[k] += h * fx[k] * inv_mass[k];
-        vy[k] += h * fy[k] * inv_mass[k];
-        omega[k] += h * torque[k] * inv_inertia[k];
+        let f = force[k];
+        vx[k] += h * f[0] * inv_mass[k];
+        vy[k] += h * f[1] * inv_mass[k];
+        omega[k] += h * f[2] * inv_inertia[k];
     }
 }
 
-/// Set every force to the disk's weight and every torque to zero.
+/// Set every force to the disk's weight and every torque to zero, and refresh the packed copy.
 pub fn reset_forces(disks: &mut DiskSet, g: [f64; 2]) {
-    let n = disks.len();
-    let DiskSet {
-        fx,
-        fy,
-        torque,
-        mass,
-        ..
-    } = disks;
-    for k in 0..n {
-        fx[k] = mass[k] * g[0];
-        fy[k] = mass[k] * g[1];
-        torque[k] = 0.0;
+    for (f, m) in disks.force.iter_mut().zip(&disks.mass) {
+        *f = [m * g[0], m * g[1], 0.0];
     }
+    disks.pack();
 }
 
 /// Stability figures of a scene's contact law.

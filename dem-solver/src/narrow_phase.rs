@@ -248,9 +248,10 @@ fn track(t: &mut Track, time: f64, overlap: f64, f: f64) {
     }
 }
 
-/// Disk-disk forces over the half list; returns nothing, adds to `disks.fx/fy/torque`.
+/// Disk-disk forces over the half list, added to `disks.force`; `EXTRA` must be
+/// `ROLL || c.ct_ratio > 0`.
 #[allow(clippy::too_many_arguments)]
-pub fn pair_forces<L: NormalLaw, const ROLL: bool>(
+pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
     law: &L,
     c: &Coefficients,
     disks: &mut DiskSet,
@@ -260,27 +261,19 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool>(
     d: &mut Dissipation,
     completed: &mut Vec<CompletedContact>,
 ) {
+    let n = disks.len();
     let DiskSet {
-        x,
-        y,
-        vx,
-        vy,
-        omega,
-        fx,
-        fy,
-        torque,
-        radius,
-        inv_mass,
-        inv_roll_inertia,
-        id,
-        ..
+        packed, force, id, ..
     } = disks;
-    let n = x.len();
+    let (packed, force) = (&packed[..n], &mut force[..n]);
     let p = &mut bp.pairs;
     let m = p.j.len();
     let (start, nj) = (&p.start[..n + 1], &p.j[..m]);
     let st = &mut p.state[..m];
-    let extra_on = ROLL || c.ct_ratio > 0.0;
+    // `EXTRA` (rolling or the tangential dashpot on) is a constant so the loop carries no
+    // test for it.
+    let extra_on = EXTRA || ROLL;
+    debug_assert_eq!(extra_on, ROLL || c.ct_ratio > 0.0);
     let extra = &mut p.extra[..if extra_on { m } else { 0 }];
     let mut acc = Dissipation::default();
     for i in 0..n {
@@ -288,15 +281,14 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool>(
         if lo == hi {
             continue;
         }
-        let (xi, yi, vxi, vyi, wi, ri, imi) =
-            (x[i], y[i], vx[i], vy[i], omega[i], radius[i], inv_mass[i]);
+        let a = packed[i];
         let (mut fxi, mut fyi, mut ti) = (0.0, 0.0, 0.0);
         for k in lo..hi {
             let j = nj[k] as usize;
-            let dx = xi - x[j];
-            let dy = yi - y[j];
-            let rj = radius[j];
-            let rsum = ri + rj;
+            let b = &packed[j];
+            let dx = a.x - b.x;
+            let dy = a.y - b.y;
+            let rsum = a.radius + b.radius;
             let r2 = dx * dx + dy * dy;
             if r2 >= rsum * rsum {
                 if st[k].active() {
@@ -307,11 +299,12 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool>(
                     };
                     let inv_r = 1.0 / r2.sqrt();
                     let (nx, ny) = (dx * inv_r, dy * inv_r);
-                    let (dvx, dvy) = (vxi - vx[j], vyi - vy[j]);
+                    let (dvx, dvy) = (a.vx - b.vx, a.vy - b.vy);
                     let vn = dvx * nx + dvy * ny;
-                    let vt = dvy * nx - dvx * ny - (ri * wi + rj * omega[j]);
-                    let (m_eff, r_eff) = (1.0 / (imi + inv_mass[j]), ri * rj / rsum);
-                    let vel = [vn, vt, wi - omega[j]];
+                    let vt = dvy * nx - dvx * ny - (a.radius * a.omega + b.radius * b.omega);
+                    let m_eff = 1.0 / (a.inv_mass + b.inv_mass);
+                    let r_eff = a.radius * b.radius / rsum;
+                    let vel = [vn, vt, a.omega - b.omega];
                     book_separation::<L, ROLL>(law, c, &h, m_eff, r_eff, vel, dt, &mut acc);
                     let t = st[k];
                     completed.push(CompletedContact {
@@ -332,16 +325,16 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool>(
             let r = r2.sqrt();
             let inv_r = 1.0 / r;
             let (nx, ny) = (dx * inv_r, dy * inv_r);
-            let (dvx, dvy) = (vxi - vx[j], vyi - vy[j]);
+            let (dvx, dvy) = (a.vx - b.vx, a.vy - b.vy);
             let kin = Kinematics {
                 overlap: rsum - r,
                 vn: dvx * nx + dvy * ny,
-                vt: dvy * nx - dvx * ny - (ri * wi + rj * omega[j]),
-                wr: wi - omega[j],
-                m_eff: 1.0 / (imi + inv_mass[j]),
-                r_eff: ri * rj / rsum,
+                vt: dvy * nx - dvx * ny - (a.radius * a.omega + b.radius * b.omega),
+                wr: a.omega - b.omega,
+                m_eff: 1.0 / (a.inv_mass + b.inv_mass),
+                r_eff: a.radius * b.radius / rsum,
                 roll_inertia: if ROLL {
-                    1.0 / (inv_roll_inertia[i] + inv_roll_inertia[j])
+                    1.0 / (a.inv_roll_inertia + b.inv_roll_inertia)
                 } else {
                     0.0
                 },
@@ -362,14 +355,16 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool>(
             let fyk = fnormal * ny + ft * nx;
             fxi += fxk;
             fyi += fyk;
-            fx[j] -= fxk;
-            fy[j] -= fyk;
-            ti += -ri * ft + moment;
-            torque[j] += -rj * ft - moment;
+            ti += -a.radius * ft + moment;
+            let fj = &mut force[j];
+            fj[0] -= fxk;
+            fj[1] -= fyk;
+            fj[2] += -b.radius * ft - moment;
         }
-        fx[i] += fxi;
-        fy[i] += fyi;
-        torque[i] += ti;
+        let fi = &mut force[i];
+        fi[0] += fxi;
+        fi[1] += fyi;
+        fi[2] += ti;
     }
     d.add(&acc);
 }
@@ -498,9 +493,10 @@ pub fn boundary_forces<L: NormalLaw, const ROLL: bool>(
             track(&mut tr, time, kin.overlap, fnormal);
             let fxk = fnormal * nx - ft * ny;
             let fyk = fnormal * ny + ft * nx;
-            disks.fx[i] += fxk;
-            disks.fy[i] += fyk;
-            disks.torque[i] += -ri * ft + moment;
+            let f = &mut disks.force[i];
+            f[0] += fxk;
+            f[1] += fyk;
+            f[2] += -ri * ft + moment;
             if g.set == 0 {
                 let w = set.owner_of(t.feature) as usize;
                 out.walls[w][0] -= fxk;

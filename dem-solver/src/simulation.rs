@@ -85,7 +85,7 @@ pub struct Simulation {
     balance_ref: f64,
     /// Contacts that have ended (cleared by whoever reports them).
     pub completed: Vec<CompletedContact>,
-    /// Whether `disks.fx/fy/torque` hold the forces of the current state.
+    /// Whether `disks.force` hold the forces of the current state.
     forces_valid: bool,
     window: Window,
     wall_forces: ForceLedger,
@@ -299,7 +299,7 @@ impl Simulation {
         }
     }
 
-    /// Forces at the current state; `disks.fx/fy/torque` must hold the weights (reset by the
+    /// Forces at the current state; `disks.force` must hold the weights (reset by the
     /// drift or by [`integrator::reset_forces`]).
     fn compute_forces(&mut self, dt: f64) {
         for l in [&mut self.wall_forces, &mut self.vertex_forces] {
@@ -317,16 +317,16 @@ impl Simulation {
     fn forces_with<L: NormalLaw, const ROLL: bool>(&mut self, law: &L, dt: f64) {
         let c = self.coefficients();
         let mut d = Dissipation::default();
-        narrow_phase::pair_forces::<L, ROLL>(
-            law,
-            &c,
-            &mut self.disks,
-            &mut self.broad,
-            dt,
-            self.time,
-            &mut d,
-            &mut self.completed,
-        );
+        let (disks, broad, done) = (&mut self.disks, &mut self.broad, &mut self.completed);
+        if ROLL || c.ct_ratio > 0.0 {
+            narrow_phase::pair_forces::<L, ROLL, true>(
+                law, &c, disks, broad, dt, self.time, &mut d, done,
+            );
+        } else {
+            narrow_phase::pair_forces::<L, ROLL, false>(
+                law, &c, disks, broad, dt, self.time, &mut d, done,
+            );
+        }
         let mut out = Reactions {
             walls: &mut self.wall_forces.now,
             vertices: &mut self.vertex_forces.now,
@@ -483,17 +483,32 @@ impl Simulation {
         }
         let d = &self.disks;
         let disks = [
-            &d.x, &d.y, &d.vx, &d.vy, &d.theta, &d.omega, &d.fx, &d.fy, &d.torque, &d.radius,
-            &d.density, &d.mass, &d.inv_mass, &d.inv_inertia, &d.inv_roll_inertia,
+            &d.x,
+            &d.y,
+            &d.vx,
+            &d.vy,
+            &d.theta,
+            &d.omega,
+            &d.radius,
+            &d.density,
+            &d.mass,
+            &d.inv_mass,
+            &d.inv_inertia,
+            &d.inv_roll_inertia,
         ]
         .iter()
         .map(|a| v(a))
         .sum::<usize>()
-            + v(&d.id);
+            + v(&d.id)
+            + v(&d.force)
+            + v(&d.packed);
         let b = &self.broad;
         let p = &b.pairs;
         let pairs = v(&p.start) + v(&p.j) + v(&p.state) + v(&p.extra);
-        let rest = v(&b.ref_x) + v(&b.ref_y) + v(&b.groups) + v(&b.segments)
+        let rest = v(&b.ref_x)
+            + v(&b.ref_y)
+            + v(&b.groups)
+            + v(&b.segments)
             + b.scratch_bytes()
             + v(&self.boundary_contacts)
             + v(&self.contacts_next)
