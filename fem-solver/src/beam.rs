@@ -235,6 +235,11 @@ impl Beam {
         dot(v, &self.c.mul(v))
     }
 
+    /// The element stiffness and mass blocks (all elements are equal).
+    pub fn element_matrices(&self) -> (&Matrix6<f64>, &Matrix6<f64>) {
+        (&self.element_stiffness, &self.element_mass)
+    }
+
     /// Highest angular frequency of a single element, rad/s: an upper bound of the mesh's.
     pub fn element_max_frequency(&self) -> f64 {
         element::max_frequency(&self.element_stiffness, &self.element_mass)

@@ -230,7 +230,8 @@ impl Integrator {
     }
 
     /// The critical step of central differences, `2 / omega_max`, s (computed once). Exact for
-    /// meshes up to [`crate::modal::DENSE_LIMIT`] free DOFs, a safe lower bound beyond.
+    /// meshes up to [`crate::modal::DENSE_LIMIT`] free DOFs; beyond, from the patch bound
+    /// ([`crate::modal::patch_bound`]): safe, and 1-22 % shorter than the true limit.
     pub fn critical_step(&mut self) -> f64 {
         *self
             .critical_step

@@ -79,18 +79,58 @@ fn the_critical_step_is_the_stability_limit() {
     }
 }
 
-/// The critical step is computed from the exact highest frequency on small meshes and from the
-/// element bound on large ones. The bound is never below the true value (safe) but loose for
-/// Hermite bending: 1.83 times the mesh's highest frequency on this strip at 300 elements
-/// (the element's highest bending mode is stiffer than the mesh's zig-zag), so above the dense
-/// limit explicit steps are about half as long as they could be. Checked: bound in [1, 2] x exact.
+/// Above the dense limit the critical step comes from the patch bound. The bound is never below
+/// the true highest frequency and much closer to it than the single-element bound (1.83 times
+/// too high for this strip): measured on 120 elements, 1.216 times for clamped ends with the
+/// consistent mass (the free-free interior patch has a free-end mode the clamped mesh lacks),
+/// 1.036 with a free end, 1.012-1.014 with the lumped mass. Checked against the exact value:
+/// bound >= exact (1e-12 round-off) and bound <= 1.25 exact, also with an interior support.
 #[test]
-fn element_bound_is_safe_and_tight() {
-    let beam = strip(300, RayleighDamping::default(), MassKind::Consistent);
-    let (exact, is_exact) = modal::max_frequency(&beam);
-    assert!(is_exact);
-    let bound = beam.element_max_frequency();
-    assert!(bound >= exact && bound < 2.0 * exact, "{bound} vs {exact}");
+fn patch_bound_is_safe_and_tight() {
+    use crate::config::PrescribedConfig;
+    for mass in [MassKind::Consistent, MassKind::Lumped] {
+        for ends in [
+            [Support::Clamped, Support::Clamped],
+            [Support::Free, Support::Free],
+            [Support::Pinned, Support::Free],
+        ] {
+            let mut c = BeamConfig {
+                ends,
+                mass,
+                ..strip(120, RayleighDamping::default(), mass)
+                    .config()
+                    .clone()
+            };
+            let beam = Beam::new(&c).unwrap();
+            let (exact, is_exact) = modal::max_frequency(&beam);
+            assert!(is_exact);
+            let bound = modal::patch_bound(&beam, modal::PATCH_ELEMENTS);
+            assert!(
+                bound >= exact * (1.0 - 1e-12),
+                "{mass:?} {ends:?}: {bound} < {exact}"
+            );
+            assert!(
+                bound <= 1.25 * exact,
+                "{mass:?} {ends:?}: {bound} vs {exact}"
+            );
+            eprintln!(
+                "{mass:?} {ends:?}: patch bound / exact = {:.6}",
+                bound / exact
+            );
+            let element = beam.element_max_frequency();
+            assert!(element >= bound * (1.0 - 1e-12));
+            // An interior prescribed DOF is handled (its patches are solved individually).
+            c.prescribed = vec![PrescribedConfig {
+                x: 0.25,
+                dof: crate::config::Dof::W,
+                value: 0.0,
+            }];
+            let beam = Beam::new(&c).unwrap();
+            let (exact, _) = modal::max_frequency(&beam);
+            let bound = modal::patch_bound(&beam, modal::PATCH_ELEMENTS);
+            assert!(bound >= exact * (1.0 - 1e-12) && bound <= 1.25 * exact);
+        }
+    }
 }
 
 /// Changing the step size refactorizes: a run that switches from dt to dt/2 equals, bit for
@@ -125,4 +165,34 @@ fn a_new_step_size_refactorizes() {
         }
         assert_eq!(a.state(), b.state(), "{}", scheme.name());
     }
+}
+
+/// Above the dense limit (400 elements, 1200 free DOFs) central differences run stably at the
+/// patch-bound critical step: 2000 steps from the highest-frequency pattern stay bounded.
+#[test]
+fn central_differences_are_stable_at_the_patch_bound_step() {
+    let beam = strip(400, RayleighDamping::default(), MassKind::Consistent);
+    assert!(beam.dofs().free.len() > modal::DENSE_LIMIT);
+    let n = beam.dof_count();
+    // A zig-zag of w and theta excites the top of the spectrum.
+    let d0: Vec<f64> = (0..n)
+        .map(|i| if (i / 3) % 2 == 0 { 1e-6 } else { -1e-6 } * f64::from(i % 3 != 0))
+        .collect();
+    let zero = vec![0.0; n];
+    let mut integ = Integrator::new(
+        beam,
+        Scheme::CentralDifference,
+        0.0,
+        d0,
+        zero.clone(),
+        &zero,
+    )
+    .unwrap();
+    let dt = integ.critical_step();
+    let e0 = integ.elastic_energy();
+    for _ in 0..2000 {
+        integ.step(dt, &zero, &zero).unwrap();
+    }
+    let e = integ.elastic_energy() + integ.kinetic_energy();
+    assert!(e < 1.5 * e0, "{e} vs {e0}");
 }
