@@ -415,3 +415,37 @@ fn a_non_finite_state_is_an_error_and_rolled_back() {
     p.read(Field::Force, &vec![[0.0, 1.0]; n]).unwrap();
     assert_eq!(p.save_state(), saved);
 }
+
+/// Generalized-alpha applies the load at its alpha_f point, so a force switched on and then held
+/// does not deliver exactly F t: a free body's momentum settles at F t + (alpha_f - 1/2) F dt
+/// (-0.056 F dt at rho_inf = 0.8; zero at rho_inf = 1). This pins the documented limitation
+/// (Newmark is exact, see `impulse_over_a_step_is_force_times_dt`); tolerance 1e-9 F dt.
+#[test]
+fn generalized_alpha_impulse_offset_is_as_analysed() {
+    let c = strip([Support::Free, Support::Free], 8);
+    for rho in [0.8, 0.5, 1.0] {
+        let scheme = TimeScheme::GeneralizedAlpha { rho_inf: rho };
+        let mut q = BeamParticipant::new(&c, &BeamCoupling::new(2, scheme), None).unwrap();
+        let n = q.vertex_count();
+        q.initialize(n).unwrap();
+        let force = vec![[0.0, 0.3]; n];
+        let total: f64 = force.iter().map(|f| f[1]).sum();
+        let dt = 2e-5;
+        let steps = 200;
+        for k in 0..steps {
+            q.read(Field::Force, &force).unwrap();
+            q.do_step(k as f64 * dt, dt).unwrap();
+        }
+        let beam = q.beam();
+        let r: Vec<f64> = (0..beam.dof_count())
+            .map(|i| if i % 3 == 1 { 1.0 } else { 0.0 })
+            .collect();
+        let momentum = fem_solver::assembly::dot(&r, &beam.mass().mul(&q.integrator().state().v));
+        let alpha_f = rho / (rho + 1.0);
+        let expected = total * dt * (steps as f64 + alpha_f - 0.5);
+        assert!(
+            (momentum - expected).abs() < 1e-9 * total * dt,
+            "rho {rho}: {momentum} vs {expected}"
+        );
+    }
+}
