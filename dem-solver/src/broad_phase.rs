@@ -164,7 +164,6 @@ struct Scratch {
     inverse: Vec<u32>,
     cell_start: Vec<u32>,
     carried: Vec<Carried>,
-    floats: Vec<f64>,
     cand: Vec<(u32, u8, u32)>,
 }
 
@@ -188,10 +187,10 @@ impl Grid {
         let n = disks.len();
         let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
         for k in 0..n {
-            x0 = x0.min(disks.x[k]);
-            x1 = x1.max(disks.x[k]);
-            y0 = y0.min(disks.y[k]);
-            y1 = y1.max(disks.y[k]);
+            x0 = x0.min(disks.packed[k].x);
+            x1 = x1.max(disks.packed[k].x);
+            y0 = y0.min(disks.packed[k].y);
+            y1 = y1.max(disks.packed[k].y);
         }
         // Few cells per disk at most: a disk far from the rest enlarges the cells, not the grid.
         let mut cell = cell;
@@ -257,7 +256,6 @@ impl BroadPhase {
             + s.inverse.capacity()
             + s.cell_start.capacity())
             + std::mem::size_of::<Carried>() * s.carried.capacity()
-            + 8 * s.floats.capacity()
             + std::mem::size_of::<(u32, u8, u32)>() * s.cand.capacity()
     }
 
@@ -310,13 +308,13 @@ impl BroadPhase {
         s.carried.sort_unstable_by_key(|c| c.key);
 
         // 2. Sort the disks by cell (counting sort, stable).
-        let rmax = disks.radius.iter().cloned().fold(0.0, f64::max);
+        let rmax = disks.packed.iter().map(|p| p.radius).fold(0.0, f64::max);
         let reach = 2.0 * rmax + self.skin;
         let grid = Grid::new(disks, reach);
         let ncell = grid.nx * grid.ny;
         s.cell_of.clear();
         s.cell_of.extend((0..n).map(|k| {
-            let (cx, cy) = grid.coords(disks.x[k], disks.y[k]);
+            let (cx, cy) = grid.coords(disks.packed[k].x, disks.packed[k].y);
             (cy * grid.nx + cx) as u32
         }));
         s.cell_start.clear();
@@ -336,7 +334,7 @@ impl BroadPhase {
                 fill[c as usize] += 1;
             }
         }
-        disks.permute(&s.order, &mut s.floats);
+        disks.permute(&s.order);
         s.inverse.clear();
         s.inverse.resize(n, 0);
         for (new, &old) in s.order.iter().enumerate() {
@@ -352,14 +350,14 @@ impl BroadPhase {
         p.start.clear();
         p.j.clear();
         p.start.push(0);
-        let (x, y, r) = (&disks.x, &disks.y, &disks.radius);
+        let pk = &disks.packed;
         for i in 0..n {
-            let (cx, cy) = grid.coords(x[i], y[i]);
-            let (xi, yi, ri) = (x[i], y[i], r[i]);
+            let (xi, yi, ri) = (pk[i].x, pk[i].y, pk[i].radius);
+            let (cx, cy) = grid.coords(xi, yi);
             let scan = |lo: usize, hi: usize, p: &mut PairList| {
                 for j in lo..hi {
-                    let reach = ri + r[j] + self.skin;
-                    let (dx, dy) = (xi - x[j], yi - y[j]);
+                    let reach = ri + pk[j].radius + self.skin;
+                    let (dx, dy) = (xi - pk[j].x, yi - pk[j].y);
                     if dx * dx + dy * dy < reach * reach {
                         p.j.push(j as u32);
                     }
@@ -415,8 +413,8 @@ impl BroadPhase {
                 for cy in y0..=y1 {
                     let row = cy * grid.nx;
                     for k in s.cell_start[row + x0] as usize..s.cell_start[row + x1 + 1] as usize {
-                        let d = set.distance(seg, [x[k], y[k]]);
-                        if d < r[k] + self.skin {
+                        let d = set.distance(seg, [pk[k].x, pk[k].y]);
+                        if d < pk[k].radius + self.skin {
                             s.cand.push((k as u32, set_index as u8, seg as u32));
                         }
                     }
@@ -444,9 +442,9 @@ impl BroadPhase {
 
         // 6. Reference positions.
         self.ref_x.clear();
-        self.ref_x.extend_from_slice(&disks.x);
+        self.ref_x.extend(disks.packed.iter().map(|p| p.x));
         self.ref_y.clear();
-        self.ref_y.extend_from_slice(&disks.y);
+        self.ref_y.extend(disks.packed.iter().map(|p| p.y));
         self.ref_vertices.clear();
         self.ref_vertices.extend_from_slice(&sets[1].vertices);
         self.rebuilds += 1;

@@ -18,7 +18,12 @@ pub fn write(sim: &Simulation, frames: &Path, index: u64) -> std::io::Result<()>
         let _ = writeln!(
             s,
             "{},{},{},{},{},{}",
-            d.x[i], d.y[i], d.radius[i], d.vx[i], d.vy[i], d.omega[i]
+            d.packed[i].x,
+            d.packed[i].y,
+            d.packed[i].radius,
+            d.packed[i].vx,
+            d.packed[i].vy,
+            d.packed[i].omega
         );
     }
     std::fs::write(frames.join(format!("dem_particles_{index:06}.csv")), s)?;
@@ -29,7 +34,12 @@ pub fn write(sim: &Simulation, frames: &Path, index: u64) -> std::io::Result<()>
         let _ = writeln!(
             s,
             "{},{},{},{},{},{},particle",
-            d.x[c.i], d.y[c.i], d.x[c.j], d.y[c.j], c.normal_force, c.tangential_force
+            d.packed[c.i].x,
+            d.packed[c.i].y,
+            d.packed[c.j].x,
+            d.packed[c.j].y,
+            c.normal_force,
+            c.tangential_force
         );
     });
     for b in &sim.boundary_contacts {
@@ -38,7 +48,12 @@ pub fn write(sim: &Simulation, frames: &Path, index: u64) -> std::io::Result<()>
         let _ = writeln!(
             s,
             "{},{},{},{},{},{},{kind}",
-            d.x[i], d.y[i], b.point[0], b.point[1], b.normal_force, b.tangential_force
+            d.packed[i].x,
+            d.packed[i].y,
+            b.point[0],
+            b.point[1],
+            b.normal_force,
+            b.tangential_force
         );
     }
     std::fs::write(frames.join(format!("dem_contacts_{index:06}.csv")), s)

@@ -8,52 +8,37 @@
 use crate::body::DiskSet;
 use crate::contact_law::ContactModel;
 
-/// First half kick and drift, then the forces reset to the weight and the kernel's packed copy
-/// refreshed (one pass over the disks); returns the largest squared displacement since
-/// `ref_x/ref_y`.
+/// First half kick and drift, then the forces reset to the weight (one pass over the disks);
+/// returns the largest squared displacement since `ref_x/ref_y`.
 pub fn kick_drift(disks: &mut DiskSet, ref_x: &[f64], ref_y: &[f64], dt: f64, g: [f64; 2]) -> f64 {
     let h = 0.5 * dt;
     let n = disks.len();
     let DiskSet {
-        x,
-        y,
-        vx,
-        vy,
-        theta,
-        omega,
-        force,
         packed,
+        force,
+        theta,
         mass,
-        inv_mass,
-        inv_inertia,
         ..
     } = disks;
-    let (x, y, vx, vy) = (&mut x[..n], &mut y[..n], &mut vx[..n], &mut vy[..n]);
-    let (theta, omega, force, packed) = (
-        &mut theta[..n],
-        &mut omega[..n],
-        &mut force[..n],
+    let (packed, force, theta, mass) = (
         &mut packed[..n],
+        &mut force[..n],
+        &mut theta[..n],
+        &mass[..n],
     );
-    let (mass, inv_mass, inv_inertia) = (&mass[..n], &inv_mass[..n], &inv_inertia[..n]);
     let (ref_x, ref_y) = (&ref_x[..n], &ref_y[..n]);
     let mut max_d2 = 0.0_f64;
     for k in 0..n {
         let f = force[k];
-        vx[k] += h * f[0] * inv_mass[k];
-        vy[k] += h * f[1] * inv_mass[k];
-        omega[k] += h * f[2] * inv_inertia[k];
-        x[k] += dt * vx[k];
-        y[k] += dt * vy[k];
-        theta[k] += dt * omega[k];
-        force[k] = [mass[k] * g[0], mass[k] * g[1], 0.0];
         let p = &mut packed[k];
-        p.x = x[k];
-        p.y = y[k];
-        p.vx = vx[k];
-        p.vy = vy[k];
-        p.omega = omega[k];
-        let (dx, dy) = (x[k] - ref_x[k], y[k] - ref_y[k]);
+        p.vx += h * f[0] * p.inv_mass;
+        p.vy += h * f[1] * p.inv_mass;
+        p.omega += h * f[2] * p.inv_inertia;
+        p.x += dt * p.vx;
+        p.y += dt * p.vy;
+        theta[k] += dt * p.omega;
+        force[k] = [mass[k] * g[0], mass[k] * g[1], 0.0];
+        let (dx, dy) = (p.x - ref_x[k], p.y - ref_y[k]);
         max_d2 = max_d2.max(dx * dx + dy * dy);
     }
     max_d2
@@ -62,32 +47,18 @@ pub fn kick_drift(disks: &mut DiskSet, ref_x: &[f64], ref_y: &[f64], dt: f64, g:
 /// Second half kick.
 pub fn kick(disks: &mut DiskSet, dt: f64) {
     let h = 0.5 * dt;
-    let n = disks.len();
-    let DiskSet {
-        vx,
-        vy,
-        omega,
-        force,
-        inv_mass,
-        inv_inertia,
-        ..
-    } = disks;
-    let (vx, vy, omega, force) = (&mut vx[..n], &mut vy[..n], &mut omega[..n], &force[..n]);
-    let (inv_mass, inv_inertia) = (&inv_mass[..n], &inv_inertia[..n]);
-    for k in 0..n {
-        let f = force[k];
-        vx[k] += h * f[0] * inv_mass[k];
-        vy[k] += h * f[1] * inv_mass[k];
-        omega[k] += h * f[2] * inv_inertia[k];
+    for (p, f) in disks.packed.iter_mut().zip(&disks.force) {
+        p.vx += h * f[0] * p.inv_mass;
+        p.vy += h * f[1] * p.inv_mass;
+        p.omega += h * f[2] * p.inv_inertia;
     }
 }
 
-/// Set every force to the disk's weight and every torque to zero, and refresh the packed copy.
+/// Set every force to the disk's weight and every torque to zero.
 pub fn reset_forces(disks: &mut DiskSet, g: [f64; 2]) {
     for (f, m) in disks.force.iter_mut().zip(&disks.mass) {
         *f = [m * g[0], m * g[1], 0.0];
     }
-    disks.pack();
 }
 
 /// Stability figures of a scene's contact law.
@@ -123,10 +94,10 @@ pub fn step_limits(model: &ContactModel, disks: &DiskSet, v: f64) -> StepLimits 
     k.sort_by(|&a, &b| disks.mass[a].total_cmp(&disks.mass[b]));
     let (m_eff, r_eff) = match k.as_slice() {
         [] => (1.0, 1.0),
-        [a] => (disks.mass[*a], disks.radius[*a]),
+        [a] => (disks.mass[*a], disks.packed[*a].radius),
         [a, b, ..] => {
             let (ma, mb) = (disks.mass[*a], disks.mass[*b]);
-            let (ra, rb) = (disks.radius[*a], disks.radius[*b]);
+            let (ra, rb) = (disks.packed[*a].radius, disks.packed[*b].radius);
             (ma * mb / (ma + mb), ra * rb / (ra + rb))
         }
     };

@@ -334,7 +334,7 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
                 m_eff: 1.0 / (a.inv_mass + b.inv_mass),
                 r_eff: a.radius * b.radius / rsum,
                 roll_inertia: if ROLL {
-                    1.0 / (a.inv_roll_inertia + b.inv_roll_inertia)
+                    1.0 / (a.inv_roll_inertia() + b.inv_roll_inertia())
                 } else {
                     0.0
                 },
@@ -402,7 +402,10 @@ pub fn boundary_forces<L: NormalLaw, const ROLL: bool>(
                   d: &mut Dissipation| {
         let i = o.disk as usize;
         let set = sets[o.set as usize];
-        let (dx, dy) = (disks.x[i] - o.point[0], disks.y[i] - o.point[1]);
+        let (dx, dy) = (
+            disks.packed[i].x - o.point[0],
+            disks.packed[i].y - o.point[1],
+        );
         let l = dx.hypot(dy).max(1e-300);
         let (nx, ny) = (dx / l, dy / l);
         let (w, spin) = match o.feature {
@@ -413,11 +416,11 @@ pub fn boundary_forces<L: NormalLaw, const ROLL: bool>(
                 ([0.5 * (va[0] + vb[0]), 0.5 * (va[1] + vb[1])], 0.0)
             }
         };
-        let (dvx, dvy) = (disks.vx[i] - w[0], disks.vy[i] - w[1]);
+        let (dvx, dvy) = (disks.packed[i].vx - w[0], disks.packed[i].vy - w[1]);
         let vn = dvx * nx + dvy * ny;
-        let vt = dvy * nx - dvx * ny - disks.radius[i] * disks.omega[i];
-        let vel = [vn, vt, disks.omega[i] - spin];
-        let (m, r) = (disks.mass[i], disks.radius[i]);
+        let vt = dvy * nx - dvx * ny - disks.packed[i].radius * disks.packed[i].omega;
+        let vel = [vn, vt, disks.packed[i].omega - spin];
+        let (m, r) = (disks.mass[i], disks.packed[i].radius);
         book_separation::<L, ROLL>(law, c, &o.history, m, r, vel, dt, d);
         let b = if o.set == 0 {
             Body::Wall(sets[0].owner_of(o.feature))
@@ -454,8 +457,8 @@ pub fn boundary_forces<L: NormalLaw, const ROLL: bool>(
         let mut used = 0u64;
         let set = sets[g.set as usize];
         let i = g.disk as usize;
-        let ci = [disks.x[i], disks.y[i]];
-        let ri = disks.radius[i];
+        let ci = [disks.packed[i].x, disks.packed[i].y];
+        let ri = disks.packed[i].radius;
         let segs = &bp.segments[g.lo as usize..g.hi as usize];
         let nt = set.touches(ci, ri, segs, &mut touches);
         for t in &touches[..nt] {
@@ -479,15 +482,15 @@ pub fn boundary_forces<L: NormalLaw, const ROLL: bool>(
                 (0.0, 1.0)
             };
             let (w, spin) = set.touch_velocity(t);
-            let (dvx, dvy) = (disks.vx[i] - w[0], disks.vy[i] - w[1]);
+            let (dvx, dvy) = (disks.packed[i].vx - w[0], disks.packed[i].vy - w[1]);
             let kin = Kinematics {
                 overlap: ri - dist,
                 vn: dvx * nx + dvy * ny,
-                vt: dvy * nx - dvx * ny - ri * disks.omega[i],
-                wr: disks.omega[i] - spin,
+                vt: dvy * nx - dvx * ny - ri * disks.packed[i].omega,
+                wr: disks.packed[i].omega - spin,
                 m_eff: disks.mass[i],
                 r_eff: ri,
-                roll_inertia: 1.0 / disks.inv_roll_inertia[i],
+                roll_inertia: 1.0 / (disks.packed[i].inv_inertia / 3.0),
             };
             let (fnormal, ft, moment) = resolve::<L, ROLL>(law, c, &kin, &mut history, dt, d);
             track(&mut tr, time, kin.overlap, fnormal);
@@ -564,21 +567,28 @@ pub fn visit_pairs<L: NormalLaw>(
                 continue;
             }
             let j = p.j[k] as usize;
-            let (dx, dy) = (disks.x[i] - disks.x[j], disks.y[i] - disks.y[j]);
-            let rsum = disks.radius[i] + disks.radius[j];
+            let (dx, dy) = (
+                disks.packed[i].x - disks.packed[j].x,
+                disks.packed[i].y - disks.packed[j].y,
+            );
+            let rsum = disks.packed[i].radius + disks.packed[j].radius;
             let r = dx.hypot(dy);
             if r >= rsum {
                 continue;
             }
             let (nx, ny) = (dx / r, dy / r);
-            let (ri, rj) = (disks.radius[i], disks.radius[j]);
-            let m_eff = 1.0 / (disks.inv_mass[i] + disks.inv_mass[j]);
+            let (ri, rj) = (disks.packed[i].radius, disks.packed[j].radius);
+            let m_eff = 1.0 / (disks.packed[i].inv_mass + disks.packed[j].inv_mass);
             let r_eff = ri * rj / rsum;
             let overlap = rsum - r;
             let resp = law.respond(overlap, m_eff, r_eff);
-            let (dvx, dvy) = (disks.vx[i] - disks.vx[j], disks.vy[i] - disks.vy[j]);
+            let (dvx, dvy) = (
+                disks.packed[i].vx - disks.packed[j].vx,
+                disks.packed[i].vy - disks.packed[j].vy,
+            );
             let vn = dvx * nx + dvy * ny;
-            let vt = dvy * nx - dvx * ny - (ri * disks.omega[i] + rj * disks.omega[j]);
+            let vt =
+                dvy * nx - dvx * ny - (ri * disks.packed[i].omega + rj * disks.packed[j].omega);
             let fabs = (resp.force - resp.damping * vn).abs();
             stored.normal += law.normal_energy(overlap, r_eff);
             let spring = p.state[k].spring;
@@ -612,8 +622,8 @@ pub fn boundary_stored<L: NormalLaw>(
     let mut stored = Stored::default();
     for b in contacts {
         let i = b.disk as usize;
-        let r = disks.radius[i];
-        let dist = (disks.x[i] - b.point[0]).hypot(disks.y[i] - b.point[1]);
+        let r = disks.packed[i].radius;
+        let dist = (disks.packed[i].x - b.point[0]).hypot(disks.packed[i].y - b.point[1]);
         let overlap = (r - dist).max(0.0);
         let resp = law.respond(overlap, disks.mass[i], r);
         stored.normal += law.normal_energy(overlap, r);

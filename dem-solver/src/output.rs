@@ -104,13 +104,13 @@ impl RunReport {
             .slots()
             .into_iter()
             .map(|k| ParticleOut {
-                x: d.x[k],
-                y: d.y[k],
-                vx: d.vx[k],
-                vy: d.vy[k],
-                omega: d.omega[k],
+                x: d.packed[k].x,
+                y: d.packed[k].y,
+                vx: d.packed[k].vx,
+                vy: d.packed[k].vy,
+                omega: d.packed[k].omega,
                 theta: d.theta[k],
-                radius: d.radius[k],
+                radius: d.packed[k].radius,
             })
             .collect();
         let mean = sim.wall_forces_averaged();
@@ -191,21 +191,21 @@ pub fn write_particles_vtp(sim: &Simulation, path: &Path) -> std::io::Result<()>
     let mut s = String::with_capacity(200 * n + 1000);
     header(&mut s, n, n, 0);
     s.push_str("<PointData Scalars=\"radius\" Vectors=\"velocity\">\n");
-    data_array(&mut s, "radius", 1, d.radius.iter().copied());
+    data_array(&mut s, "radius", 1, d.packed.iter().map(|p| p.radius));
     data_array(
         &mut s,
         "velocity",
         3,
-        (0..n).flat_map(|k| [d.vx[k], d.vy[k], 0.0]),
+        (0..n).flat_map(|k| [d.packed[k].vx, d.packed[k].vy, 0.0]),
     );
-    data_array(&mut s, "omega", 1, d.omega.iter().copied());
+    data_array(&mut s, "omega", 1, d.packed.iter().map(|p| p.omega));
     data_array(&mut s, "id", 1, d.id.iter().map(|&k| k as f64));
     s.push_str("</PointData>\n<Points>\n");
     data_array(
         &mut s,
         "Points",
         3,
-        (0..n).flat_map(|k| [d.x[k], d.y[k], 0.0]),
+        (0..n).flat_map(|k| [d.packed[k].x, d.packed[k].y, 0.0]),
     );
     s.push_str("</Points>\n<Verts>\n");
     int_array(&mut s, "connectivity", 0..n);
@@ -224,17 +224,17 @@ pub fn write_contacts_vtp(sim: &Simulation, path: &Path) -> std::io::Result<()> 
     let mut ftangent = Vec::new();
     let mut normal: Vec<[f64; 2]> = Vec::new();
     sim.visit_pairs(|c| {
-        points.push([d.x[c.i], d.y[c.i]]);
-        points.push([d.x[c.j], d.y[c.j]]);
+        points.push([d.packed[c.i].x, d.packed[c.i].y]);
+        points.push([d.packed[c.j].x, d.packed[c.j].y]);
         fnormal.push(c.normal_force);
         ftangent.push(c.tangential_force);
         normal.push(c.normal);
     });
     for b in &sim.boundary_contacts {
         let i = b.disk as usize;
-        let (dx, dy) = (d.x[i] - b.point[0], d.y[i] - b.point[1]);
+        let (dx, dy) = (d.packed[i].x - b.point[0], d.packed[i].y - b.point[1]);
         let l = dx.hypot(dy).max(1e-300);
-        points.push([d.x[i], d.y[i]]);
+        points.push([d.packed[i].x, d.packed[i].y]);
         points.push(b.point);
         fnormal.push(b.normal_force);
         ftangent.push(b.tangential_force);

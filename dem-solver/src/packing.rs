@@ -266,13 +266,13 @@ pub fn snapshot(sim: &Simulation) -> Vec<DiskInit> {
     sim.slots()
         .into_iter()
         .map(|k| DiskInit {
-            x: d.x[k],
-            y: d.y[k],
-            radius: d.radius[k],
+            x: d.packed[k].x,
+            y: d.packed[k].y,
+            radius: d.packed[k].radius,
             density: d.density[k],
-            vx: d.vx[k],
-            vy: d.vy[k],
-            omega: d.omega[k],
+            vx: d.packed[k].vx,
+            vy: d.packed[k].vy,
+            omega: d.packed[k].omega,
         })
         .collect()
 }

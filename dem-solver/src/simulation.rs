@@ -462,9 +462,9 @@ impl Simulation {
         let mut v2 = 0.0_f64;
         let (mut y0, mut y1) = (f64::MAX, f64::MIN);
         for k in 0..d.len() {
-            v2 = v2.max(d.vx[k] * d.vx[k] + d.vy[k] * d.vy[k]);
-            y0 = y0.min(d.y[k] - d.radius[k]);
-            y1 = y1.max(d.y[k] + d.radius[k]);
+            v2 = v2.max(d.packed[k].vx * d.packed[k].vx + d.packed[k].vy * d.packed[k].vy);
+            y0 = y0.min(d.packed[k].y - d.packed[k].radius);
+            y1 = y1.max(d.packed[k].y + d.packed[k].radius);
         }
         for w in &self.boundary.velocities {
             v2 = v2.max(w[0] * w[0] + w[1] * w[1]);
@@ -482,26 +482,8 @@ impl Simulation {
             x.capacity() * std::mem::size_of::<T>()
         }
         let d = &self.disks;
-        let disks = [
-            &d.x,
-            &d.y,
-            &d.vx,
-            &d.vy,
-            &d.theta,
-            &d.omega,
-            &d.radius,
-            &d.density,
-            &d.mass,
-            &d.inv_mass,
-            &d.inv_inertia,
-            &d.inv_roll_inertia,
-        ]
-        .iter()
-        .map(|a| v(a))
-        .sum::<usize>()
-            + v(&d.id)
-            + v(&d.force)
-            + v(&d.packed);
+        let disks =
+            v(&d.packed) + v(&d.force) + v(&d.theta) + v(&d.density) + v(&d.mass) + v(&d.id);
         let b = &self.broad;
         let p = &b.pairs;
         let pairs = v(&p.start) + v(&p.j) + v(&p.state) + v(&p.extra);

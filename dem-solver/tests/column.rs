@@ -116,7 +116,10 @@ fn history_survives_neighbour_list_rebuilds() {
         }
         let slots = s.slots();
         (
-            slots.iter().map(|&k| s.disks.x[k]).collect::<Vec<_>>(),
+            slots
+                .iter()
+                .map(|&k| s.disks.packed[k].x)
+                .collect::<Vec<_>>(),
             s.broad.rebuilds,
         )
     };

@@ -47,7 +47,7 @@ fn averaged_vertex_forces_carry_a_resting_disk_on_a_flat_and_a_tilted_polyline()
         // Contact point at x = 0.3 mm + slope offset: weights (0.85, 0.15) on vertices 2 and 3.
         let t = f[3][1] / (f[2][1] + f[3][1]);
         let (a, e) = (b[2], [b[3][0] - b[2][0], b[3][1] - b[2][1]]);
-        let foot = ((s.disks.x[0] - a[0]) * e[0] + (s.disks.y[0] - a[1]) * e[1])
+        let foot = ((s.disks.packed[0].x - a[0]) * e[0] + (s.disks.packed[0].y - a[1]) * e[1])
             / (e[0] * e[0] + e[1] * e[1]);
         assert!((t - foot).abs() < 1e-9, "split {t} vs foot {foot}");
     }
@@ -72,13 +72,13 @@ fn the_impulse_handed_over_equals_the_momentum_change() {
         let (a, b) = (line(&xs, |_| y), line(&xs, |_| y + v * t));
         s.set_boundary_window(&a, &b, t).unwrap();
         let p0 = [
-            s.disks.mass[0] * s.disks.vx[0],
-            s.disks.mass[0] * s.disks.vy[0],
+            s.disks.mass[0] * s.disks.packed[0].vx,
+            s.disks.mass[0] * s.disks.packed[0].vy,
         ];
         s.advance((t / dt).round() as usize, dt);
         let p1 = [
-            s.disks.mass[0] * s.disks.vx[0],
-            s.disks.mass[0] * s.disks.vy[0],
+            s.disks.mass[0] * s.disks.packed[0].vx,
+            s.disks.mass[0] * s.disks.packed[0].vy,
         ];
         let imp = s
             .vertex_impulses()
@@ -106,7 +106,11 @@ fn the_impulse_handed_over_equals_the_momentum_change() {
         "the disk must have been carried: {hits} windows in contact"
     );
     // Carried along: it moves with the boundary now, and the boundary did positive work.
-    assert!((s.disks.vy[0] - v).abs() < 1e-3, "vy {}", s.disks.vy[0]);
+    assert!(
+        (s.disks.packed[0].vy - v).abs() < 1e-3,
+        "vy {}",
+        s.disks.packed[0].vy
+    );
     assert!(s.boundary_work > 0.0);
     // The energy balance includes the boundary's work: it closes to O(dt^2).
     let e = s.energy();
@@ -147,11 +151,11 @@ fn a_disk_sliding_across_joints_is_pushed_once_and_keeps_its_history() {
         hold(&mut s, &b, t, dt, 10);
         let since = s.boundary_contacts[0].track.since;
         let (mut worst_force, mut worst_overlap, mut corners) = (0.0_f64, 0.0_f64, 0);
-        while s.disks.x[0] < 3.0e-3 && s.time < 1.0 {
+        while s.disks.packed[0].x < 3.0e-3 && s.time < 1.0 {
             hold(&mut s, &b, t, dt, 1);
             let f = s.vertex_forces().iter().map(|v| v[1]).sum::<f64>();
             worst_force = worst_force.max((f + mass(R) * G).abs() / (mass(R) * G));
-            let d = R - distance(&b, [s.disks.x[0], s.disks.y[0]]);
+            let d = R - distance(&b, [s.disks.packed[0].x, s.disks.packed[0].y]);
             worst_overlap = worst_overlap.max((d - overlap).abs() / overlap);
             corners += s
                 .boundary_contacts
@@ -160,9 +164,9 @@ fn a_disk_sliding_across_joints_is_pushed_once_and_keeps_its_history() {
                 .count();
         }
         assert!(
-            s.disks.x[0] >= 3.0e-3,
+            s.disks.packed[0].x >= 3.0e-3,
             "sag {sag}: did not cross, x = {}",
-            s.disks.x[0]
+            s.disks.packed[0].x
         );
         assert!(
             s.completed.is_empty(),
@@ -216,15 +220,15 @@ fn rolling_history_carries_across_segments() {
     hold(&mut s, &b, t, dt, 50);
     let expected = v0 - a * s.time;
     assert!(
-        s.disks.x[0] > 0.5e-3,
+        s.disks.packed[0].x > 0.5e-3,
         "crossed vertices: x = {}",
-        s.disks.x[0]
+        s.disks.packed[0].x
     );
     assert!(s.completed.is_empty(), "the contact restarted");
     // Same tolerance as the flat rolling test (< 0.5 % of v0).
     assert!(
-        (s.disks.vx[0] - expected).abs() < 5e-3 * v0,
+        (s.disks.packed[0].vx - expected).abs() < 5e-3 * v0,
         "v {} vs {expected}",
-        s.disks.vx[0]
+        s.disks.packed[0].vx
     );
 }

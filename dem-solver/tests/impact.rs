@@ -21,7 +21,12 @@ fn wall_impact(
     let dt = tc / steps_per_contact;
     run_until(&mut s, dt, 10_000_000, |s| !s.completed.is_empty());
     let c = s.completed[0];
-    (s.disks.vy[0] / 1.0, c.end - c.start, c.max_normal_force, dt)
+    (
+        s.disks.packed[0].vy / 1.0,
+        c.end - c.start,
+        c.max_normal_force,
+        dt,
+    )
 }
 
 #[test]
@@ -64,13 +69,13 @@ fn linear_disk_on_disk_rebounds_with_e_for_unequal_masses() {
         let dt = tc / 1000.0;
         run_until(&mut s, dt, 10_000_000, |s| !s.completed.is_empty());
         let (a, b) = (slot(&s, 0), slot(&s, 1));
-        let ratio = (s.disks.vx[b] - s.disks.vx[a]) / 1.0;
+        let ratio = (s.disks.packed[b].vx - s.disks.packed[a].vx) / 1.0;
         let c = s.completed[0];
         // Same tolerances and reasons as the wall impact.
         assert!((ratio - e).abs() < 3e-3 * e, "e {e}: ratio {ratio}");
         assert!(((c.end - c.start) - tc).abs() <= 2.0 * dt, "e {e}");
         // Momentum is conserved exactly up to round-off (Newton's third law in the kernel).
-        let p = s.disks.mass[a] * s.disks.vx[a] + s.disks.mass[b] * s.disks.vx[b];
+        let p = s.disks.mass[a] * s.disks.packed[a].vx + s.disks.mass[b] * s.disks.packed[b].vx;
         assert!(p.abs() < 1e-15, "momentum {p}");
     }
 }

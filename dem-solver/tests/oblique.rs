@@ -23,7 +23,7 @@ fn oblique(mu: f64, e: f64, vt: f64, ratio: f64, ct: f64) -> (f64, f64) {
     );
     let dt = s.step_limits().contact_duration / 2000.0;
     run_until(&mut s, dt, 10_000_000, |s| !s.completed.is_empty());
-    (s.disks.vx[0], s.disks.omega[0] * r)
+    (s.disks.packed[0].vx, s.disks.packed[0].omega * r)
 }
 
 /// Rigid-body Coulomb theory: (v_t', omega' r) for normal speed 1.

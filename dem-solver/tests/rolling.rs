@@ -40,25 +40,25 @@ fn a_rolling_disk_stops_where_the_model_predicts_and_stays() {
     let v_mid = v0 - a * s.time;
     // The rolling spring loads for ~1e-3 rad before the moment reaches its limit: < 0.5 %.
     assert!(
-        (s.disks.vx[0] - v_mid).abs() < 5e-3 * v0,
+        (s.disks.packed[0].vx - v_mid).abs() < 5e-3 * v0,
         "v {} vs {v_mid}",
-        s.disks.vx[0]
+        s.disks.packed[0].vx
     );
     s.advance((1.2 * t_stop / dt) as usize - half, dt);
     assert!(
-        (s.disks.x[0] - x_stop).abs() < 5e-3 * x_stop,
+        (s.disks.packed[0].x - x_stop).abs() < 5e-3 * x_stop,
         "x {} vs {x_stop}",
-        s.disks.x[0]
+        s.disks.packed[0].x
     );
     // At rest: neither creeping nor oscillating over the next 1 s.
-    let x1 = s.disks.x[0];
+    let x1 = s.disks.packed[0].x;
     s.advance((1.0 / dt) as usize, dt);
     assert!(
-        (s.disks.x[0] - x1).abs() < 1e-9,
+        (s.disks.packed[0].x - x1).abs() < 1e-9,
         "crept {} m",
-        s.disks.x[0] - x1
+        s.disks.packed[0].x - x1
     );
-    assert!(s.disks.vx[0].abs() < 1e-9 && (s.disks.omega[0] * R).abs() < 1e-9);
+    assert!(s.disks.packed[0].vx.abs() < 1e-9 && (s.disks.packed[0].omega * R).abs() < 1e-9);
 }
 
 #[test]
@@ -69,17 +69,17 @@ fn a_disk_rests_below_the_critical_slope_and_rolls_above_it() {
     let mut s = on_slope(0.8 * critical, mu_r, 0.0, 0.0);
     let dt = s.step_limits().default_step;
     s.advance((0.2 / dt) as usize, dt);
-    let x1 = s.disks.x[0];
+    let x1 = s.disks.packed[0].x;
     s.advance((2.0 / dt) as usize, dt);
     assert!(
-        (s.disks.x[0] - x1).abs() < 1e-10,
+        (s.disks.packed[0].x - x1).abs() < 1e-10,
         "crept {} m",
-        s.disks.x[0] - x1
+        s.disks.packed[0].x - x1
     );
     assert!(
-        s.disks.vx[0].abs() < 1e-9,
+        s.disks.packed[0].vx.abs() < 1e-9,
         "still moving at {} m/s",
-        s.disks.vx[0]
+        s.disks.packed[0].vx
     );
     assert!(x1.abs() < 1e-6, "moved {x1} m while loading the springs");
     // Above: rolls down at 2/3 g (sin - mu_r cos).
@@ -92,7 +92,7 @@ fn a_disk_rests_below_the_critical_slope_and_rolls_above_it() {
         let mut x = [0.0; 3];
         for xk in x.iter_mut() {
             s.advance((h / dt).round() as usize, dt);
-            *xk = s.disks.x[0];
+            *xk = s.disks.packed[0].x;
         }
         let a = 2.0 / 3.0 * G * (alpha.sin() - mu_r * alpha.cos());
         let a_measured = (x[2] - 2.0 * x[1] + x[0]) / (h * h);
@@ -102,8 +102,8 @@ fn a_disk_rests_below_the_critical_slope_and_rolls_above_it() {
             "{alpha}: a {a_measured} vs {a}"
         );
         // Rolling, not sliding: the slip velocity stays ~0.
-        let slip = s.disks.vx[0] + s.disks.omega[0] * R;
+        let slip = s.disks.packed[0].vx + s.disks.packed[0].omega * R;
         // The undamped tangential spring oscillates about its loaded stretch: ~1e-4 m/s.
-        assert!(slip.abs() < 5e-3 * s.disks.vx[0], "slip {slip}");
+        assert!(slip.abs() < 5e-3 * s.disks.packed[0].vx, "slip {slip}");
     }
 }
