@@ -54,20 +54,16 @@ pub fn from_scene_table(
 ) -> Result<BeamParticipant, SceneError> {
     let beam: BeamConfig = parse(source, table, "beam")?;
     let keys: CouplingKeys = parse(source, table, "coupling")?;
+    // `validate`'s paths are relative to [beam]; `from_names` and `BeamParticipant::new` already
+    // give full ones (`coupling.beam_scheme`, `beam.thickness`).
     let field = |e: FieldError| SceneError::field(source, e);
     beam.validate().map_err(|e| field(e.within("beam")))?;
-    let scheme = TimeScheme::from_names(keys.beam_scheme.as_deref(), keys.beam_rho_inf)
-        .map_err(|e| field(e.within("coupling")))?;
+    let scheme =
+        TimeScheme::from_names(keys.beam_scheme.as_deref(), keys.beam_rho_inf).map_err(field)?;
     let coupling = BeamCoupling {
         samples_per_element: keys.samples_per_element,
         scheme,
         probes: keys.beam_probes,
     };
-    BeamParticipant::new(&beam, &coupling, out_dir).map_err(|e| {
-        if e.field.starts_with("coupling.") {
-            field(e)
-        } else {
-            field(e.within("beam"))
-        }
-    })
+    BeamParticipant::new(&beam, &coupling, out_dir).map_err(field)
 }

@@ -82,7 +82,7 @@ pub struct BeamCoupling {
     /// Time integrator.
     pub scheme: TimeScheme,
     /// Positions (m from the left end) whose deflection is observed as `w_at_<x>`; midspan is
-    /// always observed as `w_mid`.
+    /// always observed as `w_mid` (the scene's `coupling.beam_probes`).
     pub probes: Vec<f64>,
 }
 
@@ -158,7 +158,7 @@ impl BeamParticipant {
         }
         let mut probes = vec![("w_mid".to_string(), 0.5 * config.length)];
         for (i, &x) in coupling.probes.iter().enumerate() {
-            in_range(&format!("coupling.probes[{i}]"), x, 0.0, config.length)?;
+            in_range(&format!("coupling.beam_probes[{i}]"), x, 0.0, config.length)?;
             probes.push((format!("w_at_{x}"), x));
         }
         let loads = SceneLoads::new(&beam);

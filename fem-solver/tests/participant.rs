@@ -387,6 +387,35 @@ fn built_from_a_coordinator_scene() {
     bad.thickness = 0.0;
     let e = BeamParticipant::new(&bad, &BeamCoupling::new(2, scheme), None).unwrap_err();
     assert_eq!(e.field, "beam.thickness");
+    // The same through the coordinator's builder: full paths, no doubled prefixes.
+    let built = fem_solver::coupled_scene::from_scene_table("scene.toml", &table, None).unwrap();
+    assert_eq!(built.vertex_count(), 81, "default: 2 samples per element");
+    for (from, to, expected) in [
+        (
+            "beam_scheme = \"generalized-alpha\"",
+            "beam_scheme = \"verlet\"",
+            "coupling.beam_scheme",
+        ),
+        ("thickness = 0.003", "thickness = 0.0", "beam.thickness"),
+        (
+            "beam_scheme = \"generalized-alpha\"",
+            "samples_per_element = 0",
+            "coupling.samples_per_element",
+        ),
+        (
+            "beam_scheme = \"generalized-alpha\"",
+            "beam_probes = [0.7]",
+            "coupling.beam_probes[0]",
+        ),
+    ] {
+        let t: toml::Table = toml::from_str(&text.replace(from, to)).unwrap();
+        let e = fem_solver::coupled_scene::from_scene_table("scene.toml", &t, None).unwrap_err();
+        let message = e.to_string();
+        assert!(
+            message.contains(&format!("field `{expected}`")),
+            "{to}: {message}"
+        );
+    }
     let text = text.replace(
         "thickness = 0.003",
         "thickness = 0.003\n        thicknes = 1.0",
