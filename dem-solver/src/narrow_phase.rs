@@ -4,7 +4,7 @@
 //! normal law and a `ROLL` flag, so the dispatch happens once per step outside the loops and a
 //! scene without rolling resistance does no rolling work.
 
-use crate::body::DiskSet;
+use crate::body::{DiskSet, Packed};
 use crate::boundary::{Feature, MAX_TOUCHES, SegmentSet, Touch};
 use crate::broad_phase::{BroadPhase, PairState, Track};
 use crate::contact_law::NormalLaw;
@@ -248,6 +248,40 @@ fn track(t: &mut Track, time: f64, overlap: f64, f: f64) {
     }
 }
 
+/// The geometry of a listed pair and its effective mass.
+#[derive(Clone, Copy)]
+struct Geometry {
+    j: usize,
+    dx: f64,
+    dy: f64,
+    rsum: f64,
+    r2: f64,
+    r: f64,
+    inv_r: f64,
+    m_eff: f64,
+}
+
+impl Geometry {
+    #[inline(always)]
+    fn of(a: &Packed, packed: &[Packed], nj: &[u32], k: usize) -> Self {
+        let j = nj[k] as usize;
+        let b = &packed[j];
+        let (dx, dy) = (a.x - b.x, a.y - b.y);
+        let r2 = dx * dx + dy * dy;
+        let r = r2.sqrt();
+        Geometry {
+            j,
+            dx,
+            dy,
+            rsum: a.radius + b.radius,
+            r2,
+            r,
+            inv_r: 1.0 / r,
+            m_eff: 1.0 / (a.inv_mass + b.inv_mass),
+        }
+    }
+}
+
 /// Disk-disk forces over the half list, added to `disks.force`; `EXTRA` must be
 /// `ROLL || c.ct_ratio > 0`.
 #[allow(clippy::too_many_arguments)]
@@ -283,13 +317,25 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
         }
         let a = packed[i];
         let (mut fxi, mut fyi, mut ti) = (0.0, 0.0, 0.0);
+        // Software pipelining: the square root and divisions of the next pair are issued
+        // before this pair's physics, which hides their latency.
+        let mut next = Geometry::of(&a, packed, nj, lo);
         for k in lo..hi {
-            let j = nj[k] as usize;
+            let g = next;
+            if k + 1 < hi {
+                next = Geometry::of(&a, packed, nj, k + 1);
+            }
+            let Geometry {
+                j,
+                dx,
+                dy,
+                rsum,
+                r2,
+                r,
+                inv_r,
+                m_eff,
+            } = g;
             let b = &packed[j];
-            let dx = a.x - b.x;
-            let dy = a.y - b.y;
-            let rsum = a.radius + b.radius;
-            let r2 = dx * dx + dy * dy;
             if r2 >= rsum * rsum {
                 if st[k].active() {
                     let h = History {
@@ -297,12 +343,10 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
                         dashpot_n: st[k].dashpot,
                         extra: if extra_on { extra[k] } else { Extra::default() },
                     };
-                    let inv_r = 1.0 / r2.sqrt();
                     let (nx, ny) = (dx * inv_r, dy * inv_r);
                     let (dvx, dvy) = (a.vx - b.vx, a.vy - b.vy);
                     let vn = dvx * nx + dvy * ny;
                     let vt = dvy * nx - dvx * ny - (a.radius * a.omega + b.radius * b.omega);
-                    let m_eff = 1.0 / (a.inv_mass + b.inv_mass);
                     let r_eff = a.radius * b.radius / rsum;
                     let vel = [vn, vt, a.omega - b.omega];
                     book_separation::<L, ROLL>(law, c, &h, m_eff, r_eff, vel, dt, &mut acc);
@@ -322,8 +366,6 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
                 }
                 continue;
             }
-            let r = r2.sqrt();
-            let inv_r = 1.0 / r;
             let (nx, ny) = (dx * inv_r, dy * inv_r);
             let (dvx, dvy) = (a.vx - b.vx, a.vy - b.vy);
             let kin = Kinematics {
@@ -331,7 +373,7 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
                 vn: dvx * nx + dvy * ny,
                 vt: dvy * nx - dvx * ny - (a.radius * a.omega + b.radius * b.omega),
                 wr: a.omega - b.omega,
-                m_eff: 1.0 / (a.inv_mass + b.inv_mass),
+                m_eff,
                 r_eff: a.radius * b.radius / rsum,
                 roll_inertia: if ROLL {
                     1.0 / (a.inv_roll_inertia() + b.inv_roll_inertia())
