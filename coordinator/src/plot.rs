@@ -5,6 +5,7 @@
 //! left to the viewer's fonts) and as PNG (for viewers that do not show SVG). The PNG's text is
 //! rendered with DejaVu Sans embedded in the program, so no system font library is needed.
 
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
@@ -108,6 +109,16 @@ pub fn tick_label(v: f64) -> String {
         }
         None => s,
     }
+}
+
+/// The smallest and largest finite value (`(0, 1)` if there are none).
+fn extent(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) }
 }
 
 /// A range that contains `values` with a small margin and never collapses to a point.
@@ -325,7 +336,8 @@ impl ForceChains {
         if max > 0.0 { max } else { 1.0 }
     }
 
-    /// The extent of everything drawn, m.
+    /// The extent of everything drawn, m, with a margin of 4 % of the smaller side (a margin
+    /// of the width would waste a strip's worth of a wide layer).
     fn bounds(&self) -> ((f64, f64), (f64, f64)) {
         let xs = self
             .disks
@@ -339,7 +351,14 @@ impl ForceChains {
             .flat_map(|d| [d.y - d.radius, d.y + d.radius])
             .chain(self.beam.iter().map(|p| p.1))
             .chain(self.contacts.iter().flat_map(|c| [c.from.1, c.to.1]));
-        (padded_range(xs), padded_range(ys))
+        let ((x0, x1), (y0, y1)) = (extent(xs), extent(ys));
+        let span = (x1 - x0).min(y1 - y0);
+        let pad = if span > 0.0 {
+            0.04 * span
+        } else {
+            0.04 * (x1 - x0).max(y1 - y0).max(1e-9)
+        };
+        ((x0 - pad, x1 + pad), (y0 - pad, y1 + pad))
     }
 
     /// Width of the plotting region in pixels (the picture width less the colour bar, margins
@@ -358,22 +377,6 @@ impl ForceChains {
             .y_label_area_size(PICTURE_Y_LABELS)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(err)
-    }
-
-    /// Widen the shorter side of the data ranges so that a metre is as long across as up in the
-    /// plotting region of `pixels`: disks stay round and arches keep their shape.
-    fn equal_aspect(
-        ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64)),
-        (pw, ph): (f64, f64),
-    ) -> ((f64, f64), (f64, f64)) {
-        let (dx, dy) = (x1 - x0, y1 - y0);
-        if dx / pw > dy / ph {
-            let grow = 0.5 * (dx * ph / pw - dy);
-            ((x0, x1), (y0 - grow, y1 + grow))
-        } else {
-            let grow = 0.5 * (dy * pw / ph - dx);
-            ((x0 - grow, x1 + grow), (y0, y1))
-        }
     }
 }
 
@@ -409,45 +412,99 @@ fn disk_outline(d: &Disk) -> Vec<(f64, f64)> {
         .collect()
 }
 
-impl Figure for ForceChains {
-    fn size(&self) -> (u32, u32) {
+/// A layer much wider than tall is cut into side-by-side strips stacked top to bottom, each at
+/// most this many times wider than tall, so disks stay large enough to see.
+const PANEL_ASPECT: f64 = 5.0;
+const MAX_PANELS: usize = 4;
+
+impl ForceChains {
+    fn panels(&self) -> usize {
         let ((x0, x1), (y0, y1)) = self.bounds();
-        let ph = (ForceChains::plot_width() * (y1 - y0) / (x1 - x0)).clamp(160.0, 1000.0);
-        let fixed = PICTURE_CAPTION + 2 * PICTURE_MARGIN + PICTURE_X_LABELS;
-        (PICTURE_WIDTH, ph.round() as u32 + fixed)
+        let aspect = (x1 - x0) / (y1 - y0);
+        ((aspect / PANEL_ASPECT).ceil() as usize).clamp(1, MAX_PANELS)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn {
-        let (main, bar) = root.split_horizontally(PICTURE_WIDTH - COLOUR_BAR_WIDTH);
-        let main = main.titled(&self.title, ("sans-serif", 22)).map_err(err)?;
+    /// How far drawn items reach beyond their centres: a contact is at most a diameter long.
+    fn reach(&self) -> f64 {
+        2.5 * self.disks.iter().map(|d| d.radius).fold(0.0, f64::max)
+    }
+
+    /// The strips' data ranges for a plotting region of `pixels`: strip `k` of `n` shows the
+    /// core `[x0 + k s, x0 + (k + 1) s]` (`s` the step) with `reach` on either side, so items
+    /// drawn from a core never leave their strip; heights are widened for an equal scale.
+    fn strip(&self, k: usize, n: usize, (pw, ph): (f64, f64)) -> Strip {
+        let ((x0, x1), (y0, y1)) = self.bounds();
+        let reach = if n > 1 { self.reach() } else { 0.0 };
+        let width = ((y1 - y0) * pw / ph).max(ForceChains::strip_width(x1 - x0, n, reach));
+        let height = width * ph / pw;
+        let step = width - 2.0 * reach;
+        let start = if n == 1 {
+            0.5 * (x0 + x1 - width)
+        } else {
+            x0 + k as f64 * step
+        };
+        // Core edges from one formula, so neighbouring cores meet exactly.
+        let edge = |j: usize| x0 + j as f64 * step + reach;
+        let core = (
+            if k == 0 { f64::NEG_INFINITY } else { edge(k) },
+            if k + 1 == n {
+                f64::INFINITY
+            } else {
+                edge(k + 1)
+            },
+        );
+        let mid_y = 0.5 * (y0 + y1);
+        Strip {
+            x: (start, start + width),
+            y: (mid_y - 0.5 * height, mid_y + 0.5 * height),
+            core,
+        }
+    }
+
+    /// The narrowest strip width with which `n` strips overlapping by `2 reach` span `dx`.
+    fn strip_width(dx: f64, n: usize, reach: f64) -> f64 {
+        (dx + 2.0 * (n as f64 - 1.0) * reach) / n as f64
+    }
+
+    fn draw_panel<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        (k, n): (usize, usize),
+        scale: f64,
+    ) -> Result<(Range<i32>, Range<i32>), String> {
         // Building a chart draws nothing: the first one only measures the plotting region.
-        let (px, py) = ForceChains::chart_on(&main, self.bounds())?
+        let (px, py) = ForceChains::chart_on(area, self.bounds())?
             .plotting_area()
             .get_pixel_range();
         let pixels = (f64::from(px.end - px.start), f64::from(py.end - py.start));
-        let mut chart =
-            ForceChains::chart_on(&main, ForceChains::equal_aspect(self.bounds(), pixels))?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .x_desc("x (m)")
+        let strip = self.strip(k, n, pixels);
+        let mut chart = ForceChains::chart_on(area, (strip.x, strip.y))?;
+        let mut mesh = chart.configure_mesh();
+        mesh.disable_mesh()
             .y_desc("y (m)")
             .x_label_formatter(&|v| tick_label(*v))
             .y_label_formatter(&|v| tick_label(*v))
             .label_style(("sans-serif", 14))
-            .axis_desc_style(("sans-serif", 16))
-            .draw()
-            .map_err(err)?;
+            .axis_desc_style(("sans-serif", 16));
+        if k + 1 == n {
+            mesh.x_desc("x (m)");
+        }
+        mesh.draw().map_err(err)?;
+        let mine = |x: f64| x >= strip.core.0 && x < strip.core.1;
         let outline = RGBColor(170, 185, 205).stroke_width(1);
         chart
             .draw_series(
                 self.disks
                     .iter()
+                    .filter(|d| mine(d.x))
                     .map(|d| PathElement::new(disk_outline(d), outline)),
             )
             .map_err(err)?;
-        let scale = self.scale();
-        let mut order: Vec<&Contact> = self.contacts.iter().collect();
+        let mut order: Vec<&Contact> = self
+            .contacts
+            .iter()
+            .filter(|c| mine(0.5 * (c.from.0 + c.to.0)))
+            .collect();
         order.sort_by(|a, b| a.normal_force.abs().total_cmp(&b.normal_force.abs()));
         chart
             .draw_series(order.into_iter().map(|c| {
@@ -460,14 +517,74 @@ impl Figure for ForceChains {
             .map_err(err)?;
         chart
             .draw_series(LineSeries::new(
-                self.beam.iter().copied(),
+                clip_polyline(&self.beam, strip.x.0, strip.x.1),
                 RGBColor(31, 80, 160).stroke_width(3),
             ))
             .map_err(err)?;
+        Ok(chart.plotting_area().get_pixel_range())
+    }
+}
+
+/// One strip of a force-chain picture.
+struct Strip {
+    /// Data range across, m.
+    x: (f64, f64),
+    /// Data range up, m.
+    y: (f64, f64),
+    /// The x range whose disks and contacts (by midpoint) this strip draws.
+    core: (f64, f64),
+}
+
+/// The part of a polyline (sorted by x) between `xa` and `xb`, cut exactly at both.
+fn clip_polyline(points: &[(f64, f64)], xa: f64, xb: f64) -> Vec<(f64, f64)> {
+    let cut = |p: (f64, f64), q: (f64, f64), x: f64| {
+        let s = (x - p.0) / (q.0 - p.0);
+        (x, p.1 + s * (q.1 - p.1))
+    };
+    let mut out = Vec::new();
+    for (i, &p) in points.iter().enumerate() {
+        if p.0 >= xa && p.0 <= xb {
+            if let Some(&prev) = i.checked_sub(1).and_then(|j| points.get(j))
+                && prev.0 < xa
+            {
+                out.push(cut(prev, p, xa));
+            }
+            out.push(p);
+            if let Some(&next) = points.get(i + 1)
+                && next.0 > xb
+            {
+                out.push(cut(p, next, xb));
+            }
+        }
+    }
+    out
+}
+
+impl Figure for ForceChains {
+    fn size(&self) -> (u32, u32) {
+        let n = self.panels();
+        let ((x0, x1), (y0, y1)) = self.bounds();
+        let reach = if n > 1 { self.reach() } else { 0.0 };
+        let width = ForceChains::strip_width(x1 - x0, n, reach);
+        let ph = (ForceChains::plot_width() * (y1 - y0) / width).clamp(120.0, 1000.0);
+        let panel = ph.round() as u32 + 2 * PICTURE_MARGIN + PICTURE_X_LABELS;
+        (PICTURE_WIDTH, PICTURE_CAPTION + n as u32 * panel)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn {
+        let (main, bar) = root.split_horizontally(PICTURE_WIDTH - COLOUR_BAR_WIDTH);
+        let main = main.titled(&self.title, ("sans-serif", 22)).map_err(err)?;
+        let n = self.panels();
+        let scale = self.scale();
+        let mut rows = (i32::MAX, i32::MIN);
+        for (k, area) in main.split_evenly((n, 1)).iter().enumerate() {
+            let (_, py) = self.draw_panel(area, (k, n), scale)?;
+            rows = (rows.0.min(py.start), rows.1.max(py.end));
+        }
         let (_, root_height) = root.dim_in_pixel();
         let rows = (
-            py.start.max(0) as u32,
-            root_height.saturating_sub(py.end.max(0) as u32),
+            rows.0.max(0) as u32,
+            root_height.saturating_sub(rows.1.max(0) as u32),
         );
         draw_colour_bar(&bar, scale, rows)
     }
@@ -658,11 +775,68 @@ mod tests {
     }
 
     #[test]
-    fn equal_aspect_makes_a_metre_the_same_length_both_ways() {
-        let ((x0, x1), (y0, y1)) =
-            ForceChains::equal_aspect(((0.0, 0.3), (0.0, 0.01)), (1200.0, 300.0));
-        assert!(((x1 - x0) / 1200.0 - (y1 - y0) / 300.0).abs() < 1e-15);
-        assert_eq!((x0, x1), (0.0, 0.3), "the long side keeps its range");
+    fn strips_have_equal_scale_and_their_cores_tile_the_layer() {
+        let disks: Vec<Disk> = (0..100)
+            .map(|i| Disk {
+                x: 0.002 * i as f64,
+                y: 0.005,
+                radius: 0.001,
+            })
+            .collect();
+        let picture = ForceChains {
+            disks,
+            ..ForceChains::default()
+        };
+        let n = picture.panels();
+        let pixels = (1100.0, 240.0);
+        let strips: Vec<Strip> = (0..n).map(|k| picture.strip(k, n, pixels)).collect();
+        for (k, s) in strips.iter().enumerate() {
+            let (dx, dy) = (s.x.1 - s.x.0, s.y.1 - s.y.0);
+            assert!((dx / pixels.0 - dy / pixels.1).abs() < 1e-12, "strip {k}");
+            // What a strip draws from its core (at most `reach` from it) stays inside it; the
+            // outer edges hold everything anyway.
+            if k > 0 {
+                assert!(s.core.0 - picture.reach() >= s.x.0 - 1e-12, "strip {k}");
+                assert_eq!(s.core.0, strips[k - 1].core.1, "cores meet");
+            }
+            if k + 1 < n {
+                assert!(s.core.1 + picture.reach() <= s.x.1 + 1e-12, "strip {k}");
+            }
+        }
+        let ((x0, x1), _) = picture.bounds();
+        assert!(
+            strips[0].x.0 <= x0,
+            "the first strip starts at the beginning"
+        );
+        assert!(strips[n - 1].x.1 >= x1, "the last strip reaches the end");
+    }
+
+    #[test]
+    fn a_polyline_is_cut_exactly_at_the_strip_edges() {
+        let line = [(0.0, 0.0), (1.0, 1.0), (2.0, 0.0), (3.0, 1.0)];
+        assert_eq!(
+            clip_polyline(&line, 0.5, 2.5),
+            vec![(0.5, 0.5), (1.0, 1.0), (2.0, 0.0), (2.5, 0.5)]
+        );
+    }
+
+    #[test]
+    fn a_wide_layer_is_cut_into_strips() {
+        let disk = |x: f64| Disk {
+            x,
+            y: 0.005,
+            radius: 0.001,
+        };
+        let wide = ForceChains {
+            disks: (0..100).map(|i| disk(0.002 * i as f64)).collect(),
+            ..ForceChains::default()
+        };
+        assert_eq!(wide.panels(), MAX_PANELS);
+        let square = ForceChains {
+            disks: vec![disk(0.0), disk(0.004)],
+            ..ForceChains::default()
+        };
+        assert_eq!(square.panels(), 1);
     }
 
     #[test]
