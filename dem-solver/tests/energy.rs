@@ -71,6 +71,7 @@ fn undamped_frictionless_collisions_conserve_energy_to_second_order() {
     );
     // 25 steps per contact: the energy error during contacts is (omega dt)^2 / 8 ~ 2e-3 of the
     // contact energy; halving dt must divide it by about 4.
+    eprintln!("conservative: worst balance {e1:.2e} (25 steps/contact), {e2:.2e} (50)");
     assert!(e1 < 5e-3, "relative error {e1}");
     let order = (e1 / e2).log2();
     assert!((order - 2.0).abs() < 0.3, "order {order} ({e1} -> {e2})");
@@ -94,6 +95,7 @@ fn the_balance_closes_with_damping_friction_and_rolling() {
     // The books close with the step: 5.2e-3 of the initial energy at 25 steps per contact,
     // 1.9e-3 at 50 (damping alone converges at order 2, friction with damping at about 1.5:
     // the Coulomb cap follows |F_n|, whose dashpot part switches slip on and off).
+    eprintln!("dissipative: worst balance {e1:.2e} (25 steps/contact), {e2:.2e} (50), {d:?}");
     assert!(e1 < 1e-2, "relative error {e1}");
     assert!(e2 < e1 / 2.0, "not converging: {e1} -> {e2}");
 }

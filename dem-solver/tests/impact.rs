@@ -36,6 +36,11 @@ fn linear_disk_on_wall_rebounds_with_e_and_lasts_the_closed_form() {
     for e in [0.1, 0.3, 0.5, 0.7, 0.9, 1.0] {
         let (ratio, duration, _, dt) = wall_impact(linear(kn, e, 0.0, 0.8), 1000.0);
         let tc = linear_contact_duration(kn, m, damping_ratio(e));
+        eprintln!(
+            "wall e {e}: rebound {ratio:.6} (rel err {:.1e}), duration err {:.1e} of t_c",
+            (ratio - e) / e,
+            (duration - tc) / tc
+        );
         // Rebound: the dashpot sees the half-step velocity, which lags by dt/2: a relative error
         // of order zeta omega dt (1.9e-3 at e = 0.1, zeta = 0.59, 1000 steps per contact).
         assert!((ratio - e).abs() < 3e-3 * e, "e {e}: ratio {ratio}");
@@ -71,6 +76,11 @@ fn linear_disk_on_disk_rebounds_with_e_for_unequal_masses() {
         let (a, b) = (slot(&s, 0), slot(&s, 1));
         let ratio = (s.disks.packed[b].vx - s.disks.packed[a].vx) / 1.0;
         let c = s.completed[0];
+        eprintln!(
+            "disk-disk e {e}: rebound {ratio:.6} (rel err {:.1e}), duration err {:.1e} of t_c",
+            (ratio - e) / e,
+            ((c.end - c.start) - tc) / tc
+        );
         // Same tolerances and reasons as the wall impact.
         assert!((ratio - e).abs() < 3e-3 * e, "e {e}: ratio {ratio}");
         assert!(((c.end - c.start) - tc).abs() <= 2.0 * dt, "e {e}");
@@ -96,10 +106,20 @@ fn hertz_duration_peak_force_and_restitution_match_the_closed_forms() {
     );
     // The peak is sampled at steps; near the maximum F varies as (t - t_max)^2: < 1e-5.
     let f = law.peak_force(m, r, v);
+    eprintln!(
+        "hertz elastic: rebound {ratio:.7}, duration err {:.1e} of t_c (dt = {:.1e} t_c), peak force err {:.1e}",
+        (duration - tc) / tc,
+        dt / tc,
+        (peak - f) / f
+    );
     assert!((peak - f).abs() < 1e-5 * f, "peak {peak} vs {f}");
     // Damped: the calibrated Tsuji coefficient gives the requested restitution.
     for e in [0.3, 0.6, 0.9] {
         let (ratio, _, _, _) = wall_impact(hertz(young, nu, e, 0.0), 2000.0);
+        eprintln!(
+            "hertz e {e}: rebound {ratio:.6} (abs err {:.1e})",
+            ratio - e
+        );
         // Calibration to 1e-9 plus the time discretisation near delta = 0, where the dashpot
         // goes as delta^(1/4): < 2e-3.
         assert!((ratio - e).abs() < 2e-3, "e {e}: ratio {ratio}");

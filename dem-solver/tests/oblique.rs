@@ -78,6 +78,11 @@ fn gross_sliding_matches_coulomb_theory() {
             // slip is slow, does not reach the cap again. Margin: time discretisation
             // (2000 steps per contact), 0.3 % of the change.
             let change = mu * (1.0 + e);
+            eprintln!(
+                "sliding mu {mu} e {e} {deg:.1} deg: vt' {v:.5} in [{:.5}, {:.5}], w r {w:.5} (rigid {w_rigid:.5})",
+                vt - kappa * change,
+                v_rigid
+            );
             let margin = 3e-3 * change;
             let (v_lo, v_hi) = (vt - kappa * change - margin, v_rigid + margin);
             assert!(
@@ -115,6 +120,11 @@ fn sticking_matches_coulomb_theory_with_a_stiff_damped_tangential_spring() {
         let vt = deg.to_radians().tan();
         let (v, w) = oblique(mu, e, vt, 4.0, 10.0);
         let (ve, we) = theory(mu, e, vt);
+        eprintln!(
+            "sticking {deg} deg: vt'/vt {:.5} (2/3), w r/vt {:.5} (-2/3)",
+            v / vt,
+            w / vt
+        );
         // The spring's residual stretch and the slip before it locks: < 1 % of v_t.
         assert!((v - ve).abs() < 0.01 * vt, "{deg} deg: vt' {v} vs {ve}");
         assert!((w - we).abs() < 0.01 * vt, "{deg} deg: w r {w} vs {we}");

@@ -45,6 +45,11 @@ fn a_rolling_disk_stops_where_the_model_predicts_and_stays() {
         s.disks.packed[0].vx
     );
     s.advance((1.2 * t_stop / dt) as usize - half, dt);
+    eprintln!(
+        "rolling stop: x {:.6e} vs {x_stop:.6e} (rel err {:.1e})",
+        s.disks.packed[0].x,
+        (s.disks.packed[0].x - x_stop) / x_stop
+    );
     assert!(
         (s.disks.packed[0].x - x_stop).abs() < 5e-3 * x_stop,
         "x {} vs {x_stop}",
@@ -96,6 +101,10 @@ fn a_disk_rests_below_the_critical_slope_and_rolls_above_it() {
         }
         let a = 2.0 / 3.0 * G * (alpha.sin() - mu_r * alpha.cos());
         let a_measured = (x[2] - 2.0 * x[1] + x[0]) / (h * h);
+        eprintln!(
+            "slope {alpha:.4} rad: a {a_measured:.6} vs {a:.6} (rel err {:.1e})",
+            (a_measured - a) / a
+        );
         // The undamped tangential spring's oscillation moves x by ~1e-8 m: < 1e-4 relative.
         assert!(
             (a_measured - a).abs() < 1e-3 * a,
