@@ -36,6 +36,10 @@ pub const LIVENESS_PERIOD: Duration = Duration::from_millis(20);
 /// is noticed at once, so the bound only catches one that hangs.
 pub const CONNECT_TIMEOUT: Duration = Duration::from_secs(1800);
 
+/// How much earlier than a predicted message a napping waiter wakes: a timer wake-up on these
+/// virtual machines takes some tens of microseconds.
+const WAKE_MARGIN: Duration = Duration::from_micros(100);
+
 /// Initial slice capacity of a publisher, in `f64`; it grows by powers of two.
 const INITIAL_SLICE: usize = 4096;
 
@@ -140,6 +144,8 @@ struct Ports {
     subscriber: Sub,
     notifier: Notifier<ipc::Service>,
     listener: Listener<ipc::Service>,
+    /// How long waits on this port have lately taken (the prediction for the next one).
+    expected: std::cell::Cell<Duration>,
 }
 
 /// The services of one participant's link.
@@ -233,6 +239,7 @@ impl Ports {
                 .listener_builder()
                 .create()
                 .map_err(transport("create listener"))?,
+            expected: std::cell::Cell::new(Duration::ZERO),
         })
     }
 
@@ -255,35 +262,44 @@ impl Ports {
         Ok(())
     }
 
-    /// Wait for a message, spinning for `spin` and then blocking in slices of
-    /// [`LIVENESS_PERIOD`], calling `alive` between slices.
+    /// Wait for a message, calling `alive` at least every [`LIVENESS_PERIOD`] while blocked.
+    ///
+    /// The wait predicts its own length from the previous ones (an exponential average): a
+    /// long wait first sleeps through most of the predicted time on the event (a notification
+    /// ends the nap early), so the process is already awake and polling when the message is
+    /// due; around the predicted arrival, and for short waits, it polls for `spin` plus a
+    /// quarter of the prediction, yielding its core between polls; after that it blocks. On
+    /// two cores this keeps a waiter from stealing the core of a partner that computes while
+    /// saving the tens of microseconds a blocked process takes to wake.
     fn wait(
         &self,
         spin: Duration,
-        timeout: Option<Duration>,
-        waiting_for: &str,
         mut alive: impl FnMut() -> Result<(), LinkError>,
     ) -> Result<iceoryx2::sample::Sample<ipc::Service, [f64], Header>, LinkError> {
         let start = Instant::now();
+        let expected = self.expected.get();
+        let nap = expected.mul_f64(0.75).saturating_sub(WAKE_MARGIN);
+        let poll_until = nap + spin + expected / 4;
+        let mut napped = nap.is_zero();
         loop {
             if let Some(sample) = self.subscriber.receive().map_err(transport("receive"))? {
+                let took = start.elapsed();
+                self.expected
+                    .set(expected.mul_f64(0.75) + took.mul_f64(0.25));
                 return Ok(sample);
             }
             let waited = start.elapsed();
-            if waited < spin {
-                // Yield rather than burn the core: on two cores a partner that computes must
-                // not be preempted by a waiter, but a waiter that yields is woken in
-                // microseconds instead of the tens a blocked process takes.
-                std::thread::yield_now();
+            if !napped {
+                napped = true;
+                alive()?;
+                self.listener
+                    .timed_wait(|_| {}, nap.min(LIVENESS_PERIOD))
+                    .map_err(transport("wait"))?;
                 continue;
             }
-            if let Some(limit) = timeout
-                && waited > limit
-            {
-                return Err(LinkError::Timeout {
-                    waiting_for: waiting_for.to_string(),
-                    after: limit,
-                });
+            if waited < poll_until {
+                std::thread::yield_now();
+                continue;
             }
             alive()?;
             // Drain the notification, then loop to receive: a pending notification must not be
@@ -367,9 +383,7 @@ impl Link for IpcLink {
     }
 
     fn receive(&mut self, header: &mut Header, data: &mut Vec<f64>) -> Result<(), LinkError> {
-        let sample = self
-            .ports
-            .wait(self.spin, None, "a reply", &mut self.alive)?;
+        let sample = self.ports.wait(self.spin, &mut self.alive)?;
         *header = *sample.user_header();
         data.clear();
         data.extend_from_slice(sample.payload());
@@ -416,7 +430,7 @@ fn serve_loop<P: Participant>(
     coordinator_alive: &mut impl FnMut() -> Result<(), LinkError>,
 ) -> Result<(), LinkError> {
     while !server.terminated() {
-        let command = ports.wait(spin, None, "a command", &mut *coordinator_alive)?;
+        let command = ports.wait(spin, &mut *coordinator_alive)?;
         let header = *command.user_header();
         let mut reply = server.reply_header(&header);
         let len = reply.reply_len();
