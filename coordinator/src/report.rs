@@ -547,7 +547,7 @@ fn series_sections(
             .push("no `beam.w_mid` column: no deflection history or spectrum".into()),
     }
     energy_plot(page, &t, series)?;
-    wall_share(page, &t, series, &mut derived)?;
+    wall_share(page, &t, series, summary, &mut derived)?;
     if !derived.is_empty() {
         page.section("Derived from the time series");
         page.table(["quantity", "value"], &derived);
@@ -957,24 +957,28 @@ fn energy_plot(page: &mut Page, t: &[f64], series: &Table) -> Result<(), ReportE
     Ok(())
 }
 
-/// The share of the layer's vertical load carried by the side walls,
-/// `sum |wall_fy| / (sum |wall_fy| + |F_beam,y|)`, with the beam force from the rate of the
-/// impulse handed to it: arching shifts weight from the beam to the walls.
-pub fn wall_force_fraction(t: &[f64], series: &Table) -> Option<Vec<f64>> {
+/// The share of the layer's weight the side walls carry: their upward support
+/// `-sum_i F_wall i,y` (the columns hold the forces the disks exert on the walls) over the weight
+/// `m g` when it is known, else over the support by walls and beam together, the beam's being
+/// `-dI/dt` of the impulse handed to it. Arching moves weight from the beam to the walls.
+pub fn wall_force_fraction(t: &[f64], series: &Table, weight: Option<f64>) -> Option<Vec<f64>> {
     let walls: Vec<Vec<f64>> = (0..)
         .map_while(|i| series.numbers(&format!("dem.wall{i}_fy")))
         .collect();
     if walls.is_empty() {
         return None;
     }
+    let support = |k: usize| -walls.iter().map(|w| w[k]).sum::<f64>();
+    if let Some(weight) = weight.filter(|w| *w > 0.0) {
+        return Some((0..t.len()).map(|k| support(k) / weight).collect());
+    }
     let beam = analysis::rate(t, &series.numbers("impulse_to_beam_y")?);
     Some(
         (0..t.len())
             .map(|k| {
-                let on_walls: f64 = walls.iter().map(|w| w[k].abs()).sum();
-                let total = on_walls + beam[k].abs();
-                if total > 0.0 {
-                    on_walls / total
+                let total = support(k) - beam[k];
+                if total.abs() > 0.0 {
+                    support(k) / total
                 } else {
                     f64::NAN
                 }
@@ -983,15 +987,34 @@ pub fn wall_force_fraction(t: &[f64], series: &Table) -> Option<Vec<f64>> {
     )
 }
 
+/// The layer's weight, N: its mass from the study's or the DEM's figures, gravity from the scene.
+fn layer_weight(dir: &Path, summary: Option<&serde_json::Value>) -> Option<f64> {
+    let mass = scene_figure(summary, "layer_mass_kg").or_else(|| {
+        summary?
+            .pointer("/figures/dem/total_mass")
+            .and_then(|v| v.as_f64())
+    })?;
+    let g = std::fs::read_to_string(dir.join("scene.toml"))
+        .ok()
+        .and_then(|t| t.parse::<toml::Table>().ok())
+        .and_then(|t| t.get("gravity")?.as_array()?.get(1)?.as_float())
+        .unwrap_or(-9.81);
+    Some(mass * g.abs())
+}
+
 fn wall_share(
     page: &mut Page,
     t: &[f64],
     series: &Table,
+    summary: Option<&serde_json::Value>,
     derived: &mut Vec<(String, String)>,
 ) -> Result<(), ReportError> {
-    let Some(fraction) = wall_force_fraction(t, series) else {
+    let weight = layer_weight(&page.dir, summary);
+    let Some(fraction) = wall_force_fraction(t, series, weight) else {
         page.notes.push(
-            "no `dem.wall<i>_fy` or `impulse_to_beam_y` columns: no wall force fraction".into(),
+            "no `dem.wall<i>_fy` columns (or, without the layer's weight, no \
+             `impulse_to_beam_y`): no wall force fraction"
+                .into(),
         );
         return Ok(());
     };
@@ -1006,19 +1029,29 @@ fn wall_share(
             number(tail.iter().sum::<f64>() / tail.len() as f64),
         ));
     }
+    let (name, caption) = match weight {
+        Some(w) => (
+            "walls / weight".to_string(),
+            format!(
+                "Upward force of the side walls over the layer's weight ({} N)",
+                number(w)
+            ),
+        ),
+        None => (
+            "walls / (walls + beam)".to_string(),
+            "Upward force of the side walls over that of walls and beam (weight unknown)".into(),
+        ),
+    };
     page.section("Load carried by the walls");
     let plot = LinePlot {
-        title: "Share of the vertical load carried by the side walls".into(),
+        title: "Share of the layer's weight carried by the side walls".into(),
         x_label: "time t (s)".into(),
         y_label: "wall force fraction (-)".into(),
-        series: vec![Series::new("walls / (walls + beam)", t, &fraction)],
+        series: vec![Series::new(name, t, &fraction)],
         markers: Vec::new(),
     };
     let files = plot::line_plot(&plot, &page.plot_stem("wall_force_fraction"))?;
-    page.image(
-        "Vertical wall force over the sum of wall and beam forces",
-        &files,
-    );
+    page.image(&caption, &files);
     Ok(())
 }
 

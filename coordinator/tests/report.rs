@@ -23,7 +23,7 @@ fn write(dir: &Path, name: &str, text: &str) {
 const SCENE: &str = "duration = 1.0\n[coupling]\ndt = 1e-4\n[beam]\nlength = 0.3\nelements = 40\n";
 
 /// Ringing of the beam at `f` Hz with damping ratio `zeta`, rows every `dt`; two walls hold a
-/// share `wall_share` of a 10 N layer weight, the beam the rest.
+/// share `wall_share` of a 10 N layer weight, the beam the rest (both pushed down by the disks).
 fn free_vibration_csv(f: f64, zeta: f64, dt: f64, rows: usize, wall_share: f64) -> String {
     let mut s = String::from(
         "step,t,beam.w_mid,beam.kinetic_energy,beam.elastic_energy,dem.kinetic_energy,\
@@ -35,7 +35,7 @@ fn free_vibration_csv(f: f64, zeta: f64, dt: f64, rows: usize, wall_share: f64) 
     for i in 1..=rows {
         let t = i as f64 * dt;
         let w = -1e-4 + 2e-4 * (-zeta * wn * t).exp() * (wd * t).cos();
-        let wall = 0.5 * 10.0 * wall_share;
+        let wall = -0.5 * 10.0 * wall_share; // the disks push the walls down
         let impulse = -10.0 * (1.0 - wall_share) * t;
         let _ = writeln!(
             s,
@@ -146,7 +146,9 @@ fn a_free_vibration_report_shows_every_plot_and_the_fitted_frequency() {
     write(
         &dir,
         "summary.json",
-        &summary(serde_json::json!({ "mass_loaded_frequency_hz": 24.0, "layer_mass_kg": 0.4 })),
+        &summary(
+            serde_json::json!({ "mass_loaded_frequency_hz": 24.0, "layer_mass_kg": 10.0 / 9.81 }),
+        ),
     );
     write(
         &dir,
@@ -195,7 +197,7 @@ fn a_free_vibration_report_shows_every_plot_and_the_fitted_frequency() {
     assert!((zeta - 0.03).abs() < 1e-4, "{zeta}");
     let ratio = derived_value(&report, "fitted / mass-loaded prediction");
     assert!((ratio - 25.0 / 24.0).abs() < 1e-4, "{ratio}");
-    // 30 % of the weight on the walls, by construction.
+    // 30 % of the weight on the walls, by construction (3 N of 10 N).
     let share = derived_value(&report, "wall force fraction, mean over the second half");
     assert!((share - 0.3).abs() < 1e-6, "{share}");
     // The prediction is marked on the spectrum.
@@ -272,6 +274,10 @@ fn a_run_that_stopped_early_still_gets_a_report_that_says_what_is_missing() {
         !report.contains("Figures of merit"),
         "no summary, no figures"
     );
+    // Without the layer's weight the walls' share is taken of the walls' and beam's support.
+    let share = derived_value(&report, "wall force fraction, mean over the second half");
+    assert!((share - 0.3).abs() < 1e-6, "{share}");
+    assert!(report.contains("weight unknown"), "{report}");
 }
 
 #[test]
