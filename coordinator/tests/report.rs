@@ -586,3 +586,52 @@ fn a_bending_study_measures_the_push_from_the_settled_state() {
         "a push-up is not fitted as ringing"
     );
 }
+
+#[test]
+fn a_sweep_runs_at_most_jobs_cases_at_once() {
+    use std::os::unix::fs::PermissionsExt;
+    // A stand-in executable that logs when it starts and ends, holds on for 0.3 s, and writes a
+    // summary with a study figure, as a run would.
+    let out = out_dir("sweep-jobs");
+    let log = out.join("events.log");
+    let exe = out.join("fake-coordinator");
+    let script = format!(
+        "#!/bin/bash\nwhile [ $# -gt 0 ]; do [ \"$1\" = --out ] && dir=$2; shift; done\n\
+         echo \"$(date +%s%N) +1\" >> {log}\nsleep 0.3\nmkdir -p \"$dir\"\n\
+         echo '{{\"wall_time_s\": 0.3, \"duration_s\": 0.6, \"figures\": {{\"scene\": \
+         {{\"frequency_error\": 0.01, \"study\": \"free-vibration\"}}}}}}' > \"$dir/summary.json\"\n\
+         echo \"$(date +%s%N) -1\" >> {log}\n",
+        log = log.display()
+    );
+    std::fs::write(&exe, script).unwrap();
+    std::fs::set_permissions(&exe, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let params = vec![(
+        "coupling.dt".to_string(),
+        (1..=5).map(|i| format!("{i}e-4")).collect(),
+    )];
+    let table =
+        coordinator::sweep::sweep_with(&exe, "any", &params, &[], &out, 2, "coupled").unwrap();
+    let mut events: Vec<(u128, i32)> = std::fs::read_to_string(&log)
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let (t, d) = l.split_once(' ').unwrap();
+            (t.parse().unwrap(), d.parse().unwrap())
+        })
+        .collect();
+    events.sort();
+    let (mut running, mut most) = (0, 0);
+    for (_, d) in &events {
+        running += d;
+        most = most.max(running);
+    }
+    assert_eq!(events.len(), 10, "every case started and ended once");
+    assert_eq!(most, 2, "two at a time, and never more");
+    // The numeric study figure is tabulated, the text one is not, and an error figure gets a
+    // speed-against-error plot.
+    let md = std::fs::read_to_string(&table).unwrap();
+    assert!(md.contains("| figures.scene.frequency_error |"), "{md}");
+    assert!(!md.contains("figures.scene.study"), "{md}");
+    assert!(md.contains("plots/front_frequency_error.png"), "{md}");
+    assert!(out.join("plots/front_frequency_error.svg").is_file());
+}
