@@ -36,8 +36,10 @@ fn coupled_and_monolithic_agree_bit_for_bit_over_a_thousand_steps() {
         assert_eq!(a["steps"], 1000);
         let series = Series::read(&mono);
         assert_eq!(series.rows.len(), 1000, "one row per coupling step");
-        // The layer touches the beam and the beam moves: the comparison is not vacuous.
-        assert!(series.col("dem.contacts").iter().all(|c| *c > 50.0));
+        // The layer (about 75 disks) keeps many contacts and the beam moves: the comparison is
+        // not vacuous. (With the DEM first or in parallel the layer is livelier, down to 45 and
+        // 19 contacts: those schemes feed energy in through the interface, see energy.rs.)
+        assert!(series.col("dem.contacts").iter().all(|c| *c > 10.0));
         assert!(series.col("beam.w_mid").iter().any(|w| w.abs() > 1e-6));
         let ta = std::fs::read(mono.join("timeseries.csv")).unwrap();
         let tb = std::fs::read(coup.join("timeseries.csv")).unwrap();
