@@ -1,7 +1,6 @@
 //! Throughput on the LAMMPS peer's settled 2D bed (`benches/data/`, see its README) with the
-//! peer's exact model: particle-steps per second on one core, memory per disk, for 1k, 10k and
-//! a 100k bed built from ten copies of the 10k bed side by side and re-settled (cached under
-//! `target/dem-bench/`).
+//! peer's exact model: particle-steps per CPU-second on one core, memory per disk, for 1k, 10k
+//! and a 100k bed of ten copies of the settled 10k bed in ten boxes side by side.
 //!
 //! `cargo bench -p dem-solver --bench bed` (add `-- 1k 10k` to choose beds). Run LAMMPS beside
 //! it on the same machine: `OMP_NUM_THREADS=1 lmp -in in.bench -var tag 10k -var nsteps 2000`
@@ -11,8 +10,7 @@ use dem_solver::Simulation;
 use dem_solver::body::DiskInit;
 use dem_solver::cli::{LammpsBed, parse_lammps};
 use dem_solver::contact_law::{ContactModel, Linear, LinearDamping, NormalModel};
-use dem_solver::packing::{Packing, snapshot};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 const DT: f64 = 2.25e-4;
@@ -31,13 +29,12 @@ fn model() -> ContactModel {
     }
 }
 
-/// The peer's box: side walls at x = 0 and x = width, floor at y = 0 (unit depth, g = 1).
-fn bed(disks: &[DiskInit], width: f64, top: f64) -> Simulation {
-    let walls = [
-        ([0.0, 0.0], [width, 0.0]),
-        ([0.0, 0.0], [0.0, 2.0 * top]),
-        ([width, 0.0], [width, 2.0 * top]),
-    ];
+/// The peer's box: side walls at the given x (0 and the width for one bed), floor at y = 0
+/// (unit depth, g = 1).
+fn bed(disks: &[DiskInit], sides: &[f64], top: f64) -> Simulation {
+    let width = sides.iter().cloned().fold(0.0, f64::max);
+    let mut walls = vec![([0.0, 0.0], [width, 0.0])];
+    walls.extend(sides.iter().map(|&x| ([x, 0.0], [x, 2.0 * top])));
     Simulation::new(disks, 1.0, [0.0, -1.0], model(), &walls, 0.2)
 }
 
@@ -48,20 +45,10 @@ fn load(name: &str) -> LammpsBed {
     parse_lammps(&std::fs::read_to_string(&p).expect("bed file")).expect("bed")
 }
 
-/// Ten copies of the 10k bed side by side, the inner walls removed, re-settled until the kinetic
-/// energy per disk is below the peer's 1e-6; cached.
-fn bed_100k() -> (Vec<DiskInit>, f64, f64) {
-    let cache: PathBuf =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/dem-bench/settled_100k.json");
+/// Ten copies of the settled 10k bed in ten boxes side by side (a wall between neighbours, as
+/// at the peer's box edges), so the 100k bed is as settled as the 10k one.
+fn bed_100k() -> (Vec<DiskInit>, Vec<f64>, f64) {
     let b = load("settled_10k.data");
-    let width = 10.0 * b.xhi;
-    if let Ok(p) = Packing::load(&cache) {
-        return (p.disks, width, b.yhi);
-    }
-    eprintln!(
-        "building the 100k bed (once; cached in {})",
-        cache.display()
-    );
     let mut disks = Vec::new();
     for k in 0..10 {
         disks.extend(b.disks.iter().map(|d| DiskInit {
@@ -69,29 +56,8 @@ fn bed_100k() -> (Vec<DiskInit>, f64, f64) {
             ..*d
         }));
     }
-    let mut s = bed(&disks, width, b.yhi);
-    let clock = Instant::now();
-    loop {
-        s.advance(500, DT);
-        let (t, r) = s.disks.kinetic_energy();
-        let ke = (t + r) / s.disks.len() as f64;
-        eprintln!(
-            "  t = {:.2}: kinetic energy per disk {ke:.2e} ({:.0} s)",
-            s.time,
-            clock.elapsed().as_secs_f64()
-        );
-        if ke < 1e-6 && s.time > 2.0 {
-            break;
-        }
-    }
-    let disks = snapshot(&s);
-    Packing {
-        depth: 1.0,
-        disks: disks.clone(),
-    }
-    .save(&cache)
-    .expect("cache the bed");
-    (disks, width, b.yhi)
+    let sides = (0..=10).map(|k| k as f64 * b.xhi).collect();
+    (disks, sides, b.yhi)
 }
 
 /// CPU time of this thread, s (`/proc/thread-self/schedstat`, ns resolution): the machine is
@@ -109,8 +75,8 @@ fn peak_rss_kib() -> Option<u64> {
     line.split_whitespace().nth(1)?.parse().ok()
 }
 
-fn measure(name: &str, disks: &[DiskInit], width: f64, top: f64, steps: usize) {
-    let mut s = bed(disks, width, top);
+fn measure(name: &str, disks: &[DiskInit], sides: &[f64], top: f64, steps: usize) {
+    let mut s = bed(disks, sides, top);
     // Warm up: the first steps build the list and let the history reload (the data files hold
     // none).
     s.advance(200, DT);
@@ -146,15 +112,15 @@ fn main() {
     let want = |k: &str| args.is_empty() || args.iter().any(|a| a == k);
     if want("1k") {
         let b = load("settled_1k.data");
-        measure("1k", &b.disks, b.xhi, b.yhi, 10_000);
+        measure("1k", &b.disks, &[0.0, b.xhi], b.yhi, 10_000);
     }
     if want("10k") {
         let b = load("settled_10k.data");
-        measure("10k", &b.disks, b.xhi, b.yhi, 2_000);
+        measure("10k", &b.disks, &[0.0, b.xhi], b.yhi, 2_000);
     }
     if want("100k") {
-        let (d, w, top) = bed_100k();
-        measure("100k", &d, w, top, 200);
+        let (d, sides, top) = bed_100k();
+        measure("100k", &d, &sides, top, 400);
     }
     if let Some(kib) = peak_rss_kib() {
         println!(

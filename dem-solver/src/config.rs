@@ -13,9 +13,10 @@ use interface::scene::{FieldError, in_range, non_negative, positive};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
-/// Initial overlap allowed between two disks, as a fraction of the smaller radius (a settled
-/// packing overlaps by its weight over the stiffness, well below this).
-pub const OVERLAP_TOLERANCE: f64 = 0.01;
+/// Initial overlap allowed between two disks, as a fraction of the smaller radius: a settled
+/// packing overlaps by its weight over the stiffness (up to 1.1 % at the bottom of the peer's 10k
+/// bed); deeper than this is a mistake in the scene, not a packing.
+pub const OVERLAP_TOLERANCE: f64 = 0.05;
 
 /// The DEM part of a scene (top-level keys).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
