@@ -81,7 +81,7 @@ pub fn peak(spectrum: &Spectrum, band: Option<(f64, f64)>) -> Option<Peak> {
     let f = &spectrum.frequency_hz;
     let a = &spectrum.amplitude;
     let k = (1..a.len())
-        .filter(|&k| f[k] >= lo && f[k] <= hi)
+        .filter(|&k| f[k] >= lo && f[k] <= hi && a[k].is_finite())
         .max_by(|&i, &j| a[i].total_cmp(&a[j]))?;
     if a[k] <= 0.0 {
         return None;
@@ -157,6 +157,8 @@ pub enum FitError {
     NoOscillation,
     /// The iteration produced a non-finite value.
     Diverged,
+    /// A sample is not a finite number.
+    NonFinite,
 }
 
 impl std::fmt::Display for FitError {
@@ -166,6 +168,7 @@ impl std::fmt::Display for FitError {
             FitError::NonUniform => write!(f, "the samples are not uniformly spaced in time"),
             FitError::NoOscillation => write!(f, "the signal has no oscillation to fit"),
             FitError::Diverged => write!(f, "the fit diverged"),
+            FitError::NonFinite => write!(f, "a sample is not a finite number"),
         }
     }
 }
@@ -305,6 +308,9 @@ fn linear_seed(tau: &[f64], y: &[f64], sigma: f64, omega: f64) -> Option<(f64, f
 pub fn fit_damped_sine(t: &[f64], y: &[f64]) -> Result<DampedSine, FitError> {
     if t.len() != y.len() || t.len() < 8 {
         return Err(FitError::TooFewSamples(t.len().min(y.len())));
+    }
+    if t.iter().chain(y).any(|v| !v.is_finite()) {
+        return Err(FitError::NonFinite);
     }
     if uniform_prefix(t) != t.len() {
         return Err(FitError::NonUniform);

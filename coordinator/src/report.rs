@@ -258,8 +258,10 @@ pub fn evenly_spaced(n: usize, max: usize) -> Vec<usize> {
     if n <= max {
         return (0..n).collect();
     }
-    if max <= 1 {
-        return vec![n - 1][..max].to_vec();
+    match max {
+        0 => return Vec::new(),
+        1 => return vec![n - 1],
+        _ => {}
     }
     let mut picks: Vec<usize> = (0..max)
         .map(|k| ((k * (n - 1)) as f64 / (max - 1) as f64).round() as usize)

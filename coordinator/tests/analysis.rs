@@ -187,6 +187,9 @@ fn the_fit_refuses_what_it_cannot_fit() {
         fit_damped_sine(&t[..3], &[0.0, 1.0, 0.0]),
         Err(FitError::TooFewSamples(3))
     ));
+    let mut gap: Vec<f64> = t.iter().map(|ti| (60.0 * ti).sin()).collect();
+    gap[10] = f64::NAN; // a cell that did not parse
+    assert_eq!(fit_damped_sine(&t, &gap).unwrap_err(), FitError::NonFinite);
     let mut uneven = t.clone();
     uneven[50] += 3e-4;
     let y: Vec<f64> = t.iter().map(|ti| (60.0 * ti).sin()).collect();
