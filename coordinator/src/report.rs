@@ -932,30 +932,48 @@ fn force_deflection(
     Ok(())
 }
 
-/// The energy terms of both sides: every `beam.*` and `dem.*` column named `*_energy` or `*_work`.
+/// The energy terms of both sides, one plot per side (nine curves in one plot hide each other):
+/// every `beam.*` and `dem.*` column named `*_energy`, `*_work` or `*_dissipation`.
 fn energy_plot(page: &mut Page, t: &[f64], series: &Table) -> Result<(), ReportError> {
-    let terms: Vec<Series> = series
-        .columns
-        .iter()
-        .filter(|c| c.starts_with("beam.") || c.starts_with("dem."))
-        .filter(|c| c.ends_with("_energy") || c.ends_with("_work"))
-        .filter_map(|c| series.numbers(c).map(|v| Series::new(c.as_str(), t, &v)))
-        .collect();
-    if terms.is_empty() {
-        page.notes
-            .push("no energy columns in `timeseries.csv`".into());
-        return Ok(());
-    }
-    page.section("Energy");
-    let plot = LinePlot {
-        title: "Energy terms of the beam and the layer".into(),
-        x_label: "time t (s)".into(),
-        y_label: "energy (J)".into(),
-        series: terms,
-        markers: Vec::new(),
+    let terms = |side: &str| -> Vec<Series> {
+        series
+            .columns
+            .iter()
+            .filter_map(|c| c.strip_prefix(side).map(|name| (c, name)))
+            .filter(|(_, name)| {
+                ["_energy", "_work", "_dissipation"]
+                    .iter()
+                    .any(|s| name.ends_with(s))
+            })
+            .filter_map(|(c, name)| series.numbers(c).map(|v| Series::new(name, t, &v)))
+            .collect()
     };
-    let files = plot::line_plot(&plot, &page.plot_stem("energy"))?;
-    page.image("Energy terms against time", &files);
+    let sides = [
+        ("beam.", "the beam", "energy_beam"),
+        ("dem.", "the granular layer", "energy_dem"),
+    ];
+    let mut drawn = false;
+    for (prefix, who, stem) in sides {
+        let curves = terms(prefix);
+        if curves.is_empty() {
+            page.notes
+                .push(format!("no `{prefix}*_energy` or `{prefix}*_work` columns"));
+            continue;
+        }
+        if !drawn {
+            page.section("Energy");
+            drawn = true;
+        }
+        let plot = LinePlot {
+            title: format!("Energy terms of {who}"),
+            x_label: "time t (s)".into(),
+            y_label: "energy (J)".into(),
+            series: curves,
+            markers: Vec::new(),
+        };
+        let files = plot::line_plot(&plot, &page.plot_stem(stem))?;
+        page.image(&format!("Energy terms of {who} against time"), &files);
+    }
     Ok(())
 }
 

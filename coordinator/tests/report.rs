@@ -164,7 +164,8 @@ fn a_free_vibration_report_shows_every_plot_and_the_fitted_frequency() {
         "w_mid",
         "w_mid_spectrum",
         "w_mid_spectrum_zoom",
-        "energy",
+        "energy_beam",
+        "energy_dem",
         "wall_force_fraction",
         "force_chains_000000",
         "force_chains_000001",
@@ -269,7 +270,7 @@ fn a_run_that_stopped_early_still_gets_a_report_that_says_what_is_missing() {
     assert!(missing.contains("no `summary.json`"), "{missing}");
     assert!(missing.contains("1 row(s) cut short"), "{missing}");
     assert!(missing.contains("no `frames/index.csv`"), "{missing}");
-    assert!(report.contains("plots/w_mid.png") && report.contains("plots/energy.png"));
+    assert!(report.contains("plots/w_mid.png") && report.contains("plots/energy_beam.png"));
     assert!(
         !report.contains("Figures of merit"),
         "no summary, no figures"
