@@ -874,11 +874,18 @@ fn force_deflection(
     let mm: Vec<f64> = w.iter().map(|v| v * 1e3).collect();
     let mut curves = vec![Series::new("layer on beam", &mm, &load)];
     let fit = analysis::fit_line(w, &load);
+    let (lo, hi) = w
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold((0.0f64, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+    if let Some(f) = fit {
+        curves.push(Series::new(
+            format!("line fit {} N/m", number(f.slope)),
+            &[lo * 1e3, hi * 1e3],
+            &[f.intercept + f.slope * lo, f.intercept + f.slope * hi],
+        ));
+    }
     if let Some(k) = scene_figure(summary, "bare_beam_stiffness_n_per_m") {
-        let (lo, hi) = w
-            .iter()
-            .filter(|v| v.is_finite())
-            .fold((0.0f64, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
         curves.push(Series::new(
             format!("bare beam {} N/m", number(k)),
             &[lo * 1e3, hi * 1e3],
