@@ -355,9 +355,9 @@ impl BroadPhase {
             let (xi, yi, ri) = (pk[i].x, pk[i].y, pk[i].radius);
             let (cx, cy) = grid.coords(xi, yi);
             let scan = |lo: usize, hi: usize, p: &mut PairList| {
-                for j in lo..hi {
-                    let reach = ri + pk[j].radius + self.skin;
-                    let (dx, dy) = (xi - pk[j].x, yi - pk[j].y);
+                for (j, b) in pk.iter().enumerate().take(hi).skip(lo) {
+                    let reach = ri + b.radius + self.skin;
+                    let (dx, dy) = (xi - b.x, yi - b.y);
                     if dx * dx + dy * dy < reach * reach {
                         p.j.push(j as u32);
                     }
@@ -412,9 +412,12 @@ impl BroadPhase {
                 };
                 for cy in y0..=y1 {
                     let row = cy * grid.nx;
-                    for k in s.cell_start[row + x0] as usize..s.cell_start[row + x1 + 1] as usize {
-                        let d = set.distance(seg, [pk[k].x, pk[k].y]);
-                        if d < pk[k].radius + self.skin {
+                    let (lo, hi) = (
+                        s.cell_start[row + x0] as usize,
+                        s.cell_start[row + x1 + 1] as usize,
+                    );
+                    for (k, b) in pk.iter().enumerate().take(hi).skip(lo) {
+                        if set.distance(seg, [b.x, b.y]) < b.radius + self.skin {
                             s.cand.push((k as u32, set_index as u8, seg as u32));
                         }
                     }
