@@ -40,13 +40,19 @@ impl Packed {
     }
 }
 
+/// Force x, force y (N) and torque (N m) on a disk, aligned so no record straddles two cache
+/// lines.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[repr(C, align(32))]
+pub struct Wrench(pub [f64; 3]);
+
 /// All disks of a scene.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct DiskSet {
     /// Kinematics and constants, one record per disk.
     pub packed: Vec<Packed>,
     /// Force x, force y (including gravity), N, and torque, N m.
-    pub force: Vec<[f64; 3]>,
+    pub force: Vec<Wrench>,
     /// Rotation angle (counter-clockwise) since the start, rad.
     pub theta: Vec<f64>,
     /// Density, kg/m^3.
@@ -105,7 +111,7 @@ impl DiskSet {
                 inv_mass: 1.0 / m,
                 inv_inertia: 2.0 / (m * d.radius * d.radius),
             });
-            s.force.push([0.0; 3]);
+            s.force.push(Wrench([0.0; 3]));
             s.theta.push(0.0);
             s.density.push(d.density);
             s.mass.push(m);

@@ -5,7 +5,7 @@
 //! increments use), half kick. Both kicks of one force are applied, so the impulse of a force
 //! over a run is the trapezoidal sum of its samples: this is what the boundary impulses report.
 
-use crate::body::DiskSet;
+use crate::body::{DiskSet, Wrench};
 use crate::contact_law::ContactModel;
 
 /// First half kick and drift, then the forces reset to the weight (one pass over the disks);
@@ -29,7 +29,7 @@ pub fn kick_drift(disks: &mut DiskSet, ref_x: &[f64], ref_y: &[f64], dt: f64, g:
     let (ref_x, ref_y) = (&ref_x[..n], &ref_y[..n]);
     let mut max_d2 = 0.0_f64;
     for k in 0..n {
-        let f = force[k];
+        let f = force[k].0;
         let p = &mut packed[k];
         p.vx += h * f[0] * p.inv_mass;
         p.vy += h * f[1] * p.inv_mass;
@@ -37,7 +37,7 @@ pub fn kick_drift(disks: &mut DiskSet, ref_x: &[f64], ref_y: &[f64], dt: f64, g:
         p.x += dt * p.vx;
         p.y += dt * p.vy;
         theta[k] += dt * p.omega;
-        force[k] = [mass[k] * g[0], mass[k] * g[1], 0.0];
+        force[k].0 = [mass[k] * g[0], mass[k] * g[1], 0.0];
         let (dx, dy) = (p.x - ref_x[k], p.y - ref_y[k]);
         max_d2 = max_d2.max(dx * dx + dy * dy);
     }
@@ -47,7 +47,7 @@ pub fn kick_drift(disks: &mut DiskSet, ref_x: &[f64], ref_y: &[f64], dt: f64, g:
 /// Second half kick.
 pub fn kick(disks: &mut DiskSet, dt: f64) {
     let h = 0.5 * dt;
-    for (p, f) in disks.packed.iter_mut().zip(&disks.force) {
+    for (p, Wrench(f)) in disks.packed.iter_mut().zip(&disks.force) {
         p.vx += h * f[0] * p.inv_mass;
         p.vy += h * f[1] * p.inv_mass;
         p.omega += h * f[2] * p.inv_inertia;
@@ -57,7 +57,7 @@ pub fn kick(disks: &mut DiskSet, dt: f64) {
 /// Set every force to the disk's weight and every torque to zero.
 pub fn reset_forces(disks: &mut DiskSet, g: [f64; 2]) {
     for (f, m) in disks.force.iter_mut().zip(&disks.mass) {
-        *f = [m * g[0], m * g[1], 0.0];
+        f.0 = [m * g[0], m * g[1], 0.0];
     }
 }
 

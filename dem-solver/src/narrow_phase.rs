@@ -398,12 +398,12 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
             fxi += fxk;
             fyi += fyk;
             ti += -a.radius * ft + moment;
-            let fj = &mut force[j];
+            let fj = &mut force[j].0;
             fj[0] -= fxk;
             fj[1] -= fyk;
             fj[2] += -b.radius * ft - moment;
         }
-        let fi = &mut force[i];
+        let fi = &mut force[i].0;
         fi[0] += fxi;
         fi[1] += fyi;
         fi[2] += ti;
@@ -538,7 +538,7 @@ pub fn boundary_forces<L: NormalLaw, const ROLL: bool>(
             track(&mut tr, time, kin.overlap, fnormal);
             let fxk = fnormal * nx - ft * ny;
             let fyk = fnormal * ny + ft * nx;
-            let f = &mut disks.force[i];
+            let f = &mut disks.force[i].0;
             f[0] += fxk;
             f[1] += fyk;
             f[2] += -ri * ft + moment;

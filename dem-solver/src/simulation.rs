@@ -22,6 +22,8 @@ struct Window {
     start: Vec<[f64; 2]>,
     end: Vec<[f64; 2]>,
     length: f64,
+    /// Time since the window began, s.
+    elapsed: f64,
 }
 
 /// Forces the disks exert on something (walls or vertices), instantaneous and accumulated over
@@ -201,6 +203,7 @@ impl Simulation {
             start: start.to_vec(),
             end: end.to_vec(),
             length,
+            elapsed: 0.0,
         };
         self.begin_averaging();
         Ok(())
@@ -236,6 +239,7 @@ impl Simulation {
         self.time += dt;
         self.steps += 1;
         self.averaged_over += dt;
+        self.window.elapsed += dt;
         self.move_boundary();
         if self.broad.due(d2, &self.boundary) {
             self.rebuild();
@@ -286,7 +290,7 @@ impl Simulation {
         if self.window.length <= 0.0 {
             return;
         }
-        let mut f = self.averaged_over / self.window.length;
+        let mut f = self.window.elapsed / self.window.length;
         if (f - 1.0).abs() < 1e-9 {
             f = 1.0;
         }
