@@ -268,12 +268,15 @@ impl Geometry {
         let b = &packed[j];
         let (dx, dy) = (a.x - b.x, a.y - b.y);
         let r2 = dx * dx + dy * dy;
-        let r = r2.sqrt();
+        let rsum = a.radius + b.radius;
+        // Only pairs in contact need the square root (a pair that just separated takes it in
+        // the separation branch).
+        let r = if r2 < rsum * rsum { r2.sqrt() } else { 0.0 };
         Geometry {
             j,
             dx,
             dy,
-            rsum: a.radius + b.radius,
+            rsum,
             r2,
             r,
             inv_r: 1.0 / r,
@@ -338,6 +341,7 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
             let b = &packed[j];
             if r2 >= rsum * rsum {
                 if st[k].active() {
+                    let inv_r = 1.0 / r2.sqrt();
                     let h = History {
                         spring: st[k].spring,
                         dashpot_n: st[k].dashpot,
