@@ -14,7 +14,8 @@
 //! - [`simulation`]: the state and the time loop that ties the above together;
 //! - [`packing`]: hexagonal and random layers, settling, save and load;
 //! - [`participant`]: the coupling contract ([`interface::Participant`]);
-//! - [`output`]: JSON report and ParaView frames;
+//! - [`coupled_scene`]: the participant built from a coupled scene file;
+//! - [`output`]: JSON report and ParaView frames; [`frames_csv`]: CSV frames for the report;
 //! - [`cli`]: the `dem-solver` command line.
 
 pub mod body;
