@@ -99,3 +99,24 @@ fn the_balance_closes_with_damping_friction_and_rolling() {
     assert!(e1 < 1e-2, "relative error {e1}");
     assert!(e2 < e1 / 2.0, "not converging: {e1} -> {e2}");
 }
+
+#[test]
+fn hertz_balance_closes_without_friction() {
+    // Hertz with its Tsuji dashpot and no friction: the normal spring energy 2/5 K delta^(5/2)
+    // and the trapezoidal dashpot booking close the balance at order 2. (With friction the
+    // overlap-dependent tangential stiffness adds energy that is not booked; see the docs.)
+    for e in [1.0, 0.5] {
+        let model = hertz(1e7, 0.3, e, 0.0);
+        let tc = gas(model, [0.0, -9.81]).step_limits().contact_duration;
+        let (e1, s) = worst_balance(model, [0.0, -9.81], tc / 25.0, 0.05);
+        let (e2, _) = worst_balance(model, [0.0, -9.81], tc / 50.0, 0.05);
+        eprintln!("hertz e {e}: worst balance {e1:.2e} (25 steps/contact), {e2:.2e} (50)");
+        assert!(
+            s.completed.len() > 30,
+            "only {} collisions",
+            s.completed.len()
+        );
+        assert!(e1 < 1e-2, "relative error {e1}");
+        assert!(e2 < e1 / 2.5, "not converging: {e1} -> {e2}");
+    }
+}
