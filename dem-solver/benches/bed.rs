@@ -81,12 +81,18 @@ fn measure(name: &str, disks: &[DiskInit], sides: &[f64], top: f64, steps: usize
     // none).
     s.advance(200, DT);
     let rebuilds = s.broad.rebuilds;
+    // Finished contacts are a log the driver drains (the CLI into its report, the participant
+    // each window); drain it here too so it does not count as the solver's memory.
+    let mut finished = s.completed.len();
+    s.completed = Vec::new();
     let (mut best, mut best_cpu) = (f64::MAX, f64::MAX);
     for _ in 0..3 {
         let (clock, cpu) = (Instant::now(), cpu_time());
         s.advance(steps, DT);
         best = best.min(clock.elapsed().as_secs_f64());
         best_cpu = best_cpu.min(cpu_time() - cpu);
+        finished += s.completed.len();
+        s.completed = Vec::new();
     }
     let n = s.disks.len();
     let rate = (steps * n) as f64 / best_cpu;
@@ -97,7 +103,7 @@ fn measure(name: &str, disks: &[DiskInit], sides: &[f64], top: f64, steps: usize
         "{name:>5}: {n:>6} disks, {steps} steps in {best_cpu:.3} s CPU (best of 3): {rate:.3e} \
          particle-steps per CPU-second, {:.1} ns per particle-step (wall {best:.3} s: {wall_rate:.3e}/s), \
          {:.0} B/disk, {pairs:.2} listed pairs and {contacts:.2} contacts per disk, {} rebuilds in the \
-         timed steps",
+         timed steps, {finished} contacts ended",
         1e9 / rate,
         s.memory_bytes() as f64 / n as f64,
         s.broad.rebuilds - rebuilds

@@ -98,7 +98,15 @@ impl DiskSet {
 
     /// The set of `disks` as cylinders of `depth` (m); ids are positions in the slice.
     pub fn new(disks: &[DiskInit], depth: f64) -> Self {
-        let mut s = DiskSet::default();
+        let n = disks.len();
+        let mut s = DiskSet {
+            packed: Vec::with_capacity(n),
+            force: Vec::with_capacity(n),
+            theta: Vec::with_capacity(n),
+            density: Vec::with_capacity(n),
+            mass: Vec::with_capacity(n),
+            id: Vec::with_capacity(n),
+        };
         for (k, d) in disks.iter().enumerate() {
             let m = d.density * PI * d.radius * d.radius * depth;
             s.packed.push(Packed {

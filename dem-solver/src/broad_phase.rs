@@ -378,6 +378,7 @@ impl BroadPhase {
         }
 
         // 4. Carry the history over by key.
+        p.j.shrink_to_fit();
         let m = p.j.len();
         p.state.clear();
         p.state.resize(m, PairState::IDLE);
