@@ -201,14 +201,13 @@ fn main() -> ExitCode {
         } => {
             let mut parsed = Vec::new();
             for p in &params {
-                let Some((key, values)) = p.split_once('=') else {
-                    eprintln!("error: --param `{p}` must look like key=v1,v2,...");
-                    return ExitCode::from(2);
-                };
-                parsed.push((
-                    key.trim().to_string(),
-                    values.split(',').map(|v| v.trim().to_string()).collect(),
-                ));
+                match coordinator::sweep::parse_param(p) {
+                    Ok(param) => parsed.push(param),
+                    Err(e) => {
+                        eprintln!("error: {e}");
+                        return ExitCode::from(2);
+                    }
+                }
             }
             let out =
                 out.unwrap_or_else(|| PathBuf::from("out").join(format!("{}-sweep", stem(&scene))));
