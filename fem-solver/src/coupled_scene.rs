@@ -52,6 +52,9 @@ pub fn from_scene_table(
     table: &toml::Table,
     out_dir: Option<PathBuf>,
 ) -> Result<BeamParticipant, SceneError> {
+    // A coupled run gives each solver one core (the DEM needs the other): keep faer's
+    // factorizations and solves on this thread, in both modes alike.
+    faer::set_global_parallelism(faer::Par::Seq);
     let beam: BeamConfig = parse(source, table, "beam")?;
     let keys: CouplingKeys = parse(source, table, "coupling")?;
     // `validate`'s paths are relative to [beam]; `from_names` and `BeamParticipant::new` already
