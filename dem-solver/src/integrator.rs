@@ -8,10 +8,19 @@
 use crate::body::{DiskSet, Wrench};
 use crate::contact_law::ContactModel;
 
-/// First half kick and drift, then the forces reset to the weight (one pass over the disks);
-/// returns the largest squared displacement since `ref_x/ref_y`.
-pub fn kick_drift(disks: &mut DiskSet, ref_x: &[f64], ref_y: &[f64], dt: f64, g: [f64; 2]) -> f64 {
-    let h = 0.5 * dt;
+/// Kick and drift, then the forces reset to the weight (one pass over the disks); returns the
+/// largest squared displacement since `ref_x/ref_y`. The kick is the step's first half kick, or
+/// with `carried` also the previous step's second half kick (the same forces), which
+/// [`crate::Simulation::advance`] defers to save a pass over the disks.
+pub fn kick_drift(
+    disks: &mut DiskSet,
+    ref_x: &[f64],
+    ref_y: &[f64],
+    dt: f64,
+    g: [f64; 2],
+    carried: bool,
+) -> f64 {
+    let h = if carried { dt } else { 0.5 * dt };
     let n = disks.len();
     let DiskSet {
         packed,

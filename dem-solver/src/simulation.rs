@@ -217,15 +217,23 @@ impl Simulation {
         self.averaged_over = 0.0;
     }
 
-    /// Advance `n` steps of `dt` s.
+    /// Advance `n` steps of `dt` s. Between two steps the second half kick of one and the first
+    /// of the next are one pass (same forces); the state at the end is that of `n` calls of
+    /// [`Simulation::step`] up to round-off.
     pub fn advance(&mut self, n: usize, dt: f64) {
-        for _ in 0..n {
-            self.step(dt);
+        for k in 0..n {
+            self.step_with(dt, k > 0, k + 1 < n);
         }
     }
 
     /// One velocity Verlet step of `dt` s.
     pub fn step(&mut self, dt: f64) {
+        self.step_with(dt, false, false);
+    }
+
+    /// A step; `carried`: the previous step deferred its second half kick; `defer`: defer this
+    /// step's.
+    fn step_with(&mut self, dt: f64, carried: bool, defer: bool) {
         if !self.forces_valid {
             self.prepare();
         }
@@ -235,6 +243,7 @@ impl Simulation {
             &self.broad.ref_y,
             dt,
             self.gravity,
+            carried,
         );
         self.time += dt;
         self.steps += 1;
@@ -247,7 +256,9 @@ impl Simulation {
         std::mem::swap(&mut self.wall_forces.prev, &mut self.wall_forces.now);
         std::mem::swap(&mut self.vertex_forces.prev, &mut self.vertex_forces.now);
         self.compute_forces(dt);
-        integrator::kick(&mut self.disks, dt);
+        if !defer {
+            integrator::kick(&mut self.disks, dt);
+        }
         self.wall_forces.accumulate(dt);
         self.vertex_forces.accumulate(dt);
         let mut power = 0.0;
