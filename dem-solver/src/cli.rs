@@ -119,14 +119,16 @@ pub fn execute(cli: &Cli, out: &mut dyn std::io::Write) -> Result<(), CliError> 
             let steps = (duration / dt).round() as u64;
             let clock = Instant::now();
             let mut completed = Vec::new();
-            for k in 0..steps {
-                sim.step(dt);
-                if !sim.completed.is_empty() {
-                    completed.append(&mut sim.completed);
-                }
-                if k % 1024 == 1023 && !sim.disks.is_finite() {
+            let mut left = steps;
+            while left > 0 {
+                // Chunks: the finished contacts are drained and the state checked between them.
+                let n = left.min(1024);
+                sim.advance(n as usize, dt);
+                left -= n;
+                completed.append(&mut sim.completed);
+                if !sim.disks.is_finite() {
                     return Err(CliError::Other(format!(
-                        "the state became non-finite at t = {:e} s; reduce dt",
+                        "the state became non-finite by t = {:e} s; reduce dt",
                         sim.time
                     )));
                 }
