@@ -85,7 +85,13 @@ fn fem_solver_over_iceoryx2() {
     let file = scene.write_to(&dir).unwrap();
     let mut fleet = Fleet::new();
     let link = fleet
-        .launch(Role::Beam, "fem-solver", &file, &dir, Duration::from_micros(30))
+        .launch(
+            Role::Beam,
+            "fem-solver",
+            &file,
+            &dir,
+            Duration::from_micros(30),
+        )
         .unwrap();
     let mut c = Client::new("beam", link);
     beam_side(&mut c, &dir, &fem_case());
@@ -99,7 +105,10 @@ fn fem_solver_with_generalized_alpha_is_passive() {
     let scene = Scene::from_text(
         "fem-conformance",
         FEM_SCENE,
-        &["coupling.beam_scheme=\"generalized-alpha\"".into(), "coupling.beam_rho_inf=0.0".into()],
+        &[
+            "coupling.beam_scheme=\"generalized-alpha\"".into(),
+            "coupling.beam_rho_inf=0.0".into(),
+        ],
     )
     .unwrap();
     let p = participants::build(Role::Beam, &scene, None).unwrap();

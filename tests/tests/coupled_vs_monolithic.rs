@@ -43,7 +43,10 @@ fn coupled_and_monolithic_agree_bit_for_bit_over_a_thousand_steps() {
         assert!(series.col("beam.w_mid").iter().any(|w| w.abs() > 1e-6));
         let ta = std::fs::read(mono.join("timeseries.csv")).unwrap();
         let tb = std::fs::read(coup.join("timeseries.csv")).unwrap();
-        assert!(ta == tb, "{scheme}: coupled and monolithic time series differ");
+        assert!(
+            ta == tb,
+            "{scheme}: coupled and monolithic time series differ"
+        );
         // The participants' final figures agree too.
         assert_eq!(a["final"], b["final"], "{scheme}");
         // And so do the frames (same bytes: positions, forces, the beam).
@@ -60,16 +63,27 @@ fn coupled_and_monolithic_agree_bit_for_bit_over_a_thousand_steps() {
 #[test]
 fn restart_from_a_checkpoint_continues_bit_identically() {
     let full = temp_dir("ckpt-real-full");
-    run_scene(Mode::Monolithic, &full, &["duration=0.06", "output.frame_interval=0.0"]);
+    run_scene(
+        Mode::Monolithic,
+        &full,
+        &["duration=0.06", "output.frame_interval=0.0"],
+    );
     let half = temp_dir("ckpt-real-half");
     run_scene(
         Mode::Coupled,
         &half,
-        &["duration=0.03", "output.frame_interval=0.0", "output.checkpoint_interval=0.015"],
+        &[
+            "duration=0.03",
+            "output.frame_interval=0.0",
+            "output.checkpoint_interval=0.015",
+        ],
     );
     let resumed = temp_dir("ckpt-real-resumed");
-    let scene = Scene::load(SCENE, &["duration=0.06".into(), "output.frame_interval=0.0".into()])
-        .unwrap();
+    let scene = Scene::load(
+        SCENE,
+        &["duration=0.06".into(), "output.frame_interval=0.0".into()],
+    )
+    .unwrap();
     run(
         &scene,
         &RunOptions {
@@ -138,7 +152,10 @@ fn killing_either_solver_stops_the_run_cleanly() {
             .find(|(_, cmd)| cmd.split('\0').next().is_some_and(|p| p.ends_with(victim)))
             .unwrap();
         let killed = std::time::Instant::now();
-        Command::new("kill").args(["-9", &target.to_string()]).status().unwrap();
+        Command::new("kill")
+            .args(["-9", &target.to_string()])
+            .status()
+            .unwrap();
         let output = child.wait_with_output().unwrap();
         let noticed = killed.elapsed().as_secs_f64();
         assert!(noticed < 1.0, "noticed after {noticed} s");
@@ -157,6 +174,9 @@ fn killing_either_solver_stops_the_run_cleanly() {
             .filter(|e| e.file_name().to_string_lossy().starts_with(&tag))
             .collect();
         assert!(stale.is_empty(), "stale shared memory: {stale:?}");
-        assert!(Series::read(&out).rows.len() >= 19, "the output so far stays readable");
+        assert!(
+            Series::read(&out).rows.len() >= 19,
+            "the output so far stays readable"
+        );
     }
 }

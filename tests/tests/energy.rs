@@ -73,8 +73,15 @@ fn the_coupled_energy_balance_closes_as_the_coupling_step_shrinks() {
         // Each solver's own ledger: the DEM's closes to round-off (trapezoidal bookkeeping of
         // every force it applies); the beam's residual is generalized-alpha's numerical
         // dissipation, which may only remove energy.
-        assert!(b.dem_residual.abs() < 1e-3 * b.dem_dissipated, "DEM ledger open");
-        assert!(b.beam_residual <= 1e-15, "the beam created energy: {:e}", b.beam_residual);
+        assert!(
+            b.dem_residual.abs() < 1e-3 * b.dem_dissipated,
+            "DEM ledger open"
+        );
+        assert!(
+            b.beam_residual <= 1e-15,
+            "the beam created energy: {:e}",
+            b.beam_residual
+        );
     }
     // The interface: the beam takes the previous window's force (serial beam-first), so the
     // work mismatch is a coupling error that must fall with the step. Observed factors per

@@ -95,7 +95,10 @@ fn settled_deflection_is_the_uniformly_loaded_beam_less_the_wall_load() {
     );
     // The weight is shared by the beam and the walls: the two shares add up to the weight
     // within the residual oscillation of the settling (2 %).
-    assert!((walls + beam - 1.0).abs() < 0.02, "walls {walls} + beam {beam}");
+    assert!(
+        (walls + beam - 1.0).abs() < 0.02,
+        "walls {walls} + beam {beam}"
+    );
     // A random layer does not load the beam exactly uniformly (the columns over the clamped
     // ends weigh on the stiff parts): 10 %.
     assert!((ratio - 1.0).abs() < 0.10, "deflection ratio {ratio}");
@@ -121,12 +124,17 @@ fn bending_stiffness_is_measured_against_the_bare_beam_over_seeds() {
         // The bare clamped-clamped strip under a midspan load: 192 EI / L^3 (Hermite elements
         // are exact at the nodes for point loads, so only round-off remains).
         let ei = 70e9 * 0.01 * 1e-9 / 12.0;
-        assert!((bare / (192.0 * ei / 1e-3) - 1.0).abs() < 1e-9, "bare {bare}");
+        assert!(
+            (bare / (192.0 * ei / 1e-3) - 1.0).abs() < 1e-9,
+            "bare {bare}"
+        );
         let k = num(&f, "bending_stiffness_n_per_m");
         assert!(k.is_finite() && k > 0.0, "stiffness {k}");
         ratios.push(k / bare);
     }
     let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
     let spread = ratios.iter().map(|r| (r - mean).abs()).fold(0.0, f64::max);
-    eprintln!("bending stiffness / bare beam over seeds 1-3: {ratios:.4?}, mean {mean:.4}, spread {spread:.4}");
+    eprintln!(
+        "bending stiffness / bare beam over seeds 1-3: {ratios:.4?}, mean {mean:.4}, spread {spread:.4}"
+    );
 }
