@@ -259,8 +259,8 @@ fn main() -> ExitCode {
                 }
             };
             let role = match kind.as_str() {
-                "dummy-beam" => Role::Beam,
-                "dummy-layer" => Role::Dem,
+                "dummy-beam" | "fem-solver" => Role::Beam,
+                "dummy-layer" | "dem-solver" => Role::Dem,
                 other => {
                     eprintln!("error: unknown participant kind `{other}`");
                     return ExitCode::from(2);

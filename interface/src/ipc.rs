@@ -40,6 +40,14 @@ pub const CONNECT_TIMEOUT: Duration = Duration::from_secs(1800);
 /// virtual machines takes some tens of microseconds.
 const WAKE_MARGIN: Duration = Duration::from_micros(100);
 
+/// The share of a predicted wait slept through before polling starts.
+const NAP_SHARE: f64 = 0.5;
+
+/// Polling lasts until this multiple of the predicted wait (plus the spin budget): compute
+/// times jitter by tens of percent on these machines, and a message that arrives after the
+/// waiter has blocked costs a wake-up.
+const POLL_SHARE: f64 = 1.5;
+
 /// Initial slice capacity of a publisher, in `f64`; it grows by powers of two.
 const INITIAL_SLICE: usize = 4096;
 
@@ -265,10 +273,10 @@ impl Ports {
     /// Wait for a message, calling `alive` at least every [`LIVENESS_PERIOD`] while blocked.
     ///
     /// The wait predicts its own length from the previous ones (an exponential average): a
-    /// long wait first sleeps through most of the predicted time on the event (a notification
-    /// ends the nap early), so the process is already awake and polling when the message is
-    /// due; around the predicted arrival, and for short waits, it polls for `spin` plus a
-    /// quarter of the prediction, yielding its core between polls; after that it blocks. On
+    /// long wait first sleeps through half the predicted time on the event (a notification ends
+    /// the nap early), so the process is already awake and polling when the message is due; it
+    /// polls, yielding its core between polls, until one and a half times the prediction plus
+    /// `spin`; after that it blocks. On
     /// two cores this keeps a waiter from stealing the core of a partner that computes while
     /// saving the tens of microseconds a blocked process takes to wake.
     fn wait(
@@ -278,8 +286,8 @@ impl Ports {
     ) -> Result<iceoryx2::sample::Sample<ipc::Service, [f64], Header>, LinkError> {
         let start = Instant::now();
         let expected = self.expected.get();
-        let nap = expected.mul_f64(0.75).saturating_sub(WAKE_MARGIN);
-        let poll_until = nap + spin + expected / 4;
+        let nap = expected.mul_f64(NAP_SHARE).saturating_sub(WAKE_MARGIN);
+        let poll_until = expected.mul_f64(POLL_SHARE) + spin;
         let mut napped = nap.is_zero();
         loop {
             if let Some(sample) = self.subscriber.receive().map_err(transport("receive"))? {
