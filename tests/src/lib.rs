@@ -5,6 +5,7 @@
 //! same on an in-process solver and on a solver process behind iceoryx2.
 
 pub mod conformance;
+pub mod process;
 
 use std::path::PathBuf;
 

@@ -5,6 +5,7 @@ use std::path::Path;
 use std::process::Command;
 
 use coordinator::{Mode, RunOptions, Scene, run};
+use gleb_tests::process::{children_of, runs, shm_files};
 use gleb_tests::{Series, temp_dir};
 
 const SCENE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/small-layer.toml");
@@ -104,79 +105,67 @@ fn restart_from_a_checkpoint_continues_bit_identically() {
     }
 }
 
-fn children_of(pid: u32) -> Vec<(u32, String)> {
-    let mut found = Vec::new();
-    for entry in std::fs::read_dir("/proc").unwrap().flatten() {
-        let Ok(p) = entry.file_name().to_string_lossy().parse::<u32>() else {
-            continue;
-        };
-        let Ok(stat) = std::fs::read_to_string(format!("/proc/{p}/stat")) else {
-            continue;
-        };
-        let after = stat.rsplit_once(')').map_or("", |(_, r)| r).to_string();
-        let mut fields = after.split_whitespace();
-        let state = fields.next().unwrap_or("");
-        let ppid: u32 = fields.next().and_then(|s| s.parse().ok()).unwrap_or(0);
-        if ppid == pid && state != "Z" {
-            let cmd = std::fs::read_to_string(format!("/proc/{p}/cmdline")).unwrap_or_default();
-            found.push((p, cmd));
-        }
+/// Kill `victim` mid-run of `scene` and check that the coordinator stops the run as promised:
+/// noticed within a second, the message names the participant (`label`) and the simulated time,
+/// exit status 1, no orphan process, no shared-memory file, the output so far readable.
+fn kill_mid_run(scene: &str, victim: &str, label: &str) {
+    let exe = coordinator::launch::find_executable("coordinator").unwrap();
+    let out = temp_dir(&format!("kill-{victim}"));
+    let child = Command::new(&exe)
+        .args(["run", scene, "--quiet", "--set", "duration=1000.0", "--out"])
+        .arg(&out)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let pid = child.id();
+    let start = std::time::Instant::now();
+    let rows = |d: &Path| {
+        std::fs::read_to_string(d.join("timeseries.csv"))
+            .map(|t| t.lines().count())
+            .unwrap_or(0)
+    };
+    while children_of(pid).len() < 2 || rows(&out) < 20 {
+        assert!(start.elapsed().as_secs() < 60, "the run did not start");
+        std::thread::sleep(std::time::Duration::from_millis(20));
     }
-    found
+    let (target, _) = children_of(pid)
+        .into_iter()
+        .find(|(_, cmd)| runs(cmd, victim))
+        .unwrap();
+    let killed = std::time::Instant::now();
+    Command::new("kill")
+        .args(["-9", &target.to_string()])
+        .status()
+        .unwrap();
+    let output = child.wait_with_output().unwrap();
+    let noticed = killed.elapsed().as_secs_f64();
+    assert!(noticed < 1.0, "{victim}: noticed after {noticed} s");
+    assert_eq!(output.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        err.contains(&format!("`{label}`")) && err.contains("died") && err.contains("t = "),
+        "{err}"
+    );
+    assert!(children_of(pid).is_empty(), "{victim}: orphans left");
+    assert!(
+        shm_files(pid).is_empty(),
+        "{victim}: stale shared memory: {:?}",
+        shm_files(pid)
+    );
+    assert!(
+        Series::read(&out).rows.len() >= 19,
+        "the output so far stays readable"
+    );
 }
 
 #[test]
 fn killing_either_solver_stops_the_run_cleanly() {
-    let exe = coordinator::launch::find_executable("coordinator").unwrap();
-    for victim in ["dem-solver", "fem-solver"] {
-        let out = temp_dir(&format!("kill-real-{victim}"));
-        let child = Command::new(&exe)
-            .args(["run", SCENE, "--quiet", "--set", "duration=100.0", "--out"])
-            .arg(&out)
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap();
-        let pid = child.id();
-        let start = std::time::Instant::now();
-        let rows = |d: &Path| {
-            std::fs::read_to_string(d.join("timeseries.csv"))
-                .map(|t| t.lines().count())
-                .unwrap_or(0)
-        };
-        while children_of(pid).len() < 2 || rows(&out) < 20 {
-            assert!(start.elapsed().as_secs() < 60, "the run did not start");
-            std::thread::sleep(std::time::Duration::from_millis(20));
-        }
-        let (target, _) = children_of(pid)
-            .into_iter()
-            .find(|(_, cmd)| cmd.split('\0').next().is_some_and(|p| p.ends_with(victim)))
-            .unwrap();
-        let killed = std::time::Instant::now();
-        Command::new("kill")
-            .args(["-9", &target.to_string()])
-            .status()
-            .unwrap();
-        let output = child.wait_with_output().unwrap();
-        let noticed = killed.elapsed().as_secs_f64();
-        assert!(noticed < 1.0, "noticed after {noticed} s");
-        assert_eq!(output.status.code(), Some(1));
-        let err = String::from_utf8_lossy(&output.stderr);
-        let role = if victim == "dem-solver" { "dem" } else { "fem" };
-        assert!(
-            err.contains(&format!("`{role}`")) && err.contains("died") && err.contains("t = "),
-            "{err}"
-        );
-        assert!(children_of(pid).is_empty(), "orphans left");
-        let tag = format!("gleb_{pid}_");
-        let stale: Vec<_> = std::fs::read_dir("/dev/shm")
-            .unwrap()
-            .flatten()
-            .filter(|e| e.file_name().to_string_lossy().starts_with(&tag))
-            .collect();
-        assert!(stale.is_empty(), "stale shared memory: {stale:?}");
-        assert!(
-            Series::read(&out).rows.len() >= 19,
-            "the output so far stays readable"
-        );
-    }
+    kill_mid_run(SCENE, "dem-solver", "dem");
+    kill_mid_run(SCENE, "fem-solver", "fem");
+}
+
+#[test]
+fn killing_either_solver_dummy_stops_the_run_cleanly() {
+    kill_mid_run("dummy-oscillator", "dummy-beam", "dummy-beam");
+    kill_mid_run("dummy-oscillator", "dummy-layer", "dummy-layer");
 }

@@ -1,0 +1,51 @@
+//! What a run leaves behind: its child processes and its shared-memory files.
+
+/// The live (non-zombie) children of process `pid`, with their command lines (arguments
+/// separated by NUL), read from `/proc`.
+pub fn children_of(pid: u32) -> Vec<(u32, String)> {
+    let mut found = Vec::new();
+    let Ok(entries) = std::fs::read_dir("/proc") else {
+        return found;
+    };
+    for entry in entries.flatten() {
+        let Ok(p) = entry.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        let Ok(stat) = std::fs::read_to_string(format!("/proc/{p}/stat")) else {
+            continue;
+        };
+        // The command name in parentheses may hold spaces: parse after the last ')'.
+        let after = stat.rsplit_once(')').map_or("", |(_, r)| r).to_string();
+        let mut fields = after.split_whitespace();
+        let state = fields.next().unwrap_or("");
+        let ppid: u32 = fields.next().and_then(|s| s.parse().ok()).unwrap_or(0);
+        if ppid == pid && state != "Z" {
+            let cmd = std::fs::read_to_string(format!("/proc/{p}/cmdline")).unwrap_or_default();
+            found.push((p, cmd));
+        }
+    }
+    found
+}
+
+/// Whether a command line (NUL-separated) runs `solver`: its executable is named so, or it is
+/// the coordinator serving the built-in participant of that kind.
+pub fn runs(cmdline: &str, solver: &str) -> bool {
+    let suffix = format!("/{solver}");
+    cmdline
+        .split('\0')
+        .any(|a| a == solver || a.ends_with(&suffix))
+}
+
+/// Shared-memory files in `/dev/shm` of the runs started by the coordinator process `pid` (each
+/// run's iceoryx2 prefix begins with `gleb_<pid>_`).
+pub fn shm_files(pid: u32) -> Vec<String> {
+    let tag = format!("gleb_{pid}_");
+    std::fs::read_dir("/dev/shm")
+        .map(|d| {
+            d.flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| n.starts_with(&tag))
+                .collect()
+        })
+        .unwrap_or_default()
+}
