@@ -3,7 +3,7 @@
 
 use std::fmt::Write;
 
-use interface::SceneError;
+use interface::{FieldError, SceneError};
 
 use crate::participants::{self, Role};
 use crate::scene::Scene;
@@ -63,21 +63,33 @@ fn solver_figures(scene: &Scene) -> Result<Vec<String>, SceneError> {
             dem.simulation().disks.len(),
             dem.total_mass()
         ));
+        if substep > dem.max_substep() {
+            return Err(SceneError::field(
+                &scene.source,
+                FieldError::new(
+                    "coupling.dem_substeps",
+                    format!(
+                        "the DEM step dt / dem_substeps = {substep:.3e} s exceeds the largest \
+                         stable step {:.3e} s (critical step {:.3e} s, contact duration {:.3e} \
+                         s); use dem_substeps >= {}",
+                        dem.max_substep(),
+                        dem.critical_step(),
+                        dem.contact_duration(),
+                        (c.dt / dem.max_substep()).ceil()
+                    ),
+                ),
+            ));
+        }
         lines.push(format!(
             "DEM: contact duration {:.6e} s, critical step {:.6e} s, largest accepted step \
              {:.6e} s; the scene's step {:.6e} s is {:.1} % of the critical step (1/{:.0} of \
-             the contact duration){}",
+             the contact duration)",
             dem.contact_duration(),
             dem.critical_step(),
             dem.max_substep(),
             substep,
             100.0 * substep / dem.critical_step(),
             dem.contact_duration() / substep,
-            if substep > dem.max_substep() {
-                "  TOO LARGE: the DEM will refuse it"
-            } else {
-                ""
-            }
         ));
     }
     if c.beam_solver == "fem-solver" {

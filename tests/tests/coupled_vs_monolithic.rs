@@ -169,3 +169,22 @@ fn killing_either_solver_dummy_stops_the_run_cleanly() {
     kill_mid_run("dummy-oscillator", "dummy-beam", "dummy-beam");
     kill_mid_run("dummy-oscillator", "dummy-layer", "dummy-layer");
 }
+
+#[test]
+fn check_refuses_a_dem_step_above_the_stable_one_naming_the_field() {
+    let ok = Scene::load(SCENE, &[]).unwrap();
+    let text = coordinator::check::report(&ok).unwrap();
+    assert!(
+        text.contains("critical step") && text.contains("lowest frequencies"),
+        "{text}"
+    );
+    // 150 us / 2 = 75 us, above the DEM's limit (a fraction of its 73 us critical step).
+    let bad = Scene::load(SCENE, &["coupling.dem_substeps=2".into()]).unwrap();
+    let e = coordinator::check::report(&bad).unwrap_err().to_string();
+    assert!(
+        e.contains("small-layer.toml")
+            && e.contains("coupling.dem_substeps")
+            && e.contains("exceeds"),
+        "{e}"
+    );
+}
