@@ -251,20 +251,21 @@ impl Ports {
         })
     }
 
-    /// Publish a message whose payload is written in place by `fill`.
+    /// Publish a message of `len` values written in place by `fill`, which also completes the
+    /// header (a reply's status is known only once its payload is written).
     fn publish(
         &self,
-        header: &Header,
         len: usize,
-        fill: impl FnOnce(&mut [f64]),
+        fill: impl FnOnce(&mut Header, &mut [f64]),
     ) -> Result<(), LinkError> {
         let uninit = self
             .publisher
             .loan_slice_uninit(len)
             .map_err(transport("loan sample"))?;
         let mut sample = uninit.write_from_fn(|_| 0.0);
-        *sample.user_header_mut() = *header;
-        fill(sample.payload_mut());
+        let mut header = Header::default();
+        fill(&mut header, sample.payload_mut());
+        *sample.user_header_mut() = header;
         sample.send().map_err(transport("send"))?;
         self.notifier.notify().map_err(transport("notify"))?;
         Ok(())
@@ -386,8 +387,10 @@ impl IpcLink {
 
 impl Link for IpcLink {
     fn send(&mut self, header: &Header, data: &[f64]) -> Result<(), LinkError> {
-        self.ports
-            .publish(header, data.len(), |dst| dst.copy_from_slice(data))
+        self.ports.publish(data.len(), |out, dst| {
+            *out = *header;
+            dst.copy_from_slice(data);
+        })
     }
 
     fn receive(&mut self, header: &mut Header, data: &mut Vec<f64>) -> Result<(), LinkError> {
@@ -441,19 +444,10 @@ fn serve_loop<P: Participant>(
         let command = ports.wait(spin, &mut *coordinator_alive)?;
         let header = *command.user_header();
         let mut reply = server.reply_header(&header);
-        let len = reply.reply_len();
-        // The reply header is finished inside `fill`; publish copies it afterwards, so build
-        // the payload first into the loaned sample, then write the final header.
-        let uninit = ports
-            .publisher
-            .loan_slice_uninit(len)
-            .map_err(transport("loan sample"))?;
-        let mut sample = uninit.write_from_fn(|_| 0.0);
-        server.handle(&header, command.payload(), &mut reply, sample.payload_mut());
-        drop(command);
-        *sample.user_header_mut() = reply;
-        sample.send().map_err(transport("send"))?;
-        ports.notifier.notify().map_err(transport("notify"))?;
+        ports.publish(reply.reply_len(), |out, payload| {
+            server.handle(&header, command.payload(), &mut reply, payload);
+            *out = reply;
+        })?;
     }
     Ok(())
 }
