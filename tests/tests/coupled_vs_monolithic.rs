@@ -105,29 +105,35 @@ fn restart_from_a_checkpoint_continues_bit_identically() {
     }
 }
 
-/// Kill `victim` mid-run of `scene` and check that the coordinator stops the run as promised:
-/// noticed within a second, the message names the participant (`label`) and the simulated time,
-/// exit status 1, no orphan process, no shared-memory file, the output so far readable.
-fn kill_mid_run(scene: &str, victim: &str, label: &str) {
+/// Start a long coupled run of `scene` and wait until both participants run and 20 rows exist.
+fn start_long_run(scene: &str, out: &Path) -> std::process::Child {
     let exe = coordinator::launch::find_executable("coordinator").unwrap();
-    let out = temp_dir(&format!("kill-{victim}"));
     let child = Command::new(&exe)
         .args(["run", scene, "--quiet", "--set", "duration=1000.0", "--out"])
-        .arg(&out)
+        .arg(out)
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    let pid = child.id();
     let start = std::time::Instant::now();
     let rows = |d: &Path| {
         std::fs::read_to_string(d.join("timeseries.csv"))
             .map(|t| t.lines().count())
             .unwrap_or(0)
     };
-    while children_of(pid).len() < 2 || rows(&out) < 20 {
+    while children_of(child.id()).len() < 2 || rows(out) < 20 {
         assert!(start.elapsed().as_secs() < 60, "the run did not start");
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
+    child
+}
+
+/// Kill `victim` mid-run of `scene` and check that the coordinator stops the run as promised:
+/// noticed within a second, the message names the participant (`label`) and the simulated time,
+/// exit status 1, no orphan process, no shared-memory file, the output so far readable.
+fn kill_mid_run(scene: &str, victim: &str, label: &str) {
+    let out = temp_dir(&format!("kill-{victim}"));
+    let child = start_long_run(scene, &out);
+    let pid = child.id();
     let (target, _) = children_of(pid)
         .into_iter()
         .find(|(_, cmd)| runs(cmd, victim))
@@ -162,6 +168,32 @@ fn kill_mid_run(scene: &str, victim: &str, label: &str) {
 fn killing_either_solver_stops_the_run_cleanly() {
     kill_mid_run(SCENE, "dem-solver", "dem");
     kill_mid_run(SCENE, "fem-solver", "fem");
+}
+
+#[test]
+fn ctrl_c_stops_the_whole_run_cleanly() {
+    let out = temp_dir("ctrl-c");
+    let child = start_long_run(SCENE, &out);
+    let pid = child.id();
+    // The participants run in their own process group: only the coordinator sees the signal.
+    Command::new("kill")
+        .args(["-INT", &pid.to_string()])
+        .status()
+        .unwrap();
+    let output = child.wait_with_output().unwrap();
+    assert_eq!(output.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert!(err.contains("interrupted") && err.contains("t = "), "{err}");
+    assert!(children_of(pid).is_empty(), "orphans left");
+    assert!(
+        shm_files(pid).is_empty(),
+        "stale shared memory: {:?}",
+        shm_files(pid)
+    );
+    assert!(
+        Series::read(&out).rows.len() >= 19,
+        "the output so far stays readable"
+    );
 }
 
 #[test]
