@@ -14,7 +14,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use interface::LinkError;
-use interface::ipc::{CONNECT_TIMEOUT, Domain, IpcLink};
+use interface::ipc::{CONNECT_TIMEOUT, Domain, IpcLink, Wait};
 
 use crate::participants::{Role, is_builtin};
 
@@ -104,18 +104,20 @@ impl Fleet {
     }
 
     /// Start the participant for `role` running `solver` on the resolved scene file, and return
-    /// the connected link to it.
+    /// the connected link to it. The coordinator waits for its replies as `replies` says, the
+    /// participant for commands as `commands` says.
     pub fn launch(
         &mut self,
         role: Role,
         solver: &str,
         scene_file: &Path,
         out: &Path,
-        spin: Duration,
+        replies: Wait,
+        commands: Wait,
     ) -> Result<IpcLink, LinkError> {
         let (program, mut args) = participant_command(solver).map_err(LinkError::Transport)?;
         // The services exist before the child starts, so it only has to open them.
-        let mut link = IpcLink::create(&self.domain, role.name(), spin, Box::new(|| Ok(())))?;
+        let mut link = IpcLink::create(&self.domain, role.name(), replies, Box::new(|| Ok(())))?;
         args.extend([
             "--scene".into(),
             scene_file.display().to_string(),
@@ -126,7 +128,9 @@ impl Fleet {
             "--out".into(),
             out.display().to_string(),
             "--spin-us".into(),
-            format!("{}", spin.as_secs_f64() * 1e6),
+            format!("{}", commands.spin().as_secs_f64() * 1e6),
+            "--wait".into(),
+            commands.name().into(),
         ]);
         let child = Command::new(&program)
             .args(&args)

@@ -8,6 +8,7 @@ pub mod check;
 pub mod launch;
 pub mod output;
 pub mod participants;
+pub mod placement;
 pub mod plot;
 pub mod report;
 pub mod run;

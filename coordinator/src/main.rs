@@ -104,6 +104,9 @@ enum Command {
         out: Option<PathBuf>,
         #[arg(long, default_value_t = 30.0)]
         spin_us: f64,
+        /// `poll` or `spin` (see `interface::ipc::Wait`).
+        #[arg(long, default_value = "poll")]
+        wait: String,
     },
 }
 
@@ -249,7 +252,13 @@ fn main() -> ExitCode {
             name,
             out,
             spin_us,
+            wait,
         } => {
+            let spin = Duration::from_secs_f64(spin_us.max(0.0) * 1e-6);
+            let Some(wait) = ipc::Wait::parse(&wait, spin) else {
+                eprintln!("error: --wait takes `poll` or `spin`, got `{wait}`");
+                return ExitCode::from(2);
+            };
             let text = std::fs::read_to_string(&scene).unwrap_or_default();
             let mut loaded = match Scene::from_text(&scene.display().to_string(), &text, &[]) {
                 Ok(s) => s,
@@ -278,7 +287,7 @@ fn main() -> ExitCode {
                 }
             };
             let domain = Domain { prefix: domain };
-            match ipc::serve(p, &domain, &name, Duration::from_secs_f64(spin_us * 1e-6)) {
+            match ipc::serve(p, &domain, &name, wait) {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(e) => {
                     eprintln!("error: participant {name}: {e}");

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
+use interface::ipc::Wait;
 use interface::{CallError, Client, Declaration, Field, Link, LocalLink, SceneError, snapshot};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
@@ -15,7 +16,8 @@ use serde_json::json;
 use crate::launch::{Fleet, INTERRUPTED};
 use crate::output::{FrameIndex, TimeSeries, participant_figures};
 use crate::participants::{self, Role};
-use crate::scene::Scene;
+use crate::placement::{self, Plan, ThreadPin};
+use crate::scene::{Placement, Scene};
 use crate::scheme::{self, InterfaceState, Scratch};
 use crate::study;
 
@@ -129,13 +131,20 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError> {
                 participants::build(Role::Dem, scene, Some(&opts.out)).map_err(RunError::Scene)?;
             let beam = Client::new(Role::Beam.name(), LocalLink::new(beam));
             let dem = Client::new(Role::Dem.name(), LocalLink::new(dem));
-            drive(scene, opts, beam, dem)
+            drive(scene, opts, beam, dem, None)
         }
         Mode::Coupled => {
             // Declared first so it is dropped last: the links close before the domain's files
             // are removed and any surviving child is killed.
             let mut fleet = Fleet::new();
             let spin = Duration::from_secs_f64(scene.coupling.spin_us * 1e-6);
+            let plan = plan_for(scene);
+            let poll = Wait::Poll { spin };
+            let coordinator_wait = plan.as_ref().map_or(poll, |p| p.coordinator_wait(spin));
+            let wait = |role| {
+                plan.as_ref()
+                    .map_or(poll, |p| p.participant_wait(role, spin))
+            };
             let launch_error = |role: Role, error| RunError::Participant {
                 error: CallError::Link {
                     who: role.name().into(),
@@ -151,7 +160,8 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError> {
                     &scene.coupling.beam_solver,
                     &scene_file,
                     &opts.out,
-                    spin,
+                    coordinator_wait,
+                    wait(Role::Beam),
                 )
                 .map_err(|e| launch_error(Role::Beam, e))?;
             let dem_link = fleet
@@ -160,14 +170,45 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError> {
                     &scene.coupling.dem_solver,
                     &scene_file,
                     &opts.out,
-                    spin,
+                    coordinator_wait,
+                    wait(Role::Dem),
                 )
                 .map_err(|e| launch_error(Role::Dem, e))?;
             let beam = Client::new(Role::Beam.name(), beam_link);
             let dem = Client::new(Role::Dem.name(), dem_link);
-            let report = drive(scene, opts, beam, dem)?;
+            let pin = plan.as_ref().and_then(|p| place(p, &fleet));
+            let placed = plan.as_ref().filter(|_| pin.is_some());
+            let report = drive(scene, opts, beam, dem, placed)?;
+            drop(pin);
             fleet.wait_all(Duration::from_secs(5));
             Ok(report)
+        }
+    }
+}
+
+/// The CPU plan of a coupled run of `scene` on this machine, unless the scene turns it off.
+fn plan_for(scene: &Scene) -> Option<Plan> {
+    if scene.coupling.placement == Placement::Off {
+        return None;
+    }
+    placement::plan(&placement::available(), scene.coupling.scheme)
+}
+
+/// Pin the running participants and this thread as `plan` says. Returns the guard that keeps
+/// this thread pinned. A placement that fails is only an inefficiency: it is reported and the
+/// run goes on unplaced.
+fn place(plan: &Plan, fleet: &Fleet) -> Option<ThreadPin> {
+    let pinned = || -> std::io::Result<ThreadPin> {
+        for (role, pid) in fleet.pids() {
+            placement::pin_process(pid, plan.cpus(role))?;
+        }
+        ThreadPin::new(&plan.coordinator)
+    };
+    match pinned() {
+        Ok(pin) => Some(pin),
+        Err(e) => {
+            eprintln!("warning: cannot place the processes on CPUs ({e}); running unplaced");
+            None
         }
     }
 }
@@ -215,6 +256,7 @@ fn drive<B: Link, D: Link>(
     opts: &RunOptions,
     mut beam: Client<B>,
     mut dem: Client<D>,
+    plan: Option<&Plan>,
 ) -> Result<RunReport, RunError> {
     let wall = Instant::now();
     let steps = scene.steps();
@@ -391,12 +433,14 @@ fn drive<B: Link, D: Link>(
             .map(|(k, v)| (k.clone(), json!(v)))
             .collect::<serde_json::Map<_, _>>()
     };
-    let timing = |c_compute: Duration, c_round: Duration, exchanges: u64, name: &str| {
+    let timing = |c: &interface::ClientTimes, name: &str| {
         json!({
             "solver": name,
-            "compute_time_s": c_compute.as_secs_f64(),
-            "wait_time_s": (c_round.saturating_sub(c_compute)).as_secs_f64(),
-            "exchanges": exchanges,
+            "compute_time_s": c.compute.as_secs_f64(),
+            "wait_time_s": (c.round_trip.saturating_sub(c.compute)).as_secs_f64(),
+            "command_latency_s": c.command_latency.as_secs_f64(),
+            "reply_latency_s": c.reply_latency.as_secs_f64(),
+            "exchanges": c.exchanges,
         })
     };
     let beam_final = observables(&beam_hs, &last_beam_obs);
@@ -417,10 +461,11 @@ fn drive<B: Link, D: Link>(
         "first_step": first_step,
         "interface_vertices": n,
         "wall_time_s": wall_time.as_secs_f64(),
-        "exchanges": beam.exchanges + dem.exchanges,
+        "exchanges": beam.times().exchanges + dem.times().exchanges,
+        "placement": plan,
         "participants": {
-            "beam": timing(beam.compute_time, beam.round_trip_time, beam.exchanges, &beam_hs.name),
-            "dem": timing(dem.compute_time, dem.round_trip_time, dem.exchanges, &dem_hs.name),
+            "beam": timing(&beam.times(), &beam_hs.name),
+            "dem": timing(&dem.times(), &dem_hs.name),
         },
         "impulse_to_beam_ns": state.impulse_to_beam,
         "impulse_from_dem_ns": state.impulse_from_dem,

@@ -38,6 +38,28 @@ impl Scheme {
     }
 }
 
+/// Whether the coordinator places the processes of a coupled run on CPUs (see
+/// [`crate::placement`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Placement {
+    /// Pin each process to the CPUs the plan for the scheme and the machine gives it.
+    #[default]
+    Auto,
+    /// Leave the processes to the operating system's scheduler.
+    Off,
+}
+
+impl Placement {
+    /// The name used in scenes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Placement::Auto => "auto",
+            Placement::Off => "off",
+        }
+    }
+}
+
 fn default_scheme() -> Scheme {
     Scheme::SerialDemFirst
 }
@@ -96,6 +118,9 @@ pub struct CouplingConfig {
     /// How long a waiting process busy-polls before it blocks, microseconds (coupled mode).
     #[serde(default = "default_spin_us")]
     pub spin_us: f64,
+    /// CPU placement of the coupled run's processes: `auto` (default) or `off`.
+    #[serde(default)]
+    pub placement: Placement,
 }
 
 /// `[output]`: what lands in the output folder and how often.

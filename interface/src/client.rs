@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 use crate::Participant;
 use crate::contract::{Declaration, Field, FieldSet};
 use crate::serve::{Server, reply_field, reply_observables};
-use crate::wire::{ADOPT_VERTICES, Header, Kind, PROTOCOL_VERSION, field_range};
+use crate::wire::{ADOPT_VERTICES, Header, Kind, PROTOCOL_VERSION, field_range, latency_ns};
 
 /// Why a link to a participant failed.
 #[derive(Debug, Clone, PartialEq)]
@@ -180,10 +180,23 @@ pub struct Client<L: Link> {
     reply: Header,
     reply_data: Vec<f64>,
     sent_at: Option<Instant>,
-    /// Time the participant reported computing, summed over calls.
-    pub compute_time: Duration,
-    /// Time the coordinator spent between sending a command and holding its reply, summed.
-    pub round_trip_time: Duration,
+    times: ClientTimes,
+}
+
+/// Where the time of the calls to one participant went, summed over the calls.
+///
+/// `round_trip - compute` is the cost of the coupling; the two latencies say how much of it the
+/// delivery of the messages took (the rest is copying and the coordinator's own work).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ClientTimes {
+    /// Time the participant reported computing.
+    pub compute: Duration,
+    /// Time between sending a command and holding its reply, seen by the coordinator.
+    pub round_trip: Duration,
+    /// Time the commands took to reach the participant (zero in process).
+    pub command_latency: Duration,
+    /// Time the replies took to reach the coordinator (zero in process).
+    pub reply_latency: Duration,
     /// Number of commands sent.
     pub exchanges: u64,
 }
@@ -202,10 +215,13 @@ impl<L: Link> Client<L> {
             reply: Header::default(),
             reply_data: Vec::new(),
             sent_at: None,
-            compute_time: Duration::ZERO,
-            round_trip_time: Duration::ZERO,
-            exchanges: 0,
+            times: ClientTimes::default(),
         }
+    }
+
+    /// Where the time of the calls so far went.
+    pub fn times(&self) -> ClientTimes {
+        self.times
     }
 
     /// The participant's name.
@@ -238,7 +254,7 @@ impl<L: Link> Client<L> {
         header.protocol = PROTOCOL_VERSION;
         self.command = header;
         self.sent_at = Some(Instant::now());
-        self.exchanges += 1;
+        self.times.exchanges += 1;
         self.link
             .send(&self.command, &self.command_data)
             .map_err(|e| self.link_error(e))
@@ -252,10 +268,13 @@ impl<L: Link> Client<L> {
         self.reply = reply;
         self.reply_data = data;
         received.map_err(|e| self.link_error(e))?;
+        let t = &mut self.times;
+        t.reply_latency += Duration::from_nanos(latency_ns(self.reply.sent_ns));
+        t.command_latency += Duration::from_nanos(self.reply.command_latency_ns);
         if let Some(sent) = sent {
-            self.round_trip_time += sent.elapsed();
+            t.round_trip += sent.elapsed();
         }
-        self.compute_time += Duration::from_nanos(self.reply.compute_ns);
+        t.compute += Duration::from_nanos(self.reply.compute_ns);
         if self.reply.protocol != PROTOCOL_VERSION {
             return Err(self.protocol_error(format!(
                 "it speaks protocol version {}, the coordinator {PROTOCOL_VERSION}",

@@ -26,7 +26,7 @@ use iceoryx2_bb_system_types::file_name::FileName;
 use crate::Participant;
 use crate::client::{Link, LinkError};
 use crate::serve::Server;
-use crate::wire::Header;
+use crate::wire::{Header, latency_ns, wall_clock_ns};
 
 /// How often a blocked waiter checks that its partner is alive.
 pub const LIVENESS_PERIOD: Duration = Duration::from_millis(20);
@@ -40,8 +40,11 @@ pub const CONNECT_TIMEOUT: Duration = Duration::from_secs(1800);
 /// virtual machines takes some tens of microseconds.
 const WAKE_MARGIN: Duration = Duration::from_micros(100);
 
-/// The share of a predicted wait slept through before polling starts.
-const NAP_SHARE: f64 = 0.5;
+/// The share of a predicted wait slept through before polling starts. The prediction is the
+/// shortest of the recent waits, and a coupled solver's steps take nearly the same time each, so
+/// the nap rarely outlasts the message; the polling it leaves is what a partner on the same core
+/// loses.
+const NAP_SHARE: f64 = 0.9;
 
 /// Polling lasts until this multiple of the predicted wait (plus the spin budget): compute
 /// times jitter by tens of percent on these machines, and a message that arrives after the
@@ -50,6 +53,51 @@ const POLL_SHARE: f64 = 1.5;
 
 /// Initial slice capacity of a publisher, in `f64`; it grows by powers of two.
 const INITIAL_SLICE: usize = 4096;
+
+/// How a process waits for its next message.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Wait {
+    /// Sleep through most of the predicted wait, then poll (yielding the core between polls)
+    /// until a while after the message was due plus `spin`, then block. For a process whose
+    /// core may be busy with a computing partner while it waits: the nap leaves the partner the
+    /// core, and a poll that finds nothing yields it back at once.
+    Poll {
+        /// Extra polling beyond the prediction before blocking.
+        spin: Duration,
+    },
+    /// Poll from the start, without the nap, then block as `Poll` does. For a process alone on
+    /// its core, where polling disturbs nobody and a nap could end late.
+    Spin {
+        /// Extra polling beyond the prediction before blocking.
+        spin: Duration,
+    },
+}
+
+impl Wait {
+    /// The policy called `name` on the command line, polling with `spin` where it polls.
+    pub fn parse(name: &str, spin: Duration) -> Option<Wait> {
+        match name {
+            "poll" => Some(Wait::Poll { spin }),
+            "spin" => Some(Wait::Spin { spin }),
+            _ => None,
+        }
+    }
+
+    /// The polling budget beyond the prediction.
+    pub fn spin(self) -> Duration {
+        match self {
+            Wait::Poll { spin } | Wait::Spin { spin } => spin,
+        }
+    }
+
+    /// The name used on the command line (`--wait`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Wait::Poll { .. } => "poll",
+            Wait::Spin { .. } => "spin",
+        }
+    }
+}
 
 type Pub = Publisher<ipc::Service, [f64], Header>;
 type Sub = Subscriber<ipc::Service, [f64], Header>;
@@ -153,7 +201,7 @@ struct Ports {
     notifier: Notifier<ipc::Service>,
     listener: Listener<ipc::Service>,
     /// How long waits on this port have lately taken (the prediction for the next one).
-    expected: std::cell::Cell<Duration>,
+    expected: std::cell::Cell<Prediction>,
 }
 
 /// The services of one participant's link.
@@ -247,7 +295,7 @@ impl Ports {
                 .listener_builder()
                 .create()
                 .map_err(transport("create listener"))?,
-            expected: std::cell::Cell::new(Duration::ZERO),
+            expected: std::cell::Cell::new(Prediction::default()),
         })
     }
 
@@ -265,6 +313,7 @@ impl Ports {
         let mut sample = uninit.write_from_fn(|_| 0.0);
         let mut header = Header::default();
         fill(&mut header, sample.payload_mut());
+        header.sent_ns = wall_clock_ns();
         *sample.user_header_mut() = header;
         sample.send().map_err(transport("send"))?;
         self.notifier.notify().map_err(transport("notify"))?;
@@ -273,37 +322,47 @@ impl Ports {
 
     /// Wait for a message, calling `alive` at least every [`LIVENESS_PERIOD`] while blocked.
     ///
-    /// The wait predicts its own length from the previous ones (an exponential average): a
-    /// long wait first sleeps through half the predicted time on the event (a notification ends
-    /// the nap early), so the process is already awake and polling when the message is due; it
-    /// polls, yielding its core between polls, until one and a half times the prediction plus
-    /// `spin`; after that it blocks. On
-    /// two cores this keeps a waiter from stealing the core of a partner that computes while
-    /// saving the tens of microseconds a blocked process takes to wake.
+    /// The wait predicts its own length from the previous ones (see [`Prediction`]): a long
+    /// wait first sleeps through half the predicted time, so the process is already awake and
+    /// polling when the message is due; it polls, yielding its core between polls, until one and
+    /// a half times the prediction plus `spin`; after that it blocks on the event. On two cores
+    /// this keeps a waiter from stealing the core of a partner that computes while saving the
+    /// tens of microseconds a blocked process takes to wake.
+    ///
+    /// The nap is a plain sleep, not a timed wait on the event: iceoryx2's event is a socket
+    /// whose receive timeout the kernel rounds up to a timer tick (4 ms at 250 Hz), so a nap
+    /// on it always lasted until the notification and then paid the wake-up (measured: 70 us
+    /// per reply of the paper-size scene, 8 % of its run time).
     fn wait(
         &self,
-        spin: Duration,
+        how: Wait,
         mut alive: impl FnMut() -> Result<(), LinkError>,
     ) -> Result<iceoryx2::sample::Sample<ipc::Service, [f64], Header>, LinkError> {
         let start = Instant::now();
-        let expected = self.expected.get();
-        let nap = expected.mul_f64(NAP_SHARE).saturating_sub(WAKE_MARGIN);
-        let poll_until = expected.mul_f64(POLL_SHARE) + spin;
-        let mut napped = nap.is_zero();
+        let prediction = self.expected.get();
+        let expected = prediction.next();
+        let (nap, poll_until) = match how {
+            Wait::Poll { spin } => (
+                expected.mul_f64(NAP_SHARE).saturating_sub(WAKE_MARGIN),
+                expected.mul_f64(POLL_SHARE) + spin,
+            ),
+            Wait::Spin { spin } => (Duration::ZERO, expected.mul_f64(POLL_SHARE) + spin),
+        };
+        let nap_until = start + nap;
         loop {
             if let Some(sample) = self.subscriber.receive().map_err(transport("receive"))? {
                 let took = start.elapsed();
-                self.expected
-                    .set(expected.mul_f64(0.75) + took.mul_f64(0.25));
+                self.expected.set(prediction.after(took));
                 return Ok(sample);
             }
             let waited = start.elapsed();
-            if !napped {
-                napped = true;
+            if waited < nap {
                 alive()?;
-                self.listener
-                    .timed_wait(|_| {}, nap.min(LIVENESS_PERIOD))
-                    .map_err(transport("wait"))?;
+                std::thread::sleep(
+                    nap_until
+                        .saturating_duration_since(Instant::now())
+                        .min(LIVENESS_PERIOD),
+                );
                 continue;
             }
             if waited < poll_until {
@@ -320,6 +379,26 @@ impl Ports {
     }
 }
 
+/// The length of the next wait, predicted from the last few: the shortest of them, so one long
+/// wait (an output step, a slow start) does not make the waiter sleep through the next message.
+#[derive(Debug, Clone, Copy, Default)]
+struct Prediction {
+    recent: [Duration; 3],
+    next_slot: usize,
+}
+
+impl Prediction {
+    fn next(&self) -> Duration {
+        self.recent.iter().copied().min().unwrap_or_default()
+    }
+
+    fn after(mut self, took: Duration) -> Prediction {
+        self.recent[self.next_slot] = took;
+        self.next_slot = (self.next_slot + 1) % self.recent.len();
+        self
+    }
+}
+
 /// How a waiting side decides its partner is gone.
 pub type Liveness = Box<dyn FnMut() -> Result<(), LinkError>>;
 
@@ -329,18 +408,18 @@ pub struct IpcLink {
     _services: Services,
     _node: Node<ipc::Service>,
     alive: Liveness,
-    spin: Duration,
+    wait: Wait,
 }
 
 impl IpcLink {
     /// Create the services for participant `name` in `domain` (before its process starts).
     ///
     /// `alive` is called while waiting and returns an error once the participant is gone;
-    /// `spin` is how long a wait busy-polls before it blocks.
+    /// `wait` is how the coordinator waits for this participant's replies.
     pub fn create(
         domain: &Domain,
         name: &str,
-        spin: Duration,
+        wait: Wait,
         alive: Liveness,
     ) -> Result<IpcLink, LinkError> {
         let node = node(domain, &format!("coordinator-{name}"))?;
@@ -351,7 +430,7 @@ impl IpcLink {
             _services: services,
             _node: node,
             alive,
-            spin,
+            wait,
         })
     }
 
@@ -394,7 +473,7 @@ impl Link for IpcLink {
     }
 
     fn receive(&mut self, header: &mut Header, data: &mut Vec<f64>) -> Result<(), LinkError> {
-        let sample = self.ports.wait(self.spin, &mut self.alive)?;
+        let sample = self.ports.wait(self.wait, &mut self.alive)?;
         *header = *sample.user_header();
         data.clear();
         data.extend_from_slice(sample.payload());
@@ -408,7 +487,7 @@ pub fn serve<P: Participant>(
     participant: P,
     domain: &Domain,
     name: &str,
-    spin: Duration,
+    wait: Wait,
 ) -> Result<(), LinkError> {
     let node = node(domain, &format!("participant-{name}"))?;
     let services = services(&node, name, false)?;
@@ -422,7 +501,7 @@ pub fn serve<P: Participant>(
             Err(LinkError::CoordinatorGone)
         }
     };
-    let served = serve_loop(&mut server, &ports, spin, &mut coordinator_alive);
+    let served = serve_loop(&mut server, &ports, wait, &mut coordinator_alive);
     if served == Err(LinkError::CoordinatorGone) {
         // Nobody else will clean up after a coordinator that was killed: the participants close
         // their own ports and remove what is left of the run's domain on the way out.
@@ -437,13 +516,14 @@ pub fn serve<P: Participant>(
 fn serve_loop<P: Participant>(
     server: &mut Server<P>,
     ports: &Ports,
-    spin: Duration,
+    wait: Wait,
     coordinator_alive: &mut impl FnMut() -> Result<(), LinkError>,
 ) -> Result<(), LinkError> {
     while !server.terminated() {
-        let command = ports.wait(spin, &mut *coordinator_alive)?;
+        let command = ports.wait(wait, &mut *coordinator_alive)?;
         let header = *command.user_header();
         let mut reply = server.reply_header(&header);
+        reply.command_latency_ns = latency_ns(header.sent_ns);
         ports.publish(reply.reply_len(), |out, payload| {
             server.handle(&header, command.payload(), &mut reply, payload);
             *out = reply;
@@ -456,6 +536,7 @@ fn serve_loop<P: Participant>(
 ///
 /// ```text
 /// <solver> participant --scene FILE --domain PREFIX --name NAME [--out DIR] [--spin-us US]
+///                       [--wait poll|spin]
 /// ```
 ///
 /// `args` are the arguments after `participant`; `build` makes the participant from the resolved
@@ -470,6 +551,7 @@ pub fn participant_main<P: Participant>(
     let mut name = None;
     let mut out = None;
     let mut spin_us: f64 = 30.0;
+    let mut mode = "poll".to_string();
     let mut it = args.iter();
     while let Some(flag) = it.next() {
         let Some(value) = it.next() else {
@@ -488,10 +570,11 @@ pub fn participant_main<P: Participant>(
                     return 2;
                 }
             },
+            "--wait" => mode = value.clone(),
             other => {
                 eprintln!(
                     "participant: unknown option `{other}`; usage: participant --scene FILE \
-                     --domain PREFIX --name NAME [--out DIR] [--spin-us US]"
+                     --domain PREFIX --name NAME [--out DIR] [--spin-us US] [--wait poll|spin]"
                 );
                 return 2;
             }
@@ -519,8 +602,11 @@ pub fn participant_main<P: Participant>(
             return 2;
         }
     };
-    let spin = Duration::from_secs_f64(spin_us.max(0.0) * 1e-6);
-    match serve(participant, &Domain { prefix: domain }, &name, spin) {
+    let Some(wait) = Wait::parse(&mode, Duration::from_secs_f64(spin_us.max(0.0) * 1e-6)) else {
+        eprintln!("participant: --wait takes `poll` or `spin`, got `{mode}`");
+        return 2;
+    };
+    match serve(participant, &Domain { prefix: domain }, &name, wait) {
         Ok(()) => 0,
         Err(e) => {
             eprintln!("participant {name}: {e}");

@@ -15,6 +15,6 @@ pub mod serve;
 pub mod snapshot;
 pub mod wire;
 
-pub use client::{CallError, Client, Link, LinkError, LocalLink};
+pub use client::{CallError, Client, ClientTimes, Link, LinkError, LocalLink};
 pub use contract::{Declaration, Field, FieldSet, Participant, ParticipantError, StepOutcome};
 pub use scene::{FieldError, SceneError};

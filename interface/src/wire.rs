@@ -14,7 +14,7 @@ use iceoryx2::prelude::ZeroCopySend;
 use crate::contract::{Field, FieldSet};
 
 /// Version of this wire protocol; both sides must agree (checked in the handshake).
-pub const PROTOCOL_VERSION: u32 = 1;
+pub const PROTOCOL_VERSION: u32 = 2;
 
 /// Bytes of text a header can carry (reasons, file paths, observable names).
 pub const TEXT_CAPACITY: usize = 4096;
@@ -97,6 +97,12 @@ pub struct Header {
     pub arg: u64,
     /// Time the participant spent inside the call, ns (replies).
     pub compute_ns: u64,
+    /// When the message was published, ns since the Unix epoch (0 in the in-process transport).
+    /// Every process of the machine reads the same clock, so the receiver can tell how long the
+    /// message took to reach it.
+    pub sent_ns: u64,
+    /// In a reply: how long the command took to reach the participant, ns (0 if unknown).
+    pub command_latency_ns: u64,
     /// Bytes of `text` in use.
     pub text_len: u32,
     /// Keeps `text` 8-byte aligned.
@@ -119,6 +125,8 @@ impl Default for Header {
             observables: 0,
             arg: 0,
             compute_ns: 0,
+            sent_ns: 0,
+            command_latency_ns: 0,
             text_len: 0,
             reserved: 0,
             text: [0; TEXT_CAPACITY],
@@ -179,6 +187,22 @@ impl Header {
     /// Length in `f64` of a reply's payload.
     pub fn reply_len(&self) -> usize {
         FieldSet(self.outputs).len() * 2 * self.vertices as usize + self.observables as usize
+    }
+}
+
+/// Now, in ns since the Unix epoch: the clock of [`Header::sent_ns`].
+pub fn wall_clock_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64)
+}
+
+/// How long ago a message stamped `sent_ns` was published (0 for an unstamped one).
+pub fn latency_ns(sent_ns: u64) -> u64 {
+    if sent_ns == 0 {
+        0
+    } else {
+        wall_clock_ns().saturating_sub(sent_ns)
     }
 }
 

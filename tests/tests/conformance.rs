@@ -7,6 +7,7 @@ use coordinator::launch::Fleet;
 use coordinator::participants::{self, Role};
 use gleb_tests::conformance::{BeamCase, beam_side};
 use gleb_tests::temp_dir;
+use interface::ipc::Wait;
 use interface::{Client, LocalLink};
 
 fn dummy_case() -> BeamCase {
@@ -37,7 +38,12 @@ fn dummy_beam_over_iceoryx2() {
             "dummy-beam",
             &file,
             &dir,
-            Duration::from_micros(30),
+            Wait::Poll {
+                spin: Duration::from_micros(30),
+            },
+            Wait::Poll {
+                spin: Duration::from_micros(30),
+            },
         )
         .unwrap();
     let mut c = Client::new("beam", link);
@@ -90,7 +96,13 @@ fn fem_solver_over_iceoryx2() {
             "fem-solver",
             &file,
             &dir,
-            Duration::from_micros(30),
+            // Both wait policies of the transport: the coordinator spins, the beam naps first.
+            Wait::Spin {
+                spin: Duration::from_micros(30),
+            },
+            Wait::Poll {
+                spin: Duration::from_micros(30),
+            },
         )
         .unwrap();
     let mut c = Client::new("beam", link);

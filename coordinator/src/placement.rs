@@ -1,0 +1,211 @@
+//! Which CPUs the three processes of a coupled run use.
+//!
+//! A coupled run has three processes but, in the serial schemes, only one of them computes at
+//! any moment: the others wait for a message, sleeping through most of the wait and polling
+//! near its end (see `interface::ipc`). Left to itself the scheduler puts two of them on one
+//! core and moves them about; when a poller lands beside the DEM, the DEM loses its core for
+//! whole time slices and its reply is noticed late. Measured on the paper-size scene on 2 vCPUs
+//! (`cargo bench -p coordinator --bench exchange -- paper`): unplaced, the DEM's own compute
+//! time was 4-19 % above the monolithic run's; placed as below it is the same within noise, and
+//! the coupling's waiting falls from about 0.12 s to 0.08 s in 3000 steps.
+//!
+//! The plan, for the CPUs this process may use:
+//! - three or more: one CPU each (coordinator, beam, DEM), so every poll is on an idle core;
+//! - two, serial schemes: the coordinator alone, the beam and the DEM together (they never
+//!   compute at the same time, and the coordinator, which waits on both, polls on its own core
+//!   without napping); the two participants nap through most of a wait and poll at its end;
+//! - two, parallel scheme: the coordinator with the beam (light), the DEM alone;
+//! - one: nothing to place.
+
+use std::time::Duration;
+
+use interface::ipc::Wait;
+use rustix::thread::{CpuSet, Pid, sched_getaffinity, sched_setaffinity};
+use serde::Serialize;
+
+use crate::participants::Role;
+use crate::scene::Scheme;
+
+/// How a participant waits for its commands under a plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Waiting {
+    /// Nap, then poll (it has a core to itself while it waits, mostly).
+    Poll,
+    /// Poll from the start (it has a core to itself all the time).
+    Spin,
+}
+
+/// The CPUs of each process of a coupled run.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Plan {
+    /// CPUs of the coordinator's driving thread.
+    pub coordinator: Vec<usize>,
+    /// CPUs of the beam participant's process.
+    pub beam: Vec<usize>,
+    /// CPUs of the granular participant's process.
+    pub dem: Vec<usize>,
+    /// How the coordinator waits for replies.
+    pub coordinator_waits: Waiting,
+    /// How the beam participant waits.
+    pub beam_waits: Waiting,
+    /// How the granular participant waits.
+    pub dem_waits: Waiting,
+}
+
+impl Plan {
+    /// The CPUs of `role`'s process.
+    pub fn cpus(&self, role: Role) -> &[usize] {
+        match role {
+            Role::Beam => &self.beam,
+            Role::Dem => &self.dem,
+        }
+    }
+
+    /// How `role` waits for commands, polling with `spin` where it polls.
+    pub fn participant_wait(&self, role: Role, spin: Duration) -> Wait {
+        match role {
+            Role::Beam => self.beam_waits.with(spin),
+            Role::Dem => self.dem_waits.with(spin),
+        }
+    }
+
+    /// How the coordinator waits for replies, polling with `spin`.
+    pub fn coordinator_wait(&self, spin: Duration) -> Wait {
+        self.coordinator_waits.with(spin)
+    }
+}
+
+impl Waiting {
+    fn with(self, spin: Duration) -> Wait {
+        match self {
+            Waiting::Poll => Wait::Poll { spin },
+            Waiting::Spin => Wait::Spin { spin },
+        }
+    }
+}
+
+/// The plan for `scheme` on the CPUs `available` (in increasing order), or `None` when there
+/// is nothing to place (a single CPU).
+pub fn plan(available: &[usize], scheme: Scheme) -> Option<Plan> {
+    match (available, scheme) {
+        ([], _) | ([_], _) => None,
+        ([a, b], Scheme::Parallel) => Some(Plan {
+            coordinator: vec![*a],
+            beam: vec![*a],
+            dem: vec![*b],
+            coordinator_waits: Waiting::Poll,
+            beam_waits: Waiting::Poll,
+            dem_waits: Waiting::Poll,
+        }),
+        ([a, b], _) => Some(Plan {
+            coordinator: vec![*a],
+            beam: vec![*b],
+            dem: vec![*b],
+            coordinator_waits: Waiting::Spin,
+            beam_waits: Waiting::Poll,
+            dem_waits: Waiting::Poll,
+        }),
+        ([a, b, c, ..], _) => Some(Plan {
+            coordinator: vec![*a],
+            beam: vec![*b],
+            dem: vec![*c],
+            coordinator_waits: Waiting::Spin,
+            beam_waits: Waiting::Spin,
+            dem_waits: Waiting::Spin,
+        }),
+    }
+}
+
+/// The CPUs the calling thread may run on.
+pub fn available() -> Vec<usize> {
+    match sched_getaffinity(None) {
+        Ok(set) => (0..CpuSet::MAX_CPU).filter(|&c| set.is_set(c)).collect(),
+        Err(_) => Vec::new(),
+    }
+}
+
+fn cpu_set(cpus: &[usize]) -> CpuSet {
+    let mut set = CpuSet::new();
+    for &c in cpus {
+        set.set(c);
+    }
+    set
+}
+
+/// Restrict process `pid` to `cpus`.
+pub fn pin_process(pid: u32, cpus: &[usize]) -> std::io::Result<()> {
+    let pid = i32::try_from(pid)
+        .ok()
+        .and_then(Pid::from_raw)
+        .ok_or_else(|| std::io::Error::other(format!("not a process id: {pid}")))?;
+    sched_setaffinity(Some(pid), &cpu_set(cpus)).map_err(std::io::Error::from)
+}
+
+/// Restricts the calling thread to some CPUs until dropped, then gives back its former set, so
+/// a run inside a longer-lived process (a sweep, a test) leaves the thread as it found it.
+#[derive(Debug)]
+pub struct ThreadPin {
+    before: Vec<usize>,
+}
+
+impl ThreadPin {
+    /// Pin the calling thread to `cpus`.
+    pub fn new(cpus: &[usize]) -> std::io::Result<ThreadPin> {
+        let before = available();
+        sched_setaffinity(None, &cpu_set(cpus)).map_err(std::io::Error::from)?;
+        Ok(ThreadPin { before })
+    }
+}
+
+impl Drop for ThreadPin {
+    fn drop(&mut self) {
+        if !self.before.is_empty() {
+            let _ = sched_setaffinity(None, &cpu_set(&self.before));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plans_follow_the_cpu_count_and_scheme() {
+        assert_eq!(plan(&[3], Scheme::SerialBeamFirst), None);
+        let serial = plan(&[0, 1], Scheme::SerialBeamFirst).unwrap();
+        assert_eq!(
+            (&serial.coordinator, &serial.beam, &serial.dem),
+            (&vec![0], &vec![1], &vec![1])
+        );
+        assert_eq!(
+            (
+                serial.coordinator_waits,
+                serial.beam_waits,
+                serial.dem_waits
+            ),
+            (Waiting::Spin, Waiting::Poll, Waiting::Poll)
+        );
+        let parallel = plan(&[0, 1], Scheme::Parallel).unwrap();
+        assert_eq!(
+            (parallel.coordinator, parallel.beam, parallel.dem),
+            (vec![0], vec![0], vec![1])
+        );
+        let many = plan(&[2, 5, 7, 9], Scheme::SerialDemFirst).unwrap();
+        assert_eq!(
+            (many.coordinator, many.beam, many.dem),
+            (vec![2], vec![5], vec![7])
+        );
+    }
+
+    #[test]
+    fn a_thread_pin_is_given_back() {
+        let before = available();
+        assert!(!before.is_empty());
+        {
+            let _pin = ThreadPin::new(&before[..1]).unwrap();
+            assert_eq!(available(), before[..1].to_vec());
+        }
+        assert_eq!(available(), before);
+    }
+}
