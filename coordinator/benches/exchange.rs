@@ -4,8 +4,10 @@
 //! participant), so half the difference to monolithic is the cost of one exchange round trip.
 //!
 //! Then the same comparison on a scene of the paper's size (`gleb-free-vibration`: about 500
-//! disks, a 40-element beam, 50 DEM substeps per coupling step), with the spin budgets, and the
-//! per-participant compute and waiting times from `summary.json`.
+//! disks, a 40-element beam, 50 DEM substeps per coupling step): monolithic, coupled with the
+//! default CPU placement, coupled unplaced, and the parallel scheme in both modes, interleaved
+//! over several rounds, with the DEM's compute time and the coupling's waiting from
+//! `summary.json`.
 //!
 //! `cargo bench -p coordinator --bench exchange` (add `-- quick` for a short run, `-- paper` for
 //! the paper-size part only). Needs the release binaries: `cargo build --release --workspace`.
@@ -37,15 +39,16 @@ fn per_step_us(mode: Mode, scheme: &str, spin_us: f64, steps: u64) -> f64 {
     us
 }
 
-/// Run the paper-size scene for `duration` s of simulated time; returns the summary.
-fn paper(mode: Mode, spin_us: f64, duration: f64) -> serde_json::Value {
-    let sets = vec![
+/// Run the paper-size scene for `duration` s of simulated time with extra `sets`; returns the
+/// summary.
+fn paper(mode: Mode, duration: f64, sets: &[&str]) -> serde_json::Value {
+    let mut all = vec![
         format!("duration={duration}"),
         format!("study.release_time={}", duration - 0.05),
-        format!("coupling.spin_us={spin_us}"),
         "output.frame_interval=0.0".to_string(),
     ];
-    let scene = Scene::load("gleb-free-vibration", &sets).expect("built-in scene");
+    all.extend(sets.iter().map(|s| s.to_string()));
+    let scene = Scene::load("gleb-free-vibration", &all).expect("built-in scene");
     let out = std::env::temp_dir().join(format!("gleb-bench-paper-{}", std::process::id()));
     let opts = RunOptions {
         mode,
@@ -58,43 +61,105 @@ fn paper(mode: Mode, spin_us: f64, duration: f64) -> serde_json::Value {
     summary
 }
 
-fn paper_part(quick: bool) {
-    let duration = if quick { 0.35 } else { 0.45 };
-    let steps = ((duration - 0.0) / 1.5e-4_f64).ceil();
-    println!(
-        "\npaper-size scene gleb-free-vibration, {duration} s simulated ({steps} coupling steps; wall time of the time loop)"
-    );
-    println!(
-        "{:<12} {:>8} {:>9} {:>11} {:>11} {:>11} {:>11} {:>9}",
-        "mode",
-        "spin_us",
-        "wall s",
-        "dem comp s",
-        "dem wait s",
-        "fem comp s",
-        "fem wait s",
-        "overhead"
-    );
-    let row = |label: &str, spin: f64, s: &serde_json::Value, base: f64| {
-        let p = &s["participants"];
-        let wall = s["wall_time_s"].as_f64().unwrap_or(f64::NAN);
-        println!(
-            "{label:<12} {spin:>8} {wall:>9.3} {:>11.3} {:>11.3} {:>11.3} {:>11.3} {:>8.1}%",
-            p["dem"]["compute_time_s"].as_f64().unwrap_or(f64::NAN),
-            p["dem"]["wait_time_s"].as_f64().unwrap_or(f64::NAN),
-            p["beam"]["compute_time_s"].as_f64().unwrap_or(f64::NAN),
-            p["beam"]["wait_time_s"].as_f64().unwrap_or(f64::NAN),
-            100.0 * (wall / base - 1.0)
-        );
-        wall
-    };
-    let mono = paper(Mode::Monolithic, 0.0, duration);
-    let base = mono["wall_time_s"].as_f64().unwrap_or(f64::NAN);
-    row("monolithic", 0.0, &mono, base);
-    for spin in [0.0, 30.0, 300.0, 3000.0] {
-        let s = paper(Mode::Coupled, spin, duration);
-        row("coupled", spin, &s, base);
+/// One measured run: wall time, the DEM's compute time, and the coupling's time (round trips
+/// less compute, both participants) with its delivery latencies.
+#[derive(Debug, Clone, Copy)]
+struct Sample {
+    wall: f64,
+    dem_compute: f64,
+    waiting: f64,
+    latency: f64,
+}
+
+fn sample(s: &serde_json::Value) -> Sample {
+    let p = &s["participants"];
+    let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+    let both = |key: &str| f(&p["dem"][key]) + f(&p["beam"][key]);
+    Sample {
+        wall: f(&s["wall_time_s"]),
+        dem_compute: f(&p["dem"]["compute_time_s"]),
+        waiting: both("wait_time_s"),
+        latency: both("command_latency_s") + both("reply_latency_s"),
     }
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// The paper-size comparison. Wall times on these virtual machines drift by tens of percent
+/// over seconds (the host's load), far more than the effect measured, so the variants run
+/// interleaved, round after round, and each coupled run is compared with the monolithic run of
+/// its own round (the median of those ratios), besides the fastest run of each variant (noise
+/// only ever adds time).
+fn paper_part(quick: bool) {
+    let duration = 0.45;
+    let rounds = if quick { 2 } else { 7 };
+    let steps = (duration / 1.5e-4_f64).ceil();
+    println!(
+        "\npaper-size scene gleb-free-vibration, {duration} s simulated ({steps} coupling steps, \
+         time loop only), {rounds} interleaved rounds"
+    );
+    let serial = "coupling.scheme=\"serial-beam-first\"";
+    let parallel = "coupling.scheme=\"parallel\"";
+    let off = "coupling.placement=\"off\"";
+    // (label, mode, sets, index of the monolithic variant it is compared with)
+    let variants: [(&str, Mode, Vec<&str>, usize); 5] = [
+        ("monolithic", Mode::Monolithic, vec![serial], 0),
+        ("coupled", Mode::Coupled, vec![serial], 0),
+        ("coupled, unplaced", Mode::Coupled, vec![serial, off], 0),
+        ("monolithic parallel", Mode::Monolithic, vec![parallel], 3),
+        ("coupled parallel", Mode::Coupled, vec![parallel], 3),
+    ];
+    let mut samples: Vec<Vec<Sample>> = vec![Vec::new(); variants.len()];
+    for _ in 0..rounds {
+        for (i, (_, mode, sets, _)) in variants.iter().enumerate() {
+            samples[i].push(sample(&paper(*mode, duration, sets)));
+        }
+    }
+    println!(
+        "{:<20} {:>9} {:>9} {:>13} {:>13} {:>10} {:>10} {:>12}",
+        "variant",
+        "wall min",
+        "wall med",
+        "vs mono min",
+        "vs mono med",
+        "dem comp",
+        "waiting",
+        "latencies"
+    );
+    for (i, (label, _, _, base)) in variants.iter().enumerate() {
+        let s = &samples[i];
+        let b = &samples[*base];
+        let min = |v: &[Sample]| v.iter().map(|x| x.wall).fold(f64::INFINITY, f64::min);
+        let paired = median(s.iter().zip(b).map(|(x, y)| x.wall / y.wall).collect());
+        let dem = median(
+            s.iter()
+                .zip(b)
+                .map(|(x, y)| x.dem_compute / y.dem_compute)
+                .collect(),
+        );
+        println!(
+            "{label:<20} {:>8.3}s {:>8.3}s {:>+12.1}% {:>+12.1}% {:>9.3}x {:>9.3}s {:>11.3}s",
+            min(s),
+            median(s.iter().map(|x| x.wall).collect()),
+            100.0 * (min(s) / min(b) - 1.0),
+            100.0 * (paired - 1.0),
+            dem,
+            median(s.iter().map(|x| x.waiting).collect()),
+            median(s.iter().map(|x| x.latency).collect()),
+        );
+    }
+    println!(
+        "(dem comp: the DEM's compute time against the monolithic run of the same round, median; \
+         waiting: round trips less compute, both participants; latencies: of that, message delivery)"
+    );
 }
 
 fn main() {
@@ -112,7 +177,7 @@ fn main() {
     for scheme in ["serial-dem-first", "parallel"] {
         let mono = per_step_us(Mode::Monolithic, scheme, 0.0, steps);
         println!("{scheme:<18} {:>9} {mono:>12.2} {:>16}", "monolithic", "-");
-        for spin in [0.0, 10.0, 30.0, 100.0, 300.0] {
+        for spin in [0.0, 30.0, 1000.0] {
             let coupled = per_step_us(Mode::Coupled, scheme, spin, steps);
             println!(
                 "{scheme:<18} {spin:>9} {coupled:>12.2} {:>16.2}",

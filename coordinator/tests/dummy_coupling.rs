@@ -103,7 +103,37 @@ fn coupled_and_monolithic_runs_are_bit_identical() {
             "{scheme}: coupled and monolithic time series differ"
         );
         assert_eq!(summary["mode"], "coupled");
+        timing_adds_up(&summary, scheme);
     }
+}
+
+/// The coupled summary's timing is consistent: a round trip holds the participant's compute
+/// and both deliveries, so the waiting (round trip less compute) is at least the two latencies;
+/// and on a machine with two or more CPUs the processes were placed.
+fn timing_adds_up(summary: &serde_json::Value, scheme: &str) {
+    for who in ["beam", "dem"] {
+        let p = &summary["participants"][who];
+        let f = |k: &str| p[k].as_f64().unwrap_or_else(|| panic!("{who}.{k} missing"));
+        let latencies = f("command_latency_s") + f("reply_latency_s");
+        assert!(
+            latencies > 0.0,
+            "{scheme}: {who} reports no delivery latency"
+        );
+        // 1 us per exchange for the two clocks' readings and the copies between them.
+        let slack = 1e-6 * f("exchanges");
+        assert!(
+            latencies <= f("wait_time_s") + slack,
+            "{scheme}: {who} latencies {latencies} s exceed its waiting {} s",
+            f("wait_time_s")
+        );
+    }
+    let cpus = coordinator::placement::available().len();
+    assert_eq!(
+        summary["placement"].is_object(),
+        cpus >= 2,
+        "{scheme}: placement {} on {cpus} CPUs",
+        summary["placement"]
+    );
 }
 
 #[test]

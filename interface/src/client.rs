@@ -417,15 +417,28 @@ impl<L: Link> Client<L> {
 
     /// Save the full state to `path` (written by the participant).
     pub fn save(&mut self, path: &std::path::Path) -> Result<(), CallError> {
-        let mut h = Header::new(Kind::Save);
-        h.set_text(&path.display().to_string());
+        let h = self.path_command(Kind::Save, path)?;
         self.call(h)
+    }
+
+    /// A command naming `path`, which must fit the header's text whole (a truncated path would
+    /// name another file).
+    fn path_command(&self, kind: Kind, path: &std::path::Path) -> Result<Header, CallError> {
+        let text = path.display().to_string();
+        if text.len() > crate::wire::TEXT_CAPACITY {
+            return Err(self.protocol_error(format!(
+                "the path {text} is longer than the {} bytes a command can carry",
+                crate::wire::TEXT_CAPACITY
+            )));
+        }
+        let mut h = Header::new(kind);
+        h.set_text(&text);
+        Ok(h)
     }
 
     /// Restore the full state from `path`.
     pub fn restore(&mut self, path: &std::path::Path) -> Result<(), CallError> {
-        let mut h = Header::new(Kind::Restore);
-        h.set_text(&path.display().to_string());
+        let h = self.path_command(Kind::Restore, path)?;
         self.call(h)
     }
 
@@ -439,5 +452,22 @@ impl<L: Link> Client<L> {
     /// Finish the participant.
     pub fn terminate(&mut self) -> Result<(), CallError> {
         self.call(Header::new(Kind::Terminate))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dummy::DummyBeam;
+
+    #[test]
+    fn a_path_too_long_for_a_command_is_refused_not_truncated() {
+        let mut c = Client::new("beam", LocalLink::new(DummyBeam::new(1.0, 1.0, 1.0, 2)));
+        let long = std::path::PathBuf::from("/tmp").join("d".repeat(crate::wire::TEXT_CAPACITY));
+        match c.save(&long) {
+            Err(CallError::Protocol { message, .. }) => assert!(message.contains("longer than")),
+            other => panic!("expected a protocol error, got {other:?}"),
+        }
+        assert_eq!(c.times().exchanges, 0, "nothing was sent");
     }
 }

@@ -614,3 +614,25 @@ pub fn participant_main<P: Participant>(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_long_wait_does_not_lengthen_the_next_nap() {
+        let ms = Duration::from_millis;
+        let mut p = Prediction::default();
+        assert_eq!(p.next(), Duration::ZERO, "no nap before anything is known");
+        for _ in 0..3 {
+            p = p.after(ms(1));
+        }
+        assert_eq!(p.next(), ms(1));
+        // An output step or a slow start: the prediction stays with the usual wait.
+        p = p.after(ms(40));
+        assert_eq!(p.next(), ms(1));
+        // A lasting change is followed once it fills the window.
+        p = p.after(ms(5)).after(ms(5));
+        assert_eq!(p.next(), ms(5));
+    }
+}

@@ -17,7 +17,7 @@ use crate::contract::{Field, FieldSet};
 pub const PROTOCOL_VERSION: u32 = 2;
 
 /// Bytes of text a header can carry (reasons, file paths, observable names).
-pub const TEXT_CAPACITY: usize = 4096;
+pub const TEXT_CAPACITY: usize = 2048;
 
 /// Marker for "this participant adopts its partner's vertex count" in a handshake reply.
 pub const ADOPT_VERTICES: u32 = u32::MAX;
