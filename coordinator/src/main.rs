@@ -80,6 +80,10 @@ enum Command {
         /// Where each run's participants run.
         #[arg(long, value_enum, default_value = "coupled")]
         mode: ModeArg,
+        /// Stop a case still running after this many seconds (it is reported as timed out;
+        /// the other cases go on).
+        #[arg(long, value_name = "SECONDS")]
+        case_timeout: Option<f64>,
     },
     /// Validate a scene and print what follows from it.
     Check {
@@ -201,7 +205,15 @@ fn main() -> ExitCode {
             out,
             jobs,
             mode,
+            case_timeout,
         } => {
+            let case_timeout = match case_timeout {
+                Some(s) if !(s.is_finite() && s > 0.0) => {
+                    eprintln!("error: --case-timeout takes a positive number of seconds, got {s}");
+                    return ExitCode::from(2);
+                }
+                s => s.map(Duration::from_secs_f64),
+            };
             let mut parsed = Vec::new();
             for p in &params {
                 match coordinator::sweep::parse_param(p) {
@@ -218,7 +230,12 @@ fn main() -> ExitCode {
                 ModeArg::Coupled => "coupled",
                 ModeArg::Monolithic => "monolithic",
             };
-            match coordinator::sweep::sweep(&scene, &parsed, &set, &out, jobs, mode) {
+            let opts = coordinator::sweep::SweepOptions {
+                jobs,
+                mode: mode.to_string(),
+                case_timeout,
+            };
+            match coordinator::sweep::sweep(&scene, &parsed, &set, &out, &opts) {
                 Ok(table) => {
                     println!("sweep table written to {}", table.display());
                     ExitCode::SUCCESS

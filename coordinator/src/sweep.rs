@@ -8,8 +8,9 @@
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Stdio};
 use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
 use crate::plot::{self, FrontPoint, SpeedErrorFront};
 
@@ -175,6 +176,21 @@ fn coordinator_executable() -> Result<PathBuf, SweepError> {
     crate::launch::find_executable("coordinator").map_err(SweepError::NoExecutable)
 }
 
+/// How the cases of a sweep run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepOptions {
+    /// Cases at once.
+    pub jobs: usize,
+    /// `coupled` or `monolithic`.
+    pub mode: String,
+    /// A case still running after this long is interrupted (as by Ctrl-C, so it stops its
+    /// participants and leaves its output so far) and reported as timed out.
+    pub case_timeout: Option<Duration>,
+}
+
+/// How long an interrupted case may take to stop before it is killed.
+const STOP_GRACE: Duration = Duration::from_secs(10);
+
 /// Run the sweep with the `coordinator` executable found beside this program; see
 /// [`sweep_with`].
 pub fn sweep(
@@ -182,8 +198,7 @@ pub fn sweep(
     params: &[(String, Vec<String>)],
     base_sets: &[String],
     out: &Path,
-    jobs: usize,
-    mode: &str,
+    opts: &SweepOptions,
 ) -> Result<PathBuf, SweepError> {
     sweep_with(
         &coordinator_executable()?,
@@ -191,24 +206,39 @@ pub fn sweep(
         params,
         base_sets,
         out,
-        jobs,
-        mode,
+        opts,
     )
 }
 
 /// Run every case of `params` as `EXE run SCENE --quiet --mode MODE --out OUT/<case> --set ...`
-/// (the `base_sets` first, then the case's values), at most `jobs` at once; then write
+/// (the `base_sets` first, then the case's values), `opts.jobs` at once; then write
 /// `OUT/sweep.csv` and `OUT/sweep.md` and return the path of `sweep.md`. A case's console output
 /// is kept in `OUT/<case>/run.log`.
+///
+/// With more than one job the cases share the machine, so their coupled runs are not pinned to
+/// CPUs (`coupling.placement = "off"`, unless the sweep sets it): every case would otherwise
+/// claim the same CPUs.
 pub fn sweep_with(
     exe: &Path,
     scene: &str,
     params: &[(String, Vec<String>)],
     base_sets: &[String],
     out: &Path,
-    jobs: usize,
-    mode: &str,
+    opts: &SweepOptions,
 ) -> Result<PathBuf, SweepError> {
+    let jobs = opts.jobs;
+    let mut base_sets = base_sets.to_vec();
+    let sets_placement = |sets: &[String]| {
+        sets.iter()
+            .any(|s| s.trim_start().starts_with("coupling.placement"))
+    };
+    if jobs > 1
+        && !sets_placement(&base_sets)
+        && !params.iter().any(|(k, _)| k.trim() == "coupling.placement")
+    {
+        base_sets.insert(0, "coupling.placement=\"off\"".to_string());
+    }
+    let base_sets = &base_sets[..];
     if jobs == 0 {
         return Err(SweepError::Invalid("jobs must be at least 1".into()));
     }
@@ -227,7 +257,7 @@ pub fn sweep_with(
                 loop {
                     let next = queue.lock().map(|mut q| q.next()).ok().flatten();
                     let Some((i, case)) = next else { break };
-                    let outcome = run_case(exe, scene, base_sets, out, mode, case);
+                    let outcome = run_case(exe, scene, base_sets, out, opts, case);
                     if let Ok(mut r) = results.lock() {
                         r.push((i, outcome));
                     }
@@ -256,13 +286,13 @@ fn run_case(
     scene: &str,
     base_sets: &[String],
     out: &Path,
-    mode: &str,
+    opts: &SweepOptions,
     case: Case,
 ) -> Outcome {
     let dir = out.join(&case.name);
     let mut command = Command::new(exe);
     command
-        .args(["run", scene, "--quiet", "--mode", mode, "--out"])
+        .args(["run", scene, "--quiet", "--mode", &opts.mode, "--out"])
         .arg(&dir);
     let assignments = base_sets.iter().cloned().chain(
         case.values
@@ -272,23 +302,15 @@ fn run_case(
     for set in assignments {
         command.arg("--set").arg(set);
     }
-    let result = command.output();
-    let _ = std::fs::create_dir_all(&dir);
-    let error = match &result {
-        Ok(o) => {
-            let log = [o.stdout.as_slice(), o.stderr.as_slice()].concat();
-            let _ = std::fs::write(dir.join("run.log"), &log);
-            (!o.status.success()).then(|| {
-                let stderr = String::from_utf8_lossy(&o.stderr);
-                let last = stderr
-                    .lines()
-                    .rev()
-                    .find(|l| !l.trim().is_empty())
-                    .unwrap_or("");
-                format!("{}: {last}", crate::launch::describe(o.status))
-            })
-        }
-        Err(e) => Some(format!("cannot start {}: {e}", exe.display())),
+    let error = match run_logged(&mut command, &dir, opts.case_timeout) {
+        Ok(Ended::Status(status)) if status.success() => None,
+        Ok(Ended::Status(status)) => Some(format!(
+            "{}: {}",
+            crate::launch::describe(status),
+            last_line(&dir.join("run.log"))
+        )),
+        Ok(Ended::TimedOut(after)) => Some(format!("timed out after {after:?}; stopped")),
+        Err(e) => Some(format!("cannot run {}: {e}", exe.display())),
     };
     let summary = std::fs::read_to_string(dir.join("summary.json"))
         .ok()
@@ -299,6 +321,85 @@ fn run_case(
         error,
         summary,
     }
+}
+
+/// The overrides every case gets: `base_sets`, preceded by `coupling.placement = "off"` when
+/// cases run side by side and neither the overrides nor the parameters say otherwise.
+fn shared_sets(base_sets: &[String], params: &[(String, Vec<String>)], jobs: usize) -> Vec<String> {
+    let names_placement = |key: &str| key.trim() == "coupling.placement";
+    let placed = base_sets
+        .iter()
+        .any(|s| s.split_once('=').is_some_and(|(k, _)| names_placement(k)))
+        || params.iter().any(|(k, _)| names_placement(k));
+    let mut sets = Vec::with_capacity(base_sets.len() + 1);
+    if jobs > 1 && !placed {
+        sets.push("coupling.placement=\"off\"".to_string());
+    }
+    sets.extend_from_slice(base_sets);
+    sets
+}
+
+/// How a case's process ended.
+enum Ended {
+    Status(std::process::ExitStatus),
+    TimedOut(Duration),
+}
+
+/// Run `command` with its output in `dir/run.log`; past `timeout`, interrupt it (SIGINT, which
+/// a coordinator answers by stopping its participants and cleaning up), then kill it if it
+/// has not stopped within [`STOP_GRACE`].
+fn run_logged(
+    command: &mut Command,
+    dir: &Path,
+    timeout: Option<Duration>,
+) -> std::io::Result<Ended> {
+    std::fs::create_dir_all(dir)?;
+    let log = std::fs::File::create(dir.join("run.log"))?;
+    // In the sweep's process group: a Ctrl-C at the terminal stops every case as it would a
+    // single run.
+    let mut child = command
+        .stdin(Stdio::null())
+        .stdout(log.try_clone()?)
+        .stderr(log)
+        .spawn()?;
+    let start = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait()? {
+            return Ok(Ended::Status(status));
+        }
+        if let Some(limit) = timeout
+            && start.elapsed() > limit
+        {
+            interrupt(&child);
+            let stop = Instant::now();
+            while child.try_wait()?.is_none() {
+                if stop.elapsed() > STOP_GRACE {
+                    let _ = child.kill();
+                    child.wait()?;
+                    break;
+                }
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            return Ok(Ended::TimedOut(limit));
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn interrupt(child: &std::process::Child) {
+    let pid = rustix::process::Pid::from_child(child);
+    let _ = rustix::process::kill_process(pid, rustix::process::Signal::INT);
+}
+
+/// The last non-empty line of a log (a failed run's error message).
+fn last_line(path: &Path) -> String {
+    std::fs::read_to_string(path)
+        .unwrap_or_default()
+        .lines()
+        .rev()
+        .find(|l| !l.trim().is_empty())
+        .unwrap_or("")
+        .to_string()
 }
 
 /// The numeric entries of `figures.scene`, the scene's own figures of merit.
@@ -467,6 +568,21 @@ mod tests {
         assert_eq!(v, vec!["[0, 1]", "[0, 2]", "\"a,b\""]);
         assert!(parse_param("coupling.dt").is_err());
         assert!(parse_param("coupling.dt=1e-4,").is_err());
+    }
+
+    #[test]
+    fn side_by_side_cases_are_not_pinned_unless_asked() {
+        let off = "coupling.placement=\"off\"".to_string();
+        let base = vec!["duration=0.1".to_string()];
+        assert_eq!(
+            shared_sets(&base, &[], 2),
+            vec![off.clone(), base[0].clone()]
+        );
+        assert_eq!(shared_sets(&base, &[], 1), base);
+        let asked = vec!["coupling.placement=\"auto\"".to_string()];
+        assert_eq!(shared_sets(&asked, &[], 2), asked);
+        let swept = vec![("coupling.placement".to_string(), vec!["auto".into()])];
+        assert_eq!(shared_sets(&base, &swept, 2), base);
     }
 
     #[test]

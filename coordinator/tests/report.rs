@@ -309,6 +309,14 @@ fn a_folder_without_run_output_is_refused() {
     ));
 }
 
+fn options(jobs: usize, mode: &str) -> coordinator::sweep::SweepOptions {
+    coordinator::sweep::SweepOptions {
+        jobs,
+        mode: mode.into(),
+        case_timeout: None,
+    }
+}
+
 fn sweep_params() -> Vec<(String, Vec<String>)> {
     vec![
         ("coupling.dt".into(), vec!["1e-4".into(), "2e-4".into()]),
@@ -331,8 +339,7 @@ fn a_sweep_runs_every_case_and_tabulates_them() {
         &sweep_params(),
         &base,
         &out,
-        2,
-        "monolithic",
+        &options(2, "monolithic"),
     )
     .unwrap();
     assert_eq!(table, out.join("sweep.md"));
@@ -392,8 +399,7 @@ fn a_failing_case_is_listed_and_the_others_still_run() {
         &params,
         &base,
         &out,
-        2,
-        "monolithic",
+        &options(2, "monolithic"),
     )
     .unwrap_err();
     let SweepError::CasesFailed { table, failed } = err else {
@@ -611,7 +617,8 @@ fn a_sweep_runs_at_most_jobs_cases_at_once() {
         (1..=5).map(|i| format!("{i}e-4")).collect(),
     )];
     let table =
-        coordinator::sweep::sweep_with(&exe, "any", &params, &[], &out, 2, "coupled").unwrap();
+        coordinator::sweep::sweep_with(&exe, "any", &params, &[], &out, &options(2, "coupled"))
+            .unwrap();
     let mut events: Vec<(u128, i32)> = std::fs::read_to_string(&log)
         .unwrap()
         .lines()
@@ -635,4 +642,47 @@ fn a_sweep_runs_at_most_jobs_cases_at_once() {
     assert!(!md.contains("figures.scene.study"), "{md}");
     assert!(md.contains("plots/front_frequency_error.png"), "{md}");
     assert!(out.join("plots/front_frequency_error.svg").is_file());
+}
+
+#[test]
+fn a_case_past_its_time_is_stopped_and_the_sweep_goes_on() {
+    use coordinator::sweep::{SweepError, SweepOptions, sweep_with};
+    // Real coupled runs of the dummies: the long case is interrupted as by Ctrl-C, so it must
+    // stop its participants and leave nothing behind; the short one completes.
+    let out = out_dir("sweep-timeout");
+    let exe = Path::new(env!("CARGO_BIN_EXE_coordinator"));
+    let params = vec![("duration".to_string(), vec!["0.05".into(), "1000.0".into()])];
+    let opts = SweepOptions {
+        jobs: 1,
+        mode: "coupled".into(),
+        case_timeout: Some(std::time::Duration::from_secs(3)),
+    };
+    let started = std::time::Instant::now();
+    let err = sweep_with(exe, "dummy-oscillator", &params, &[], &out, &opts).unwrap_err();
+    let SweepError::CasesFailed { table, failed } = err else {
+        panic!("expected a failed case, got {err:?}")
+    };
+    assert_eq!(failed.len(), 1, "{failed:?}");
+    assert!(failed[0].contains("1000"), "{failed:?}");
+    assert!(
+        started.elapsed() < std::time::Duration::from_secs(60),
+        "the long case was stopped"
+    );
+    let md = std::fs::read_to_string(&table).unwrap();
+    assert!(md.contains("timed out after 3s"), "{md}");
+    // The interrupted run wrote what it had and stopped its participants.
+    let log = std::fs::read_to_string(out.join(&failed[0]).join("run.log")).unwrap();
+    assert!(log.contains("interrupted"), "{log}");
+    let leftover = std::process::Command::new("pgrep")
+        .args([
+            "-f",
+            &format!("{}.*participant", out.join(&failed[0]).display()),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        leftover.stdout.is_empty(),
+        "participants left running: {}",
+        String::from_utf8_lossy(&leftover.stdout)
+    );
 }
