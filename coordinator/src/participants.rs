@@ -153,6 +153,17 @@ pub fn build(
     }
 }
 
+/// The source hash the built-in `solver` must report in its handshake: that of the code this
+/// coordinator links (`None` for an outside executable, which is not checked).
+pub fn expected_source_id(solver: &str) -> Option<u64> {
+    match solver {
+        "fem-solver" => Some(fem_solver::SOURCE_ID),
+        "dem-solver" => Some(dem_solver::SOURCE_ID),
+        "dummy-beam" | "dummy-layer" => Some(interface::SOURCE_ID),
+        _ => None,
+    }
+}
+
 /// Whether `solver` is one this program knows by name (rather than an external executable).
 pub fn is_builtin(solver: &str) -> bool {
     matches!(

@@ -73,6 +73,8 @@ pub enum RunError {
     },
     /// The participants' interfaces do not fit together.
     Mismatch(String),
+    /// A built-in participant's executable was built from other sources than this coordinator.
+    Stale(String),
 }
 
 impl fmt::Display for RunError {
@@ -90,6 +92,7 @@ impl fmt::Display for RunError {
                 "{error}, at simulated time t = {t:.6e} s (coupling step {step} of {steps})"
             ),
             RunError::Mismatch(m) => write!(f, "interface mismatch: {m}"),
+            RunError::Stale(m) => write!(f, "stale participant: {m}"),
         }
     }
 }
@@ -213,6 +216,32 @@ fn place(plan: &Plan, fleet: &Fleet) -> Option<ThreadPin> {
     }
 }
 
+/// Refuse a built-in participant whose executable was built from other sources than the solver
+/// code this coordinator links: it would run old code (an executable that a partial build did
+/// not refresh) and nothing else would tell.
+fn check_sources(solver: &str, hs: &interface::client::Handshake) -> Result<(), RunError> {
+    let Some(expected) = participants::expected_source_id(solver) else {
+        return Ok(());
+    };
+    if hs.source_id == Some(expected) {
+        return Ok(());
+    }
+    let found = hs
+        .source_id
+        .map_or_else(|| "none".to_string(), |id| format!("{id:016x}"));
+    let path = crate::launch::find_executable(if solver.starts_with("dummy-") {
+        "coordinator"
+    } else {
+        solver
+    })
+    .map_or_else(|_| solver.to_string(), |p| p.display().to_string());
+    Err(RunError::Stale(format!(
+        "the `{solver}` participant ({path}) was built from other sources than this coordinator \
+         (source hash {found}, expected {expected:016x}); rebuild both: cargo build --workspace \
+         (with --release for release binaries)"
+    )))
+}
+
 fn check_declarations(beam: &Declaration, dem: &Declaration) -> Result<usize, RunError> {
     use Field::*;
     let need = |d: &Declaration, who: &str, provides: &[Field], needs: &[Field]| {
@@ -270,6 +299,8 @@ fn drive<B: Link, D: Link>(
 
     let beam_hs = beam.handshake().map_err(|e| fail(e, 0))?;
     let dem_hs = dem.handshake().map_err(|e| fail(e, 0))?;
+    check_sources(&scene.coupling.beam_solver, &beam_hs)?;
+    check_sources(&scene.coupling.dem_solver, &dem_hs)?;
     let n = check_declarations(&beam_hs.declaration, &dem_hs.declaration)?;
     beam.initialize(n).map_err(|e| fail(e, 0))?;
     dem.initialize(n).map_err(|e| fail(e, 0))?;

@@ -227,18 +227,7 @@ pub fn sweep_with(
     opts: &SweepOptions,
 ) -> Result<PathBuf, SweepError> {
     let jobs = opts.jobs;
-    let mut base_sets = base_sets.to_vec();
-    let sets_placement = |sets: &[String]| {
-        sets.iter()
-            .any(|s| s.trim_start().starts_with("coupling.placement"))
-    };
-    if jobs > 1
-        && !sets_placement(&base_sets)
-        && !params.iter().any(|(k, _)| k.trim() == "coupling.placement")
-    {
-        base_sets.insert(0, "coupling.placement=\"off\"".to_string());
-    }
-    let base_sets = &base_sets[..];
+    let base_sets = &shared_sets(base_sets, params, jobs)[..];
     if jobs == 0 {
         return Err(SweepError::Invalid("jobs must be at least 1".into()));
     }

@@ -340,3 +340,44 @@ fn a_bad_scene_is_refused_with_file_field_and_reason() {
         "{err}"
     );
 }
+
+#[test]
+fn a_participant_built_from_other_sources_is_refused() {
+    use std::os::unix::fs::PermissionsExt;
+    // A `fem-solver` that is really the beam dummy: it speaks the protocol, but its source hash
+    // is not the beam solver's this coordinator links, as for an executable a partial build left
+    // behind.
+    let bin = out_dir("stale-bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    let fake = bin.join("fem-solver");
+    std::fs::write(
+        &fake,
+        format!(
+            "#!/bin/bash\nexec {} participant --kind dummy-beam \"${{@:2}}\"\n",
+            env!("CARGO_BIN_EXE_coordinator")
+        ),
+    )
+    .unwrap();
+    std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let out = out_dir("stale-run");
+    let run = coordinator()
+        .args([
+            "run",
+            "dummy-oscillator",
+            "--quiet",
+            "--set",
+            "duration=0.01",
+        ])
+        .args(["--set", "coupling.beam_solver=\"fem-solver\"", "--out"])
+        .arg(&out)
+        .env("GLEB_BIN_DIR", &bin)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success(), "a stale participant ran: {stderr}");
+    assert!(
+        stderr.contains("built from other sources") && stderr.contains(&fake.display().to_string()),
+        "{stderr}"
+    );
+    assert!(stderr.contains("cargo build --workspace"), "{stderr}");
+}

@@ -18,6 +18,14 @@
 //! - [`output`]: JSON report and ParaView frames; [`frames_csv`]: CSV frames for the report;
 //! - [`cli`]: the `dem-solver` command line.
 
+/// A hash of the sources the DEM solver is built from (this crate's and `interface`'s), set by
+/// `build/source_id.rs`: a participant reports it in the handshake, so the coordinator can
+/// refuse an executable built from other sources than its own copy of the solver.
+pub const SOURCE_ID: u64 = match u64::from_str_radix(env!("GLEB_SOURCE_ID"), 16) {
+    Ok(id) => id,
+    Err(_) => 0,
+};
+
 pub mod body;
 pub mod boundary;
 pub mod broad_phase;

@@ -135,6 +135,10 @@ impl DemParticipant {
 }
 
 impl Participant for DemParticipant {
+    fn source_id(&self) -> u64 {
+        crate::SOURCE_ID
+    }
+
     fn name(&self) -> &str {
         "dem"
     }

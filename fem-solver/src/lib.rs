@@ -9,6 +9,14 @@
 //! [`interface::Participant`]; [`output`] writes JSON and VTK; [`scenes`] holds the built-in
 //! scenes of the command line.
 
+/// A hash of the sources the beam solver is built from (this crate's and `interface`'s), set by
+/// `build/source_id.rs`: a participant reports it in the handshake, so the coordinator can
+/// refuse an executable built from other sources than its own copy of the solver.
+pub const SOURCE_ID: u64 = match u64::from_str_radix(env!("GLEB_SOURCE_ID"), 16) {
+    Ok(id) => id,
+    Err(_) => 0,
+};
+
 pub mod analysis;
 pub mod assembly;
 pub mod beam;

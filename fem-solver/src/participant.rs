@@ -319,6 +319,10 @@ fn error(e: impl std::fmt::Display) -> ParticipantError {
 }
 
 impl Participant for BeamParticipant {
+    fn source_id(&self) -> u64 {
+        crate::SOURCE_ID
+    }
+
     fn name(&self) -> &str {
         "fem"
     }

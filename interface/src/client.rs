@@ -167,6 +167,8 @@ pub struct Handshake {
     pub name: String,
     /// Its declaration.
     pub declaration: Declaration,
+    /// The hash of the sources it was built from, if it says.
+    pub source_id: Option<u64>,
 }
 
 /// A typed handle on one participant.
@@ -350,7 +352,11 @@ impl<L: Link> Client<L> {
             observables,
         };
         self.label = name.clone();
-        Ok(Handshake { name, declaration })
+        Ok(Handshake {
+            name,
+            declaration,
+            source_id: (r.source_id != 0).then_some(r.source_id),
+        })
     }
 
     /// Initialize with `vertices` interface vertices.

@@ -159,6 +159,12 @@ pub trait Participant {
     /// A short name for messages and file names: `"dem"` or `"fem"`.
     fn name(&self) -> &str;
 
+    /// A hash of the sources this participant was built from (0: it does not say). The
+    /// workspace's solvers return their crate's `SOURCE_ID`.
+    fn source_id(&self) -> u64 {
+        0
+    }
+
     /// The interface this participant offers and expects.
     fn declare(&self) -> Declaration;
 
@@ -198,6 +204,9 @@ pub trait Participant {
 impl<P: Participant + ?Sized> Participant for Box<P> {
     fn name(&self) -> &str {
         (**self).name()
+    }
+    fn source_id(&self) -> u64 {
+        (**self).source_id()
     }
     fn declare(&self) -> Declaration {
         (**self).declare()

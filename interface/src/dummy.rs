@@ -57,6 +57,10 @@ impl DummyBeam {
 }
 
 impl Participant for DummyBeam {
+    fn source_id(&self) -> u64 {
+        crate::SOURCE_ID
+    }
+
     fn name(&self) -> &str {
         "dummy-beam"
     }
@@ -226,6 +230,10 @@ fn mean_height(p: &[[f64; 2]]) -> f64 {
 }
 
 impl Participant for DummyLayer {
+    fn source_id(&self) -> u64 {
+        crate::SOURCE_ID
+    }
+
     fn name(&self) -> &str {
         "dummy-layer"
     }

@@ -6,6 +6,14 @@
 //! Layers depend one way: [`contract`] (what a solver implements) <- [`wire`] (its encoding) <-
 //! [`serve`] (participant side) and [`client`] (coordinator side) <- [`ipc`] (the transport).
 
+/// A hash of the sources this crate (and so the solver dummies) is built from (this crate's and `interface`'s), set by
+/// `build/source_id.rs`: a participant reports it in the handshake, so the coordinator can
+/// refuse an executable built from other sources than its own copy of the solver.
+pub const SOURCE_ID: u64 = match u64::from_str_radix(env!("GLEB_SOURCE_ID"), 16) {
+    Ok(id) => id,
+    Err(_) => 0,
+};
+
 pub mod client;
 pub mod contract;
 pub mod dummy;

@@ -120,6 +120,7 @@ impl<P: Participant> Server<P> {
                 reply.outputs = d.provides.0;
                 reply.observables = d.observables.len() as u32;
                 reply.arg = u64::from(PROTOCOL_VERSION);
+                reply.source_id = p.source_id();
                 let mut text = p.name().to_string();
                 for name in &d.observables {
                     text.push('\n');

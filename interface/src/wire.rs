@@ -103,6 +103,8 @@ pub struct Header {
     pub sent_ns: u64,
     /// In a reply: how long the command took to reach the participant, ns (0 if unknown).
     pub command_latency_ns: u64,
+    /// In a handshake reply: the participant's source hash ([`crate::Participant::source_id`]).
+    pub source_id: u64,
     /// Bytes of `text` in use.
     pub text_len: u32,
     /// Keeps `text` 8-byte aligned.
@@ -127,6 +129,7 @@ impl Default for Header {
             compute_ns: 0,
             sent_ns: 0,
             command_latency_ns: 0,
+            source_id: 0,
             text_len: 0,
             reserved: 0,
             text: [0; TEXT_CAPACITY],
