@@ -5,9 +5,11 @@
 //! near its end (see `interface::ipc`). Left to itself the scheduler puts two of them on one
 //! core and moves them about; when a poller lands beside the DEM, the DEM loses its core for
 //! whole time slices and its reply is noticed late. Measured on the paper-size scene on 2 vCPUs
-//! (`cargo bench -p coordinator --bench exchange -- paper`): unplaced, the DEM's own compute
-//! time was 4-19 % above the monolithic run's; placed as below it is the same within noise, and
-//! the coupling's waiting falls from about 0.12 s to 0.08 s in 3000 steps.
+//! (`cargo bench -p coordinator --bench exchange -- paper`, three runs of seven interleaved
+//! rounds): unplaced, the DEM's own compute time was 1.035-1.090 times the monolithic run's and
+//! the coupling waited 0.16-0.18 s in 3000 steps; placed as below, 0.999-1.037 times and
+//! 0.10-0.13 s; the wall time over the monolithic run of the same round fell from +9.0..+17.3 %
+//! to +3.3..+7.9 % (medians).
 //!
 //! The plan, for the CPUs this process may use:
 //! - three or more: one CPU each (coordinator, beam, DEM), so every poll is on an idle core;

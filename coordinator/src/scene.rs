@@ -75,9 +75,10 @@ fn default_beam() -> String {
 fn default_dem() -> String {
     "dem-solver".into()
 }
-/// Measured on the paper-size scene (serial, 2 vCPUs): median coupled wall time 5.77 s at 30 us,
-/// 5.21 s at 1000 us, monolithic 4.25 s. Waiters yield between polls, so a long budget costs
-/// the computing partner nothing on two cores.
+/// Polling past the predicted end of a wait catches a step that runs long (a Verlet rebuild, an
+/// output step) without a wake-up. Measured with the solver dummies on 2 vCPUs (`cargo bench -p
+/// coordinator --bench exchange`): 23 us per round trip with no budget, 6.6 us at 30 us, 6.5 us at
+/// 1000 us. Waiters yield between polls, so a long budget costs a partner on the same core little.
 fn default_spin_us() -> f64 {
     1000.0
 }
