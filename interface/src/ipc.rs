@@ -16,7 +16,7 @@
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use iceoryx2::port::listener::Listener;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -372,9 +372,11 @@ impl Ports {
             alive()?;
             // Drain the notification, then loop to receive: a pending notification must not be
             // mistaken for a message, and a message may arrive before its notification.
-            self.listener
-                .timed_wait(|_| {}, LIVENESS_PERIOD)
-                .map_err(transport("wait"))?;
+            match self.listener.timed_wait(|_| {}, LIVENESS_PERIOD) {
+                // A signal (Ctrl-C) cut the wait short: loop, so `alive` says what it means.
+                Ok(_) | Err(ListenerWaitError::InterruptSignal) => {}
+                Err(e) => return Err(transport("wait")(e)),
+            }
         }
     }
 }

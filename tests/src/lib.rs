@@ -52,3 +52,77 @@ impl Series {
         self.rows.iter().map(|r| r[i]).collect()
     }
 }
+
+/// Run `scene` (with `sets`) and return its summary.
+pub fn run_scene(
+    scene: &str,
+    mode: coordinator::Mode,
+    out: &std::path::Path,
+    sets: &[String],
+    restart: Option<PathBuf>,
+) -> serde_json::Value {
+    let scene = coordinator::Scene::load(scene, sets).expect("scene");
+    let opts = coordinator::RunOptions {
+        mode,
+        out: out.to_path_buf(),
+        progress: false,
+        restart,
+    };
+    coordinator::run(&scene, &opts).expect("run").summary
+}
+
+/// Check that a restart continues bit for bit: `duration` of `scene` in one monolithic run
+/// (`rows` rows), against its first half run coupled with a checkpoint at the end, and the
+/// second half restarted from that checkpoint in `restart_mode`. `sets` apply to every run.
+pub fn check_restart(
+    name: &str,
+    scene: &str,
+    sets: &[&str],
+    duration: f64,
+    rows: usize,
+    restart_mode: coordinator::Mode,
+) {
+    use coordinator::Mode;
+    let with = |extra: &[String]| -> Vec<String> {
+        sets.iter()
+            .map(|s| s.to_string())
+            .chain(extra.iter().cloned())
+            .collect()
+    };
+    let half = duration / 2.0;
+    let full = temp_dir(&format!("{name}-full"));
+    run_scene(
+        scene,
+        Mode::Monolithic,
+        &full,
+        &with(&[format!("duration={duration}")]),
+        None,
+    );
+    let first = temp_dir(&format!("{name}-half"));
+    let checkpointed = [
+        format!("duration={half}"),
+        format!("output.checkpoint_interval={}", half / 2.0),
+    ];
+    run_scene(scene, Mode::Coupled, &first, &with(&checkpointed), None);
+    let resumed = temp_dir(&format!("{name}-resumed"));
+    run_scene(
+        scene,
+        restart_mode,
+        &resumed,
+        &with(&[format!("duration={duration}")]),
+        Some(first.join("checkpoint")),
+    );
+    let a = Series::read(&full);
+    let b = Series::read(&resumed);
+    assert_eq!(a.rows.len(), rows, "{name}: rows of the uninterrupted run");
+    assert_eq!(b.rows.len(), rows / 2, "{name}: rows of the restarted run");
+    for (ra, rb) in a.rows[rows / 2..].iter().zip(&b.rows) {
+        let bits = |r: &[f64]| r.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(
+            bits(ra),
+            bits(rb),
+            "{name}: restart diverged at step {}",
+            ra[0]
+        );
+    }
+}

@@ -6,7 +6,7 @@ use std::process::Command;
 
 use coordinator::{Mode, RunOptions, Scene, run};
 use gleb_tests::process::{children_of, runs, shm_files};
-use gleb_tests::{Series, temp_dir};
+use gleb_tests::{Series, check_restart, temp_dir};
 
 const SCENE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/small-layer.toml");
 
@@ -63,46 +63,16 @@ fn coupled_and_monolithic_agree_bit_for_bit_over_a_thousand_steps() {
 
 #[test]
 fn restart_from_a_checkpoint_continues_bit_identically() {
-    let full = temp_dir("ckpt-real-full");
-    run_scene(
-        Mode::Monolithic,
-        &full,
-        &["duration=0.06", "output.frame_interval=0.0"],
-    );
-    let half = temp_dir("ckpt-real-half");
-    run_scene(
-        Mode::Coupled,
-        &half,
-        &[
-            "duration=0.03",
-            "output.frame_interval=0.0",
-            "output.checkpoint_interval=0.015",
-        ],
-    );
-    let resumed = temp_dir("ckpt-real-resumed");
-    let scene = Scene::load(
+    // 400 coupling steps; the second half restarted, in coupled mode, from the coupled first
+    // half's checkpoint.
+    check_restart(
+        "ckpt-real",
         SCENE,
-        &["duration=0.06".into(), "output.frame_interval=0.0".into()],
-    )
-    .unwrap();
-    run(
-        &scene,
-        &RunOptions {
-            mode: Mode::Coupled,
-            out: resumed.clone(),
-            progress: false,
-            restart: Some(half.join("checkpoint")),
-        },
-    )
-    .unwrap();
-    let a = Series::read(&full);
-    let b = Series::read(&resumed);
-    assert_eq!(a.rows.len(), 400);
-    assert_eq!(b.rows.len(), 200);
-    for (ra, rb) in a.rows[200..].iter().zip(&b.rows) {
-        let bits = |r: &[f64]| r.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-        assert_eq!(bits(ra), bits(rb), "restart diverged at step {}", ra[0]);
-    }
+        &["output.frame_interval=0.0"],
+        0.06,
+        400,
+        Mode::Coupled,
+    );
 }
 
 /// Start a long coupled run of `scene` and wait until both participants run and 20 rows exist.
@@ -181,8 +151,8 @@ fn ctrl_c_stops_the_whole_run_cleanly() {
         .status()
         .unwrap();
     let output = child.wait_with_output().unwrap();
-    assert_eq!(output.status.code(), Some(1));
     let err = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{:?}: {err}", output.status);
     assert!(err.contains("interrupted") && err.contains("t = "), "{err}");
     assert!(children_of(pid).is_empty(), "orphans left");
     assert!(

@@ -5,32 +5,11 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use coordinator::{Mode, RunOptions, Scene, run};
+use gleb_tests::{Series, check_restart, temp_dir};
 
+/// A fresh temporary folder (the runs create it; the stand-in executables need it first).
 fn out_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gleb-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
-
-struct Series {
-    columns: Vec<String>,
-    rows: Vec<Vec<f64>>,
-}
-
-impl Series {
-    fn read(dir: &Path) -> Series {
-        let text = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
-        let mut lines = text.lines();
-        let columns = lines.next().unwrap().split(',').map(String::from).collect();
-        let rows = lines
-            .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
-            .collect();
-        Series { columns, rows }
-    }
-    fn col(&self, name: &str) -> Vec<f64> {
-        let i = self.columns.iter().position(|c| c == name).unwrap();
-        self.rows.iter().map(|r| r[i]).collect()
-    }
+    temp_dir(&format!("dummy-{name}"))
 }
 
 fn run_dummy(mode: Mode, out: &Path, sets: &[&str]) -> serde_json::Value {
@@ -235,49 +214,26 @@ fn impulse_handed_to_the_beam_is_what_the_granular_side_exerted() {
 
 #[test]
 fn checkpoint_restart_continues_bit_identically() {
-    let full = out_dir("ckpt-full");
-    run_dummy(
-        Mode::Monolithic,
-        &full,
-        &["duration=0.04", "output.interval=0.0"],
-    );
-    let half = out_dir("ckpt-half");
-    run_dummy(
-        Mode::Coupled,
-        &half,
-        &[
-            "duration=0.02",
-            "output.interval=0.0",
-            "output.checkpoint_interval=0.01",
-        ],
-    );
-    let resumed = out_dir("ckpt-resumed");
-    let scene = Scene::load(
+    // 400 coupling steps; the second half restarted, in process, from the coupled first half's
+    // checkpoint (the checkpoint does not depend on the transport).
+    check_restart(
+        "dummy-ckpt",
         "dummy-oscillator",
-        &["duration=0.04".into(), "output.interval=0.0".into()],
-    )
-    .unwrap();
-    run(
-        &scene,
-        &RunOptions {
-            mode: Mode::Monolithic,
-            out: resumed.clone(),
-            progress: false,
-            restart: Some(half.join("checkpoint")),
-        },
-    )
-    .unwrap();
-    let a = Series::read(&full);
-    let b = Series::read(&resumed);
-    assert_eq!(b.rows.len(), 200);
-    for (ra, rb) in a.rows[200..].iter().zip(&b.rows) {
-        let bits = |r: &[f64]| r.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-        assert_eq!(bits(ra), bits(rb), "restart diverged at step {}", ra[0]);
-    }
+        &["output.interval=0.0"],
+        0.04,
+        400,
+        Mode::Monolithic,
+    );
+}
+
+/// The coordinator executable beside the test binaries (built by `cargo test --workspace`; a
+/// stale one would be refused by the handshake's source check).
+fn coordinator_exe() -> PathBuf {
+    coordinator::launch::find_executable("coordinator").expect("coordinator executable")
 }
 
 fn coordinator() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_coordinator"))
+    Command::new(coordinator_exe())
 }
 
 #[test]
@@ -354,7 +310,7 @@ fn a_participant_built_from_other_sources_is_refused() {
         &fake,
         format!(
             "#!/bin/bash\nexec {} participant --kind dummy-beam \"${{@:2}}\"\n",
-            env!("CARGO_BIN_EXE_coordinator")
+            coordinator_exe().display()
         ),
     )
     .unwrap();
