@@ -5,10 +5,12 @@
 //! receiver. All services of one run live under a unique file prefix (a [`Domain`]), so
 //! concurrent runs and parallel tests never see each other.
 //!
-//! Waiting spins briefly and then blocks on the event with a short timeout, checking between
-//! timeouts that the partner is still alive: the coordinator asks the operating system about its
-//! child, the participant watches its parent. A dead partner is noticed within
-//! [`LIVENESS_PERIOD`].
+//! A wait ([`Wait`]) sleeps through most of its predicted length, polls near its end, and then
+//! blocks on the event with a short timeout, checking between timeouts that the partner is still
+//! alive: the coordinator asks the operating system about its child, the participant watches its
+//! parent. A dead partner is noticed within [`LIVENESS_PERIOD`] of the wait's blocking. Every
+//! message carries the time it was published, so the coordinator can report how long delivery
+//! took.
 //!
 //! Writes go straight into the loaned sample and reads come straight from the received sample
 //! (zero-copy); only the coordinator's routing of a field from one participant to another copies.
