@@ -24,8 +24,15 @@ fn per_step_us(mode: Mode, scheme: &str, spin_us: f64, steps: u64) -> f64 {
         format!("coupling.spin_us={spin_us}"),
         "output.interval=0.01".to_string(),
     ];
-    let scene = Scene::load("dummy-oscillator", &sets).expect("built-in scene");
-    let out = std::env::temp_dir().join(format!("gleb-bench-exchange-{}", std::process::id()));
+    let (_, seconds) = run_scratch("dummy-oscillator", mode, &sets);
+    seconds * 1e6 / steps as f64
+}
+
+/// Run the built-in `scene` with `sets` into a scratch folder (removed afterwards); returns the
+/// summary and the wall time of the call.
+fn run_scratch(scene: &str, mode: Mode, sets: &[String]) -> (serde_json::Value, f64) {
+    let scene = Scene::load(scene, sets).expect("built-in scene");
+    let out = std::env::temp_dir().join(format!("gleb-bench-{}", std::process::id()));
     let opts = RunOptions {
         mode,
         out: out.clone(),
@@ -33,10 +40,10 @@ fn per_step_us(mode: Mode, scheme: &str, spin_us: f64, steps: u64) -> f64 {
         restart: None,
     };
     let start = Instant::now();
-    run(&scene, &opts).expect("run");
-    let us = start.elapsed().as_secs_f64() * 1e6 / steps as f64;
+    let summary = run(&scene, &opts).expect("run").summary;
+    let seconds = start.elapsed().as_secs_f64();
     let _ = std::fs::remove_dir_all(out);
-    us
+    (summary, seconds)
 }
 
 /// Run the paper-size scene for `duration` s of simulated time with extra `sets`; returns the
@@ -48,17 +55,7 @@ fn paper(mode: Mode, duration: f64, sets: &[&str]) -> serde_json::Value {
         "output.frame_interval=0.0".to_string(),
     ];
     all.extend(sets.iter().map(|s| s.to_string()));
-    let scene = Scene::load("gleb-free-vibration", &all).expect("built-in scene");
-    let out = std::env::temp_dir().join(format!("gleb-bench-paper-{}", std::process::id()));
-    let opts = RunOptions {
-        mode,
-        out: out.clone(),
-        progress: false,
-        restart: None,
-    };
-    let summary = run(&scene, &opts).expect("run").summary;
-    let _ = std::fs::remove_dir_all(out);
-    summary
+    run_scratch("gleb-free-vibration", mode, &all).0
 }
 
 /// One measured run: wall time, the DEM's compute time, and the coupling's time (round trips

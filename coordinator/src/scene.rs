@@ -50,16 +50,6 @@ pub enum Placement {
     Off,
 }
 
-impl Placement {
-    /// The name used in scenes.
-    pub fn name(self) -> &'static str {
-        match self {
-            Placement::Auto => "auto",
-            Placement::Off => "off",
-        }
-    }
-}
-
 fn default_scheme() -> Scheme {
     Scheme::SerialDemFirst
 }

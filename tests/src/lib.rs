@@ -53,15 +53,17 @@ impl Series {
     }
 }
 
-/// Run `scene` (with `sets`) and return its summary.
+/// Run `scene` (a file or built-in name, with the overrides `sets`) into `out`, restarting
+/// from a checkpoint folder if given, and return its summary.
 pub fn run_scene(
     scene: &str,
     mode: coordinator::Mode,
     out: &std::path::Path,
-    sets: &[String],
+    sets: &[impl AsRef<str>],
     restart: Option<PathBuf>,
 ) -> serde_json::Value {
-    let scene = coordinator::Scene::load(scene, sets).expect("scene");
+    let sets: Vec<String> = sets.iter().map(|s| s.as_ref().to_string()).collect();
+    let scene = coordinator::Scene::load(scene, &sets).expect("scene");
     let opts = coordinator::RunOptions {
         mode,
         out: out.to_path_buf(),

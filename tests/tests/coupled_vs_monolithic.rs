@@ -4,26 +4,14 @@
 use std::path::Path;
 use std::process::Command;
 
-use coordinator::{Mode, RunOptions, Scene, run};
+use coordinator::{Mode, Scene};
 use gleb_tests::process::{children_of, runs, shm_files};
-use gleb_tests::{Series, check_restart, temp_dir};
+use gleb_tests::{Series, check_restart, run_scene, temp_dir};
 
 const SCENE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/small-layer.toml");
 
-fn run_scene(mode: Mode, out: &Path, sets: &[&str]) -> serde_json::Value {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    let scene = Scene::load(SCENE, &sets).unwrap();
-    run(
-        &scene,
-        &RunOptions {
-            mode,
-            out: out.to_path_buf(),
-            progress: false,
-            restart: None,
-        },
-    )
-    .unwrap()
-    .summary
+fn run_small(mode: Mode, out: &Path, sets: &[&str]) -> serde_json::Value {
+    run_scene(SCENE, mode, out, sets, None)
 }
 
 #[test]
@@ -32,8 +20,8 @@ fn coupled_and_monolithic_agree_bit_for_bit_over_a_thousand_steps() {
         let set = format!("coupling.scheme=\"{scheme}\"");
         let mono = temp_dir(&format!("cvm-mono-{scheme}"));
         let coup = temp_dir(&format!("cvm-coup-{scheme}"));
-        let a = run_scene(Mode::Monolithic, &mono, &[&set]);
-        let b = run_scene(Mode::Coupled, &coup, &[&set]);
+        let a = run_small(Mode::Monolithic, &mono, &[&set]);
+        let b = run_small(Mode::Coupled, &coup, &[&set]);
         assert_eq!(a["steps"], 1000);
         let series = Series::read(&mono);
         assert_eq!(series.rows.len(), 1000, "one row per coupling step");
@@ -122,15 +110,21 @@ fn kill_mid_run(scene: &str, victim: &str, label: &str) {
         err.contains(&format!("`{label}`")) && err.contains("died") && err.contains("t = "),
         "{err}"
     );
-    assert!(children_of(pid).is_empty(), "{victim}: orphans left");
+    assert_nothing_left(pid, &out, victim);
+}
+
+/// After the coupled run `pid` into `out` stopped (after `what`): no orphan process, no
+/// shared-memory file, and the output so far readable.
+fn assert_nothing_left(pid: u32, out: &Path, what: &str) {
+    assert!(children_of(pid).is_empty(), "{what}: orphans left");
     assert!(
         shm_files(pid).is_empty(),
-        "{victim}: stale shared memory: {:?}",
+        "{what}: stale shared memory: {:?}",
         shm_files(pid)
     );
     assert!(
-        Series::read(&out).rows.len() >= 19,
-        "the output so far stays readable"
+        Series::read(out).rows.len() >= 19,
+        "{what}: the output so far stays readable"
     );
 }
 
@@ -154,16 +148,7 @@ fn ctrl_c_stops_the_whole_run_cleanly() {
     let err = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(1), "{:?}: {err}", output.status);
     assert!(err.contains("interrupted") && err.contains("t = "), "{err}");
-    assert!(children_of(pid).is_empty(), "orphans left");
-    assert!(
-        shm_files(pid).is_empty(),
-        "stale shared memory: {:?}",
-        shm_files(pid)
-    );
-    assert!(
-        Series::read(&out).rows.len() >= 19,
-        "the output so far stays readable"
-    );
+    assert_nothing_left(pid, &out, "Ctrl-C");
 }
 
 #[test]

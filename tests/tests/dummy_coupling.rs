@@ -4,8 +4,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use coordinator::{Mode, RunOptions, Scene, run};
-use gleb_tests::{Series, check_restart, temp_dir};
+use coordinator::Mode;
+use gleb_tests::{Series, check_restart, run_scene, temp_dir};
 
 /// A fresh temporary folder (the runs create it; the stand-in executables need it first).
 fn out_dir(name: &str) -> PathBuf {
@@ -13,15 +13,7 @@ fn out_dir(name: &str) -> PathBuf {
 }
 
 fn run_dummy(mode: Mode, out: &Path, sets: &[&str]) -> serde_json::Value {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    let scene = Scene::load("dummy-oscillator", &sets).unwrap();
-    let opts = RunOptions {
-        mode,
-        out: out.to_path_buf(),
-        progress: false,
-        restart: None,
-    };
-    run(&scene, &opts).unwrap().summary
+    run_scene("dummy-oscillator", mode, out, sets, None)
 }
 
 /// The exact plate displacement y1(t) of the linear two-mass system of the dummy scene

@@ -2,8 +2,8 @@
 //! energy the interface creates (work of the boundary on the disks plus work of the disks on the
 //! beam) vanishes as the coupling step shrinks.
 
-use coordinator::{Mode, RunOptions, Scene, run};
-use gleb_tests::{Series, temp_dir};
+use coordinator::Mode;
+use gleb_tests::{Series, run_scene, temp_dir};
 
 const SCENE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/small-layer.toml");
 
@@ -24,17 +24,7 @@ fn balance(dt: f64, substeps: u32) -> Balance {
         "output.frame_interval=0.0".into(),
         "contact.rolling_friction=0.0".into(),
     ];
-    let scene = Scene::load(SCENE, &sets).unwrap();
-    run(
-        &scene,
-        &RunOptions {
-            mode: Mode::Monolithic,
-            out: out.clone(),
-            progress: false,
-            restart: None,
-        },
-    )
-    .unwrap();
+    run_scene(SCENE, Mode::Monolithic, &out, &sets, None);
     let s = Series::read(&out);
     let last = |c: &str| *s.col(c).last().unwrap();
     let first = |c: &str| s.col(c)[0];

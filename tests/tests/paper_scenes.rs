@@ -2,25 +2,13 @@
 //!
 //! Full-size runs are `coordinator run gleb-free-vibration`, `gleb-settle` and `gleb-bending`.
 
-use coordinator::{Mode, RunOptions, Scene, run};
-use gleb_tests::temp_dir;
+use coordinator::Mode;
+use gleb_tests::{run_scene, temp_dir};
 
 const SMALL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/gleb-small.toml");
 
 fn run_small(name: &str, sets: &[String]) -> serde_json::Value {
-    let scene = Scene::load(SMALL, sets).unwrap();
-    let out = temp_dir(name);
-    let report = run(
-        &scene,
-        &RunOptions {
-            mode: Mode::Monolithic,
-            out,
-            progress: false,
-            restart: None,
-        },
-    )
-    .unwrap();
-    report.summary["figures"]["scene"].clone()
+    run_scene(SMALL, Mode::Monolithic, &temp_dir(name), sets, None)["figures"]["scene"].clone()
 }
 
 fn num(v: &serde_json::Value, key: &str) -> f64 {
