@@ -5,9 +5,9 @@
 //!
 //! Then the same comparison on a scene of the paper's size (`gleb-free-vibration`: about 500
 //! disks, a 40-element beam, 50 DEM substeps per coupling step): monolithic, coupled with the
-//! default CPU placement, coupled unplaced, and the parallel scheme in both modes, interleaved
-//! over several rounds, with the DEM's compute time and the coupling's waiting from
-//! `summary.json`.
+//! default CPU placement and direct routing, coupled with every value through the coordinator,
+//! coupled unplaced, and the parallel scheme, interleaved over several rounds, with the solvers'
+//! compute times from `summary.json`.
 //!
 //! `cargo bench -p coordinator --bench exchange` (add `-- quick` for a short run, `-- paper` for
 //! the paper-size part only). Needs the release binaries: `cargo build --release --workspace`.
@@ -58,25 +58,24 @@ fn paper(mode: Mode, duration: f64, sets: &[&str]) -> serde_json::Value {
     run_scratch("gleb-free-vibration", mode, &all).0
 }
 
-/// One measured run: wall time, the DEM's compute time, and the coupling's time (round trips
-/// less compute, both participants) with its delivery latencies.
+/// One measured run: wall time, the solvers' compute times, and what is left (the coupling's
+/// cost plus the coordinator's own work: the same measure in both modes).
 #[derive(Debug, Clone, Copy)]
 struct Sample {
     wall: f64,
     dem_compute: f64,
-    waiting: f64,
-    latency: f64,
+    other: f64,
 }
 
 fn sample(s: &serde_json::Value) -> Sample {
     let p = &s["participants"];
     let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
-    let both = |key: &str| f(&p["dem"][key]) + f(&p["beam"][key]);
+    let wall = f(&s["wall_time_s"]);
+    let dem_compute = f(&p["dem"]["compute_time_s"]);
     Sample {
-        wall: f(&s["wall_time_s"]),
-        dem_compute: f(&p["dem"]["compute_time_s"]),
-        waiting: both("wait_time_s"),
-        latency: both("command_latency_s") + both("reply_latency_s"),
+        wall,
+        dem_compute,
+        other: wall - dem_compute - f(&p["beam"]["compute_time_s"]),
     }
 }
 
@@ -106,13 +105,21 @@ fn paper_part(quick: bool) {
     let serial = "coupling.scheme=\"serial-beam-first\"";
     let parallel = "coupling.scheme=\"parallel\"";
     let off = "coupling.placement=\"off\"";
+    let via = "coupling.routing=\"coordinator\"";
     // (label, mode, sets, index of the monolithic variant it is compared with)
-    let variants: [(&str, Mode, Vec<&str>, usize); 5] = [
+    let variants: [(&str, Mode, Vec<&str>, usize); 7] = [
         ("monolithic", Mode::Monolithic, vec![serial], 0),
         ("coupled", Mode::Coupled, vec![serial], 0),
+        ("coupled, via coord.", Mode::Coupled, vec![serial, via], 0),
         ("coupled, unplaced", Mode::Coupled, vec![serial, off], 0),
-        ("monolithic parallel", Mode::Monolithic, vec![parallel], 3),
-        ("coupled parallel", Mode::Coupled, vec![parallel], 3),
+        ("monolithic parallel", Mode::Monolithic, vec![parallel], 4),
+        ("coupled parallel", Mode::Coupled, vec![parallel], 4),
+        (
+            "parallel, via coord.",
+            Mode::Coupled,
+            vec![parallel, via],
+            4,
+        ),
     ];
     let mut samples: Vec<Vec<Sample>> = vec![Vec::new(); variants.len()];
     for _ in 0..rounds {
@@ -121,15 +128,8 @@ fn paper_part(quick: bool) {
         }
     }
     println!(
-        "{:<20} {:>9} {:>9} {:>13} {:>13} {:>10} {:>10} {:>12}",
-        "variant",
-        "wall min",
-        "wall med",
-        "vs mono min",
-        "vs mono med",
-        "dem comp",
-        "waiting",
-        "latencies"
+        "{:<20} {:>9} {:>9} {:>13} {:>13} {:>10} {:>10}",
+        "variant", "wall min", "wall med", "vs mono min", "vs mono med", "dem comp", "other"
     );
     for (i, (label, _, _, base)) in variants.iter().enumerate() {
         let s = &samples[i];
@@ -143,19 +143,19 @@ fn paper_part(quick: bool) {
                 .collect(),
         );
         println!(
-            "{label:<20} {:>8.3}s {:>8.3}s {:>+12.1}% {:>+12.1}% {:>9.3}x {:>9.3}s {:>11.3}s",
+            "{label:<20} {:>8.3}s {:>8.3}s {:>+12.1}% {:>+12.1}% {:>9.3}x {:>9.3}s",
             min(s),
             median(s.iter().map(|x| x.wall).collect()),
             100.0 * (min(s) / min(b) - 1.0),
             100.0 * (paired - 1.0),
             dem,
-            median(s.iter().map(|x| x.waiting).collect()),
-            median(s.iter().map(|x| x.latency).collect()),
+            median(s.iter().map(|x| x.other).collect()),
         );
     }
     println!(
         "(dem comp: the DEM's compute time against the monolithic run of the same round, median; \
-         waiting: round trips less compute, both participants; latencies: of that, message delivery)"
+         other: wall time less both solvers' compute, median: the coupling's cost and the \
+         coordinator's own work)"
     );
 }
 

@@ -13,9 +13,17 @@
 //!
 //! The plan, for the CPUs this process may use:
 //! - three or more: one CPU each (coordinator, beam, DEM), so every poll is on an idle core;
-//! - two, serial schemes: the coordinator alone, the beam and the DEM together (they never
-//!   compute at the same time, and the coordinator, which waits on both, polls on its own core
-//!   without napping); the two participants nap through most of a wait and poll at its end;
+//! - two, serial schemes, values routed directly between the participants (the default): the
+//!   coordinator (off the critical path) with the beam (light), the DEM alone, polling without
+//!   napping: its waits are the beam's short steps, and nothing else wants its core. Measured
+//!   against the plan below on the paper-size scene, five interleaved rounds: +1.4..+24 % over
+//!   the monolithic run (median +8.5 %) against +5.1..+42 % (median +10.6 %); the DEM computed
+//!   at 0.98-1.20 times its monolithic speed, never alone when anything polls on the other
+//!   vCPU (the host's cores seem to be shared);
+//! - two, serial schemes, every value through the coordinator: the coordinator alone, the beam
+//!   and the DEM together (they never compute at the same time, and the coordinator, which
+//!   waits on both and is on the critical path, polls on its own core without napping); the two
+//!   participants nap through most of a wait and poll at its end;
 //! - two, parallel scheme: the coordinator with the beam (light), the DEM alone;
 //! - one: nothing to place.
 
@@ -26,7 +34,7 @@ use rustix::thread::{CpuSet, Pid, sched_getaffinity, sched_setaffinity};
 use serde::Serialize;
 
 use crate::participants::Role;
-use crate::scene::Scheme;
+use crate::scene::{Routing, Scheme};
 
 /// How a participant waits for its commands under a plan.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -89,9 +97,21 @@ impl Waiting {
 
 /// The plan for `scheme` on the CPUs `available` (in increasing order), or `None` when there
 /// is nothing to place (a single CPU).
-pub fn plan(available: &[usize], scheme: Scheme) -> Option<Plan> {
+pub fn plan(available: &[usize], scheme: Scheme, routing: Routing) -> Option<Plan> {
     match (available, scheme) {
         ([], _) | ([_], _) => None,
+        ([a, b], Scheme::SerialBeamFirst | Scheme::SerialDemFirst)
+            if routing == Routing::Direct =>
+        {
+            Some(Plan {
+                coordinator: vec![*a],
+                beam: vec![*a],
+                dem: vec![*b],
+                coordinator_waits: Waiting::Poll,
+                beam_waits: Waiting::Poll,
+                dem_waits: Waiting::Spin,
+            })
+        }
         ([a, b], Scheme::Parallel) => Some(Plan {
             coordinator: vec![*a],
             beam: vec![*a],
@@ -174,8 +194,11 @@ mod tests {
 
     #[test]
     fn plans_follow_the_cpu_count_and_scheme() {
-        assert_eq!(plan(&[3], Scheme::SerialBeamFirst), None);
-        let serial = plan(&[0, 1], Scheme::SerialBeamFirst).unwrap();
+        assert_eq!(
+            plan(&[3], Scheme::SerialBeamFirst, Routing::Coordinator),
+            None
+        );
+        let serial = plan(&[0, 1], Scheme::SerialBeamFirst, Routing::Coordinator).unwrap();
         assert_eq!(
             (&serial.coordinator, &serial.beam, &serial.dem),
             (&vec![0], &vec![1], &vec![1])
@@ -188,12 +211,27 @@ mod tests {
             ),
             (Waiting::Spin, Waiting::Poll, Waiting::Poll)
         );
-        let parallel = plan(&[0, 1], Scheme::Parallel).unwrap();
+        // Routed directly, the coordinator is off the critical path and joins the beam; the
+        // DEM, whose waits are the beam's short steps, polls alone.
+        let direct = plan(&[0, 1], Scheme::SerialDemFirst, Routing::Direct).unwrap();
+        assert_eq!(
+            (&direct.coordinator, &direct.beam, &direct.dem),
+            (&vec![0], &vec![0], &vec![1])
+        );
+        assert_eq!(
+            (
+                direct.coordinator_waits,
+                direct.beam_waits,
+                direct.dem_waits
+            ),
+            (Waiting::Poll, Waiting::Poll, Waiting::Spin)
+        );
+        let parallel = plan(&[0, 1], Scheme::Parallel, Routing::Direct).unwrap();
         assert_eq!(
             (parallel.coordinator, parallel.beam, parallel.dem),
             (vec![0], vec![0], vec![1])
         );
-        let many = plan(&[2, 5, 7, 9], Scheme::SerialDemFirst).unwrap();
+        let many = plan(&[2, 5, 7, 9], Scheme::SerialDemFirst, Routing::Direct).unwrap();
         assert_eq!(
             (many.coordinator, many.beam, many.dem),
             (vec![2], vec![5], vec![7])

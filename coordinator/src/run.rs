@@ -17,8 +17,8 @@ use crate::launch::{Fleet, INTERRUPTED};
 use crate::output::{FrameIndex, TimeSeries, participant_figures};
 use crate::participants::{self, Role};
 use crate::placement::{self, Plan, ThreadPin};
-use crate::scene::{Placement, Scene};
-use crate::scheme::{self, InterfaceState, Scratch};
+use crate::scene::{Placement, Routing, Scene};
+use crate::scheme::{self, Coupler, InterfaceState};
 use crate::study;
 
 /// Where the participants run.
@@ -134,7 +134,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError> {
                 participants::build(Role::Dem, scene, Some(&opts.out)).map_err(RunError::Scene)?;
             let beam = Client::new(Role::Beam.name(), LocalLink::new(beam));
             let dem = Client::new(Role::Dem.name(), LocalLink::new(dem));
-            drive(scene, opts, beam, dem, None)
+            drive(scene, opts, beam, dem, None, Routing::Coordinator)
         }
         Mode::Coupled => {
             // Declared first so it is dropped last: the links close before the domain's files
@@ -181,7 +181,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError> {
             let dem = Client::new(Role::Dem.name(), dem_link);
             let pin = plan.as_ref().and_then(|p| place(p, &fleet));
             let placed = plan.as_ref().filter(|_| pin.is_some());
-            let report = drive(scene, opts, beam, dem, placed)?;
+            let report = drive(scene, opts, beam, dem, placed, scene.coupling.routing)?;
             drop(pin);
             fleet.wait_all(Duration::from_secs(5));
             Ok(report)
@@ -194,7 +194,11 @@ fn plan_for(scene: &Scene) -> Option<Plan> {
     if scene.coupling.placement == Placement::Off {
         return None;
     }
-    placement::plan(&placement::available(), scene.coupling.scheme)
+    placement::plan(
+        &placement::available(),
+        scene.coupling.scheme,
+        scene.coupling.routing,
+    )
 }
 
 /// Pin the running participants and this thread as `plan` says. Returns the guard that keeps
@@ -286,6 +290,7 @@ fn drive<B: Link, D: Link>(
     mut beam: Client<B>,
     mut dem: Client<D>,
     plan: Option<&Plan>,
+    routing: Routing,
 ) -> Result<RunReport, RunError> {
     let wall = Instant::now();
     let steps = scene.steps();
@@ -304,6 +309,10 @@ fn drive<B: Link, D: Link>(
     let n = check_declarations(&beam_hs.declaration, &dem_hs.declaration)?;
     beam.initialize(n).map_err(|e| fail(e, 0))?;
     dem.initialize(n).map_err(|e| fail(e, 0))?;
+    if routing == Routing::Direct {
+        beam.connect(Role::Dem.name()).map_err(|e| fail(e, 0))?;
+        dem.connect(Role::Beam.name()).map_err(|e| fail(e, 0))?;
+    }
 
     let mut state = InterfaceState::new(n);
     let mut first_step = 0;
@@ -387,7 +396,7 @@ fn drive<B: Link, D: Link>(
     }
 
     let bar = progress_bar(opts.progress, steps, first_step, scene.duration);
-    let mut scratch = Scratch::default();
+    let mut coupler = Coupler::new(scene.coupling.scheme, routing, first_step, dt);
     let mut last_beam_obs = Vec::new();
     let mut last_dem_obs = Vec::new();
     for step in first_step..steps {
@@ -400,18 +409,12 @@ fn drive<B: Link, D: Link>(
                 step,
             ));
         }
-        let t = step as f64 * dt;
-        scheme::step(
-            scene.coupling.scheme,
-            &mut beam,
-            &mut dem,
-            &mut state,
-            &mut scratch,
-            t,
-            dt,
-        )
-        .map_err(|e| fail(e, step))?;
         let done = step + 1;
+        let due = |every: Option<u64>| every.is_some_and(|k| done % k == 0);
+        let ahead = done < steps && !due(frame_every) && !due(checkpoint_every);
+        coupler
+            .step(&mut beam, &mut dem, &mut state, step, ahead)
+            .map_err(|e| fail(e, step))?;
         last_beam_obs.clear();
         last_beam_obs.extend_from_slice(beam.observables());
         last_dem_obs.clear();
@@ -468,7 +471,9 @@ fn drive<B: Link, D: Link>(
         json!({
             "solver": name,
             "compute_time_s": c.compute.as_secs_f64(),
-            "wait_time_s": (c.round_trip.saturating_sub(c.compute)).as_secs_f64(),
+            "wait_time_s": (c.round_trip.saturating_sub(c.compute + c.input_wait + c.queued))
+                .as_secs_f64(),
+            "input_wait_s": c.input_wait.as_secs_f64(),
             "command_latency_s": c.command_latency.as_secs_f64(),
             "reply_latency_s": c.reply_latency.as_secs_f64(),
             "exchanges": c.exchanges,
@@ -494,6 +499,7 @@ fn drive<B: Link, D: Link>(
         "wall_time_s": wall_time.as_secs_f64(),
         "exchanges": beam.times().exchanges + dem.times().exchanges,
         "placement": plan,
+        "routing": (opts.mode == Mode::Coupled).then(|| routing.name()),
         "participants": {
             "beam": timing(&beam.times(), &beam_hs.name),
             "dem": timing(&dem.times(), &dem_hs.name),

@@ -50,6 +50,29 @@ pub enum Placement {
     Off,
 }
 
+/// How the interface values of a coupled run travel between the participants (see
+/// [`crate::scheme`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Routing {
+    /// Each participant's transport receives its partner's replies and takes its inputs from
+    /// them; the coordinator sends commands ahead and keeps the accounts.
+    #[default]
+    Direct,
+    /// Every value goes through the coordinator, which sends it on in the next command.
+    Coordinator,
+}
+
+impl Routing {
+    /// The routing's name in scenes and summaries.
+    pub fn name(self) -> &'static str {
+        match self {
+            Routing::Direct => "direct",
+            Routing::Coordinator => "coordinator",
+        }
+    }
+}
+
 fn default_scheme() -> Scheme {
     Scheme::SerialDemFirst
 }
@@ -112,6 +135,9 @@ pub struct CouplingConfig {
     /// CPU placement of the coupled run's processes: `auto` (default) or `off`.
     #[serde(default)]
     pub placement: Placement,
+    /// How a coupled run's interface values travel: `direct` (default) or `coordinator`.
+    #[serde(default)]
+    pub routing: Routing,
 }
 
 /// `[output]`: what lands in the output folder and how often.

@@ -5,11 +5,23 @@
 //! forms the DEM's boundary window from the beam's motion, hands forces to the beam, and counts
 //! the impulse it handed over, identically in both modes (the arithmetic here is the only thing
 //! the coordinator adds to the data, and it is the same code for every transport).
+//!
+//! Values travel one of two ways ([`Routing`]). Through the coordinator: it receives each reply
+//! and sends the values on in the partner's next command (four message hops per step on the
+//! critical path of a serial scheme). Directly: each command names the partner's reply its
+//! inputs come from ([`Route`]), the participants' transports receive each other's replies, and
+//! the coordinator sends every command as soon as the one before it is answered, often before
+//! its inputs exist; it still receives every reply and keeps the same accounts, but is off the
+//! critical path (two hops per step, between processes that share a core). Either way the
+//! solvers see the same values: a routed window end is extrapolated by the same function
+//! ([`extrapolate`]) the coordinator calls.
 
+use interface::route::extrapolate;
+use interface::wire::Route;
 use interface::{CallError, Client, Field, FieldSet, Link};
 use serde::{Deserialize, Serialize};
 
-use crate::scene::Scheme;
+use crate::scene::{Routing, Scheme};
 
 /// The interface state the coordinator carries from one coupling step to the next.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -46,17 +58,6 @@ pub struct Scratch {
     window_end: Vec<[f64; 2]>,
 }
 
-fn extrapolate(state: &InterfaceState, dt: f64, out: &mut Vec<[f64; 2]>) {
-    out.clear();
-    out.extend(
-        state
-            .position
-            .iter()
-            .zip(&state.velocity)
-            .map(|(p, v)| [p[0] + dt * v[0], p[1] + dt * v[1]]),
-    );
-}
-
 fn copy_field<L: Link>(
     client: &Client<L>,
     field: Field,
@@ -86,8 +87,250 @@ pub fn sample_beam<B: Link>(
     copy_field(beam, Field::Velocity, &mut state.velocity)
 }
 
-/// Advance both participants from `t` by `dt` with `scheme`, updating `state`.
-pub fn step<B: Link, D: Link>(
+/// The seq numbers of one participant's commands for its last two coupling steps.
+#[derive(Debug, Default, Clone, Copy)]
+struct Sent {
+    last: [Option<(u64, u64)>; 2],
+}
+
+impl Sent {
+    fn record(&mut self, step: u64, seq: u64) {
+        self.last = [Some((step, seq)), self.last[0]];
+    }
+
+    /// The seq of the command for `step`, if it has been sent.
+    fn seq(&self, step: u64) -> Option<u64> {
+        self.last
+            .iter()
+            .flatten()
+            .find(|(s, _)| *s == step)
+            .map(|(_, q)| *q)
+    }
+}
+
+/// Drives the coupling steps of one run: the scheme, how values travel, and (when they travel
+/// directly) which commands have been sent ahead.
+#[derive(Debug)]
+pub struct Coupler {
+    scheme: Scheme,
+    routing: Routing,
+    /// The run's first step: its inputs come from the coordinator's state (the beam's initial
+    /// sample or a checkpoint), not from a reply of this run.
+    first: u64,
+    dt: f64,
+    beam: Sent,
+    dem: Sent,
+    scratch: Scratch,
+}
+
+impl Coupler {
+    /// A coupler for steps of `dt` with `scheme` from step `first`. `routing` is
+    /// [`Routing::Direct`] only for transports whose participants reach each other (connected
+    /// with [`Client::connect`]).
+    pub fn new(scheme: Scheme, routing: Routing, first: u64, dt: f64) -> Coupler {
+        Coupler {
+            scheme,
+            routing,
+            first,
+            dt,
+            beam: Sent::default(),
+            dem: Sent::default(),
+            scratch: Scratch::default(),
+        }
+    }
+
+    /// The start time of step `n` (the coordinator's time loop uses the same product).
+    pub fn time(&self, n: u64) -> f64 {
+        n as f64 * self.dt
+    }
+
+    /// Advance both participants over coupling step `n`, updating `state`. With direct routing
+    /// and `ahead`, the first command of step `n + 1` goes out as soon as possible (pass
+    /// `false` when other commands must come between the steps: a frame, a checkpoint, the
+    /// end).
+    pub fn step<B: Link, D: Link>(
+        &mut self,
+        beam: &mut Client<B>,
+        dem: &mut Client<D>,
+        state: &mut InterfaceState,
+        n: u64,
+        ahead: bool,
+    ) -> Result<(), CallError> {
+        let (t, dt) = (self.time(n), self.dt);
+        if self.routing == Routing::Coordinator {
+            return step_via_coordinator(self.scheme, beam, dem, state, &mut self.scratch, t, dt);
+        }
+        // Each participant's commands go out as soon as the commands their routes name have
+        // been sent: the first of step `n` (unless sent ahead), then, once the first reply is
+        // in, both of step `n + 1`, so neither participant ever waits for the coordinator.
+        let next = ahead.then_some(n + 1);
+        match self.scheme {
+            Scheme::SerialBeamFirst => {
+                self.send_beam_once(beam, state, n)?;
+                self.send_dem_once(dem, state, n)?;
+                beam.finish()?;
+                hand_over(state, dt);
+                take_kinematics(beam, state)?;
+                if let Some(m) = next {
+                    self.send_beam(beam, state, m)?;
+                    self.send_dem(dem, state, m)?;
+                }
+                dem.finish()?;
+                take_force(dem, state, dt)?;
+            }
+            Scheme::SerialDemFirst => {
+                self.send_dem_once(dem, state, n)?;
+                self.send_beam_once(beam, state, n)?;
+                dem.finish()?;
+                take_force(dem, state, dt)?;
+                if let Some(m) = next {
+                    self.send_dem(dem, state, m)?;
+                    self.send_beam(beam, state, m)?;
+                }
+                beam.finish()?;
+                hand_over(state, dt);
+                take_kinematics(beam, state)?;
+            }
+            Scheme::Parallel => {
+                self.send_dem_once(dem, state, n)?;
+                self.send_beam_once(beam, state, n)?;
+                // The beam's reply first: its impulse is that of the force it was sent, the
+                // DEM's reply of the step before.
+                beam.finish()?;
+                hand_over(state, dt);
+                take_kinematics(beam, state)?;
+                if let Some(m) = next {
+                    self.send_dem(dem, state, m)?;
+                    self.send_beam(beam, state, m)?;
+                }
+                dem.finish()?;
+                take_force(dem, state, dt)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The seq of the partner's command for step `k` when the input comes from its reply (a
+    /// step of this run), `None` when it comes from the coordinator's state (before the first
+    /// step). A step of this run whose command was not sent is a bug in the order of sends,
+    /// reported rather than papered over with the coordinator's (older) values.
+    fn routed(&self, partner: &Sent, k: Option<u64>, who: &str) -> Result<Option<u64>, CallError> {
+        match k.filter(|&k| k >= self.first) {
+            None => Ok(None),
+            Some(k) => partner.seq(k).map(Some).ok_or_else(|| CallError::Protocol {
+                who: who.to_string(),
+                message: format!("input routed from step {k}, whose command was not sent"),
+            }),
+        }
+    }
+
+    fn send_beam_once<B: Link>(
+        &mut self,
+        beam: &mut Client<B>,
+        state: &InterfaceState,
+        n: u64,
+    ) -> Result<(), CallError> {
+        match self.beam.seq(n) {
+            Some(_) => Ok(()),
+            None => self.send_beam(beam, state, n),
+        }
+    }
+
+    fn send_dem_once<D: Link>(
+        &mut self,
+        dem: &mut Client<D>,
+        state: &InterfaceState,
+        n: u64,
+    ) -> Result<(), CallError> {
+        match self.dem.seq(n) {
+            Some(_) => Ok(()),
+            None => self.send_dem(dem, state, n),
+        }
+    }
+
+    /// Send the beam its command for step `n`: the force of the DEM's reply to step `n` (DEM
+    /// first) or `n - 1`, routed from that reply when it belongs to this run.
+    fn send_beam<B: Link>(
+        &mut self,
+        beam: &mut Client<B>,
+        state: &InterfaceState,
+        n: u64,
+    ) -> Result<(), CallError> {
+        let kinematics = FieldSet::of(&[Field::Position, Field::Velocity]);
+        let source = if self.scheme == Scheme::SerialDemFirst {
+            Some(n)
+        } else {
+            n.checked_sub(1)
+        };
+        let t = self.time(n);
+        match self.routed(&self.dem, source, beam.label())? {
+            Some(seq) => beam.start_routed(
+                true,
+                t,
+                self.dt,
+                &[],
+                &[Route::copy(Field::Force, Field::Force, seq)],
+                kinematics,
+            )?,
+            None => beam.start(
+                true,
+                t,
+                self.dt,
+                &[(Field::Force, &state.force)],
+                kinematics,
+            )?,
+        }
+        self.beam.record(n, beam.last_seq());
+        Ok(())
+    }
+
+    /// Send the DEM its command for step `n`: the window from the beam's position at the step's
+    /// start (its reply to step `n - 1`) to its position at the end (its reply to step `n`,
+    /// beam first) or the start extrapolated, each routed when the reply belongs to this run.
+    fn send_dem<D: Link>(
+        &mut self,
+        dem: &mut Client<D>,
+        state: &InterfaceState,
+        n: u64,
+    ) -> Result<(), CallError> {
+        let force = FieldSet::of(&[Field::Force]);
+        let before = self.routed(&self.beam, n.checked_sub(1), dem.label())?;
+        let mut routes = Vec::with_capacity(2);
+        let mut carried: Vec<(Field, &[[f64; 2]])> = Vec::with_capacity(2);
+        match before {
+            Some(seq) => routes.push(Route::copy(Field::WindowStart, Field::Position, seq)),
+            None => carried.push((Field::WindowStart, &state.position)),
+        }
+        if self.scheme == Scheme::SerialBeamFirst {
+            let seq = self.routed(&self.beam, Some(n), dem.label())?;
+            routes.push(Route::copy(
+                Field::WindowEnd,
+                Field::Position,
+                seq.expect("step n"),
+            ));
+        } else {
+            match before {
+                Some(seq) => routes.push(Route::extrapolated(Field::WindowEnd, seq)),
+                None => {
+                    extrapolate(
+                        &state.position,
+                        &state.velocity,
+                        self.dt,
+                        &mut self.scratch.window_end,
+                    );
+                    carried.push((Field::WindowEnd, &self.scratch.window_end));
+                }
+            }
+        }
+        dem.start_routed(true, self.time(n), self.dt, &carried, &routes, force)?;
+        self.dem.record(n, dem.last_seq());
+        Ok(())
+    }
+}
+
+/// Advance both participants from `t` by `dt` with `scheme`, every value through the
+/// coordinator, updating `state`.
+fn step_via_coordinator<B: Link, D: Link>(
     scheme: Scheme,
     beam: &mut Client<B>,
     dem: &mut Client<D>,
@@ -101,7 +344,12 @@ pub fn step<B: Link, D: Link>(
     match scheme {
         Scheme::SerialDemFirst => {
             scratch.window_start.clone_from(&state.position);
-            extrapolate(state, dt, &mut scratch.window_end);
+            extrapolate(
+                &state.position,
+                &state.velocity,
+                dt,
+                &mut scratch.window_end,
+            );
             dem.start(true, t, dt, &window(scratch), force)?;
             dem.finish()?;
             take_force(dem, state, dt)?;
@@ -123,7 +371,12 @@ pub fn step<B: Link, D: Link>(
         }
         Scheme::Parallel => {
             scratch.window_start.clone_from(&state.position);
-            extrapolate(state, dt, &mut scratch.window_end);
+            extrapolate(
+                &state.position,
+                &state.velocity,
+                dt,
+                &mut scratch.window_end,
+            );
             // Both commands go out before either reply is awaited: the processes overlap.
             dem.start(true, t, dt, &window(scratch), force)?;
             beam.start(true, t, dt, &[(Field::Force, &state.force)], kinematics)?;

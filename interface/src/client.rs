@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 use crate::Participant;
 use crate::contract::{Declaration, Field, FieldSet};
 use crate::serve::{Server, reply_field, reply_observables};
-use crate::wire::{ADOPT_VERTICES, Header, Kind, PROTOCOL_VERSION, field_range, latency_ns};
+use crate::wire::{ADOPT_VERTICES, Header, Kind, PROTOCOL_VERSION, Route, field_range, latency_ns};
 
 /// Why a link to a participant failed.
 #[derive(Debug, Clone, PartialEq)]
@@ -177,18 +177,28 @@ pub struct Client<L: Link> {
     link: L,
     seq: u64,
     vertices: usize,
-    command: Header,
     command_data: Vec<f64>,
     reply: Header,
     reply_data: Vec<f64>,
-    sent_at: Option<Instant>,
+    /// Commands sent and not yet answered, oldest first (a coupler may send the next command
+    /// before the reply to the last one is in).
+    pending: std::collections::VecDeque<Pending>,
     times: ClientTimes,
+}
+
+/// A command waiting for its reply.
+#[derive(Debug, Clone, Copy)]
+struct Pending {
+    seq: u64,
+    kind: Option<Kind>,
+    sent_at: Instant,
 }
 
 /// Where the time of the calls to one participant went, summed over the calls.
 ///
-/// `round_trip - compute` is the cost of the coupling; the two latencies say how much of it the
-/// delivery of the messages took (the rest is copying and the coordinator's own work).
+/// `round_trip - compute - input_wait - queued` is the cost of the coupling; the two latencies say how
+/// much of it the delivery of the messages took (the rest is copying and the coordinator's own
+/// work).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ClientTimes {
     /// Time the participant reported computing.
@@ -199,6 +209,11 @@ pub struct ClientTimes {
     pub command_latency: Duration,
     /// Time the replies took to reach the coordinator (zero in process).
     pub reply_latency: Duration,
+    /// Time the participant waited for inputs routed from its partner (part of the round trip
+    /// that is the partner's work, not the coupling's cost).
+    pub input_wait: Duration,
+    /// Time commands sent ahead waited for the participant to finish the one before.
+    pub queued: Duration,
     /// Number of commands sent.
     pub exchanges: u64,
 }
@@ -212,11 +227,10 @@ impl<L: Link> Client<L> {
             link,
             seq: 0,
             vertices: 0,
-            command: Header::default(),
             command_data: Vec::new(),
             reply: Header::default(),
             reply_data: Vec::new(),
-            sent_at: None,
+            pending: std::collections::VecDeque::new(),
             times: ClientTimes::default(),
         }
     }
@@ -254,16 +268,21 @@ impl<L: Link> Client<L> {
         self.seq += 1;
         header.seq = self.seq;
         header.protocol = PROTOCOL_VERSION;
-        self.command = header;
-        self.sent_at = Some(Instant::now());
+        self.pending.push_back(Pending {
+            seq: self.seq,
+            kind: header.kind(),
+            sent_at: Instant::now(),
+        });
         self.times.exchanges += 1;
         self.link
-            .send(&self.command, &self.command_data)
+            .send(&header, &self.command_data)
             .map_err(|e| self.link_error(e))
     }
 
     fn finish_command(&mut self) -> Result<(), CallError> {
-        let sent = self.sent_at.take();
+        let Some(sent) = self.pending.pop_front() else {
+            return Err(self.protocol_error("waited for a reply without a command".into()));
+        };
         let mut reply = std::mem::take(&mut self.reply);
         let mut data = std::mem::take(&mut self.reply_data);
         let received = self.link.receive(&mut reply, &mut data);
@@ -273,9 +292,9 @@ impl<L: Link> Client<L> {
         let t = &mut self.times;
         t.reply_latency += Duration::from_nanos(latency_ns(self.reply.sent_ns));
         t.command_latency += Duration::from_nanos(self.reply.command_latency_ns);
-        if let Some(sent) = sent {
-            t.round_trip += sent.elapsed();
-        }
+        t.input_wait += Duration::from_nanos(self.reply.input_wait_ns);
+        t.queued += Duration::from_nanos(self.reply.queued_ns);
+        t.round_trip += sent.sent_at.elapsed();
         t.compute += Duration::from_nanos(self.reply.compute_ns);
         if self.reply.protocol != PROTOCOL_VERSION {
             return Err(self.protocol_error(format!(
@@ -283,15 +302,15 @@ impl<L: Link> Client<L> {
                 self.reply.protocol
             )));
         }
-        if self.reply.seq != self.command.seq {
+        if self.reply.seq != sent.seq {
             return Err(self.protocol_error(format!(
                 "reply to command {} while waiting for {}",
-                self.reply.seq, self.command.seq
+                self.reply.seq, sent.seq
             )));
         }
         // Only stepping and sampling replies carry a payload; a handshake reply reuses the
         // header's field counts for the declaration.
-        let carries_payload = matches!(self.command.kind(), Some(Kind::Advance | Kind::Sample));
+        let carries_payload = matches!(sent.kind, Some(Kind::Advance | Kind::Sample));
         let expected = if carries_payload {
             self.reply.reply_len()
         } else {
@@ -378,6 +397,20 @@ impl<L: Link> Client<L> {
         inputs: &[(Field, &[[f64; 2]])],
         outputs: FieldSet,
     ) -> Result<(), CallError> {
+        self.start_routed(step, t, dt, inputs, &[], outputs)
+    }
+
+    /// [`Client::start`] with further inputs that the participant's transport takes from the
+    /// partner's replies as `routes` say (after [`Client::connect`]).
+    pub fn start_routed(
+        &mut self,
+        step: bool,
+        t: f64,
+        dt: f64,
+        inputs: &[(Field, &[[f64; 2]])],
+        routes: &[Route],
+        outputs: FieldSet,
+    ) -> Result<(), CallError> {
         let set = FieldSet::of(&inputs.iter().map(|(f, _)| *f).collect::<Vec<_>>());
         let n = self.vertices;
         self.command_data.clear();
@@ -403,10 +436,25 @@ impl<L: Link> Client<L> {
         h.inputs = set.0;
         h.outputs = outputs.0;
         h.vertices = n as u32;
+        crate::route::set_routes(&mut h, routes).map_err(|m| self.protocol_error(m))?;
         self.send_command(h)
     }
 
-    /// Wait for the reply to [`Client::start`].
+    /// Have the participant's transport subscribe to the replies of the participant `partner`,
+    /// so later commands can route inputs from them.
+    pub fn connect(&mut self, partner: &str) -> Result<(), CallError> {
+        let mut h = Header::new(Kind::Connect);
+        h.set_text(partner);
+        self.call(h)
+    }
+
+    /// The sequence number of the last command sent (what a partner's [`Route`] names).
+    pub fn last_seq(&self) -> u64 {
+        self.seq
+    }
+
+    /// Wait for the reply to the oldest unanswered [`Client::start`] (replies come in the
+    /// order of the commands).
     pub fn finish(&mut self) -> Result<(), CallError> {
         self.finish_command()
     }

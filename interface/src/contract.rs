@@ -53,6 +53,11 @@ impl Field {
         1 << (self as u32)
     }
 
+    /// The field whose [`Field::bit`] is `bit`, if any.
+    pub fn from_bit(bit: u32) -> Option<Field> {
+        Field::ALL.into_iter().find(|f| f.bit() == bit)
+    }
+
     /// A short name for messages.
     pub const fn name(self) -> &'static str {
         match self {

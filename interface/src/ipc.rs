@@ -12,8 +12,12 @@
 //! message carries the time it was published, so the coordinator can report how long delivery
 //! took.
 //!
+//! A participant told to [`Kind::Connect`] also subscribes to its partner's replies (each reply
+//! service has two subscribers, the coordinator and the partner) and completes the commands that
+//! route inputs from them ([`crate::route`]) before its solver sees them.
+//!
 //! Writes go straight into the loaned sample and reads come straight from the received sample
-//! (zero-copy); only the coordinator's routing of a field from one participant to another copies.
+//! (zero-copy); routing a field from one participant to the other copies it once.
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -27,8 +31,9 @@ use iceoryx2_bb_system_types::file_name::FileName;
 
 use crate::Participant;
 use crate::client::{Link, LinkError};
+use crate::route::{Lookup, PartnerReplies, complete};
 use crate::serve::Server;
-use crate::wire::{Header, latency_ns, wall_clock_ns};
+use crate::wire::{Header, Kind, latency_ns, wall_clock_ns};
 
 /// How often a blocked waiter checks that its partner is alive.
 pub const LIVENESS_PERIOD: Duration = Duration::from_millis(20);
@@ -196,30 +201,74 @@ fn service_name(participant: &str, what: &str) -> Result<ServiceName, LinkError>
     ServiceName::new(&format!("gleb/{participant}/{what}")).map_err(transport("service name"))
 }
 
-/// The four ports one side of a link needs.
-struct Ports {
-    publisher: Pub,
+/// The receiving half of a link: a subscriber, the event that wakes it when blocked, and the
+/// prediction of how long the next wait will be.
+struct Inbox {
     subscriber: Sub,
-    notifier: Notifier<ipc::Service>,
     listener: Listener<ipc::Service>,
-    /// How long waits on this port have lately taken (the prediction for the next one).
+    /// How long waits on this inbox have lately taken (the prediction for the next one).
     expected: std::cell::Cell<Prediction>,
 }
 
+/// The four ports one side of a link needs.
+struct Ports {
+    publisher: Pub,
+    notifier: Notifier<ipc::Service>,
+    inbox: Inbox,
+}
+
+type PubSubFactory =
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, [f64], Header>;
+type EventFactory = iceoryx2::service::port_factory::event::PortFactory<ipc::Service>;
+
 /// The services of one participant's link.
 struct Services {
-    command: iceoryx2::service::port_factory::publish_subscribe::PortFactory<
-        ipc::Service,
-        [f64],
-        Header,
-    >,
-    reply: iceoryx2::service::port_factory::publish_subscribe::PortFactory<
-        ipc::Service,
-        [f64],
-        Header,
-    >,
-    command_event: iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
-    reply_event: iceoryx2::service::port_factory::event::PortFactory<ipc::Service>,
+    command: PubSubFactory,
+    reply: PubSubFactory,
+    command_event: EventFactory,
+    reply_event: EventFactory,
+}
+
+/// The message service `what` of `participant`. Replies have two subscribers: the coordinator
+/// and, when inputs are routed, the partner; a subscriber keeps the last eight messages (a
+/// partner reads a reply one or two commands after it was sent, frames and saves between).
+fn pubsub_service(
+    node: &Node<ipc::Service>,
+    participant: &str,
+    what: &str,
+    create: bool,
+) -> Result<PubSubFactory, LinkError> {
+    let b = node
+        .service_builder(&service_name(participant, what)?)
+        .publish_subscribe::<[f64]>()
+        .user_header::<Header>()
+        .max_publishers(1)
+        .max_subscribers(2)
+        .history_size(0)
+        .subscriber_max_buffer_size(8)
+        .enable_safe_overflow(true);
+    if create {
+        b.create().map_err(transport("create service"))
+    } else {
+        b.open().map_err(transport("open service"))
+    }
+}
+
+/// The event service `what` of `participant`.
+fn event_service(
+    node: &Node<ipc::Service>,
+    participant: &str,
+    what: &str,
+    create: bool,
+) -> Result<EventFactory, LinkError> {
+    let b = node
+        .service_builder(&service_name(participant, what)?)
+        .event();
+    if create {
+        b.create().map_err(transport("create event"))
+    } else {
+        b.open().map_err(transport("open event"))
+    }
 }
 
 fn services(
@@ -227,37 +276,11 @@ fn services(
     participant: &str,
     create: bool,
 ) -> Result<Services, LinkError> {
-    let pubsub = |what: &str| -> Result<_, LinkError> {
-        let b = node
-            .service_builder(&service_name(participant, what)?)
-            .publish_subscribe::<[f64]>()
-            .user_header::<Header>()
-            .max_publishers(1)
-            .max_subscribers(1)
-            .history_size(0)
-            .subscriber_max_buffer_size(2)
-            .enable_safe_overflow(true);
-        if create {
-            b.create().map_err(transport("create service"))
-        } else {
-            b.open().map_err(transport("open service"))
-        }
-    };
-    let event = |what: &str| -> Result<_, LinkError> {
-        let b = node
-            .service_builder(&service_name(participant, what)?)
-            .event();
-        if create {
-            b.create().map_err(transport("create event"))
-        } else {
-            b.open().map_err(transport("open event"))
-        }
-    };
     Ok(Services {
-        command: pubsub("command")?,
-        reply: pubsub("reply")?,
-        command_event: event("command-event")?,
-        reply_event: event("reply-event")?,
+        command: pubsub_service(node, participant, "command", create)?,
+        reply: pubsub_service(node, participant, "reply", create)?,
+        command_event: event_service(node, participant, "command-event", create)?,
+        reply_event: event_service(node, participant, "reply-event", create)?,
     })
 }
 
@@ -285,19 +308,11 @@ impl Ports {
                 .allocation_strategy(AllocationStrategy::PowerOfTwo)
                 .create()
                 .map_err(transport("create publisher"))?,
-            subscriber: inn
-                .subscriber_builder()
-                .create()
-                .map_err(transport("create subscriber"))?,
             notifier: out_ev
                 .notifier_builder()
                 .create()
                 .map_err(transport("create notifier"))?,
-            listener: in_ev
-                .listener_builder()
-                .create()
-                .map_err(transport("create listener"))?,
-            expected: std::cell::Cell::new(Prediction::default()),
+            inbox: Inbox::new(inn, in_ev)?,
         })
     }
 
@@ -320,6 +335,22 @@ impl Ports {
         sample.send().map_err(transport("send"))?;
         self.notifier.notify().map_err(transport("notify"))?;
         Ok(())
+    }
+}
+
+impl Inbox {
+    fn new(messages: &PubSubFactory, events: &EventFactory) -> Result<Inbox, LinkError> {
+        Ok(Inbox {
+            subscriber: messages
+                .subscriber_builder()
+                .create()
+                .map_err(transport("create subscriber"))?,
+            listener: events
+                .listener_builder()
+                .create()
+                .map_err(transport("create listener"))?,
+            expected: std::cell::Cell::new(Prediction::default()),
+        })
     }
 
     /// Wait for a message, calling `alive` at least every [`LIVENESS_PERIOD`] while blocked.
@@ -477,7 +508,7 @@ impl Link for IpcLink {
     }
 
     fn receive(&mut self, header: &mut Header, data: &mut Vec<f64>) -> Result<(), LinkError> {
-        let sample = self.ports.wait(self.wait, &mut self.alive)?;
+        let sample = self.ports.inbox.wait(self.wait, &mut self.alive)?;
         *header = *sample.user_header();
         data.clear();
         data.extend_from_slice(sample.payload());
@@ -505,7 +536,7 @@ pub fn serve<P: Participant>(
             Err(LinkError::CoordinatorGone)
         }
     };
-    let served = serve_loop(&mut server, &ports, wait, &mut coordinator_alive);
+    let served = serve_loop(&mut server, &node, &ports, wait, &mut coordinator_alive);
     if served == Err(LinkError::CoordinatorGone) {
         // Nobody else will clean up after a coordinator that was killed: the participants close
         // their own ports and remove what is left of the run's domain on the way out.
@@ -517,21 +548,129 @@ pub fn serve<P: Participant>(
     served
 }
 
+/// The partner's replies, received directly: the source of routed inputs.
+struct Partner {
+    name: String,
+    inbox: Inbox,
+    replies: PartnerReplies,
+    _reply: PubSubFactory,
+    _reply_event: EventFactory,
+}
+
+impl Partner {
+    /// Subscribe to the replies of participant `name` (its services exist: the coordinator
+    /// created them before starting any participant).
+    fn open(node: &Node<ipc::Service>, name: &str) -> Result<Partner, LinkError> {
+        let reply = pubsub_service(node, name, "reply", false)?;
+        let reply_event = event_service(node, name, "reply-event", false)?;
+        Ok(Partner {
+            name: name.to_string(),
+            inbox: Inbox::new(&reply, &reply_event)?,
+            replies: PartnerReplies::default(),
+            _reply: reply,
+            _reply_event: reply_event,
+        })
+    }
+
+    /// Receive the partner's replies until every route of `cmd` can be served.
+    fn await_routes(
+        &mut self,
+        cmd: &Header,
+        wait: Wait,
+        alive: &mut impl FnMut() -> Result<(), LinkError>,
+    ) -> Result<Result<(), String>, LinkError> {
+        for r in cmd.routes() {
+            loop {
+                match self.replies.lookup(r.seq) {
+                    Lookup::Ready => break,
+                    Lookup::Gone(why) => {
+                        return Ok(Err(format!("input from `{}` missing: {why}", self.name)));
+                    }
+                    Lookup::Pending => {
+                        let sample = self.inbox.wait(wait, &mut *alive)?;
+                        self.replies.push(sample.user_header(), sample.payload());
+                    }
+                }
+            }
+        }
+        Ok(Ok(()))
+    }
+}
+
 fn serve_loop<P: Participant>(
     server: &mut Server<P>,
+    node: &Node<ipc::Service>,
     ports: &Ports,
     wait: Wait,
     coordinator_alive: &mut impl FnMut() -> Result<(), LinkError>,
 ) -> Result<(), LinkError> {
+    let mut partner: Option<Partner> = None;
+    let mut full = Header::default();
+    let mut full_payload = Vec::new();
+    let mut scratch = Vec::new();
+    // When the last reply went out: a command sent before that waited in the queue.
+    let mut free_since_ns: u64 = 0;
     while !server.terminated() {
-        let command = ports.wait(wait, &mut *coordinator_alive)?;
+        let command = ports.inbox.wait(wait, &mut *coordinator_alive)?;
         let header = *command.user_header();
-        let mut reply = server.reply_header(&header);
-        reply.command_latency_ns = latency_ns(header.sent_ns);
-        ports.publish(reply.reply_len(), |out, payload| {
-            server.handle(&header, command.payload(), &mut reply, payload);
+        let queued_ns = free_since_ns.saturating_sub(header.sent_ns);
+        let command_latency_ns = latency_ns(header.sent_ns.max(free_since_ns));
+        let refuse = |why: String| {
+            let mut reply = server.reply_header(&header);
+            reply.kind = Kind::Error as u32;
+            reply.command_latency_ns = command_latency_ns;
+            reply.queued_ns = queued_ns;
+            reply.set_text(&why);
+            ports.publish(reply.reply_len(), |out, _| *out = reply)
+        };
+        if header.kind() == Some(Kind::Connect) {
+            match Partner::open(node, &header.text()) {
+                Ok(p) => {
+                    partner = Some(p);
+                    let mut reply = server.reply_header(&header);
+                    reply.command_latency_ns = command_latency_ns;
+                    ports.publish(0, |out, _| *out = reply)?;
+                }
+                Err(e) => refuse(format!("cannot connect to `{}`: {e}", header.text()))?,
+            }
+            continue;
+        }
+        let mut input_wait_ns = 0;
+        let (cmd, payload): (&Header, &[f64]) = if header.route_count == 0 {
+            (&header, command.payload())
+        } else {
+            let Some(partner) = partner.as_mut() else {
+                refuse("the command routes inputs, but no partner is connected".into())?;
+                continue;
+            };
+            let waiting = Instant::now();
+            let ready = partner.await_routes(&header, wait, &mut *coordinator_alive)?;
+            input_wait_ns = waiting.elapsed().as_nanos() as u64;
+            let completed = ready.and_then(|()| {
+                complete(
+                    &header,
+                    command.payload(),
+                    &partner.replies,
+                    &mut full,
+                    &mut full_payload,
+                    &mut scratch,
+                )
+            });
+            if let Err(why) = completed {
+                refuse(why)?;
+                continue;
+            }
+            (&full, &full_payload)
+        };
+        let mut reply = server.reply_header(cmd);
+        reply.command_latency_ns = command_latency_ns;
+        reply.input_wait_ns = input_wait_ns;
+        reply.queued_ns = queued_ns;
+        ports.publish(reply.reply_len(), |out, out_payload| {
+            server.handle(cmd, payload, &mut reply, out_payload);
             *out = reply;
         })?;
+        free_since_ns = wall_clock_ns();
     }
     Ok(())
 }

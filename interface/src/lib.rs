@@ -5,6 +5,7 @@
 //!
 //! Layers depend one way: [`contract`] (what a solver implements) <- [`wire`] (its encoding) <-
 //! [`serve`] (participant side) and [`client`] (coordinator side) <- [`ipc`] (the transport).
+//! [`route`] completes a command whose inputs come straight from the partner's replies.
 
 /// A hash of the sources this crate (and so the solver dummies) is built from (this crate's and `interface`'s), set by
 /// `build/source_id.rs`: a participant reports it in the handshake, so the coordinator can
@@ -18,6 +19,7 @@ pub mod client;
 pub mod contract;
 pub mod dummy;
 pub mod ipc;
+pub mod route;
 pub mod scene;
 pub mod serve;
 pub mod snapshot;

@@ -111,6 +111,15 @@ impl<P: Participant> Server<P> {
         let kind = cmd
             .kind()
             .ok_or_else(|| format!("unknown command kind {}", cmd.kind))?;
+        if cmd.route_count != 0 {
+            // The transport completes routed commands before they get here
+            // (`crate::route::complete`); one that did not cannot route.
+            return Err(
+                "the command routes inputs from the partner, which this transport \
+                        cannot do"
+                    .into(),
+            );
+        }
         let p = &mut self.participant;
         match kind {
             Kind::Handshake => {
@@ -200,6 +209,9 @@ impl<P: Participant> Server<P> {
                 p.terminate().map_err(|e| e.message)?;
                 Ok(None)
             }
+            Kind::Connect => Err(
+                "asked to connect to a partner, which only the shared-memory transport can".into(),
+            ),
             Kind::Ok | Kind::Discard | Kind::Error => {
                 Err(format!("received a reply kind ({kind:?}) as a command"))
             }

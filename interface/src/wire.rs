@@ -14,10 +14,13 @@ use iceoryx2::prelude::ZeroCopySend;
 use crate::contract::{Field, FieldSet};
 
 /// Version of this wire protocol; both sides must agree (checked in the handshake).
-pub const PROTOCOL_VERSION: u32 = 2;
+pub const PROTOCOL_VERSION: u32 = 3;
 
 /// Bytes of text a header can carry (reasons, file paths, observable names).
 pub const TEXT_CAPACITY: usize = 2048;
+
+/// Most inputs one command can take from its partner's replies ([`Header::routes`]).
+pub const MAX_ROUTES: usize = 4;
 
 /// Marker for "this participant adopts its partner's vertex count" in a handshake reply.
 pub const ADOPT_VERTICES: u32 = u32::MAX;
@@ -42,6 +45,9 @@ pub enum Kind {
     Frame = 7,
     /// Command: finish and write figures; the participant process exits after replying.
     Terminate = 8,
+    /// Command: subscribe to the replies of the partner named in the text, so later commands
+    /// can route their inputs from them (coupled transport only).
+    Connect = 9,
     /// Reply: done.
     Ok = 100,
     /// Reply: the step was discarded (state unchanged); the text says why.
@@ -63,12 +69,32 @@ impl Kind {
             6 => Restore,
             7 => Frame,
             8 => Terminate,
+            9 => Connect,
             100 => Ok,
             101 => Discard,
             102 => Error,
             _ => return None,
         })
     }
+}
+
+/// An input of a command that does not travel with it: the participant's transport takes it
+/// from one of the partner's replies, which it receives directly (so the value crosses one
+/// process boundary instead of two, and the coordinator is off the critical path).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend)]
+#[repr(C)]
+pub struct Route {
+    /// The input field (a [`Field`] as `u32`).
+    pub input: u32,
+    /// The field of the partner's reply it is taken from.
+    pub source: u32,
+    /// 1: the input is the source position moved on by the command's `dt` at the partner's
+    /// velocity in the same reply ([`crate::route::extrapolate`]); 0: a copy.
+    pub extrapolate: u32,
+    /// Keeps `seq` 8-byte aligned.
+    pub reserved: u32,
+    /// Sequence number of the partner's command whose reply holds the source.
+    pub seq: u64,
 }
 
 /// The fixed part of every message.
@@ -103,12 +129,19 @@ pub struct Header {
     pub sent_ns: u64,
     /// In a reply: how long the command took to reach the participant, ns (0 if unknown).
     pub command_latency_ns: u64,
+    /// In a reply: how long the participant waited for inputs routed from its partner, ns.
+    pub input_wait_ns: u64,
+    /// In a reply: how long the command waited for the participant to finish the one before
+    /// (a command sent ahead), ns; `command_latency_ns` counts from then on.
+    pub queued_ns: u64,
     /// In a handshake reply: the participant's source hash ([`crate::Participant::source_id`]).
     pub source_id: u64,
+    /// Inputs of a command taken from the partner's replies (the first `route_count`).
+    pub routes: [Route; MAX_ROUTES],
+    /// Routes in use.
+    pub route_count: u32,
     /// Bytes of `text` in use.
     pub text_len: u32,
-    /// Keeps `text` 8-byte aligned.
-    pub reserved: u32,
     /// UTF-8 text: a reason, a path, or observable names.
     pub text: [u8; TEXT_CAPACITY],
 }
@@ -129,9 +162,12 @@ impl Default for Header {
             compute_ns: 0,
             sent_ns: 0,
             command_latency_ns: 0,
+            input_wait_ns: 0,
+            queued_ns: 0,
             source_id: 0,
+            routes: [Route::default(); MAX_ROUTES],
+            route_count: 0,
             text_len: 0,
-            reserved: 0,
             text: [0; TEXT_CAPACITY],
         }
     }
@@ -170,6 +206,11 @@ impl Header {
     /// Fields carried in a command's payload.
     pub fn input_fields(&self) -> FieldSet {
         FieldSet(self.inputs)
+    }
+
+    /// The routes in use.
+    pub fn routes(&self) -> &[Route] {
+        &self.routes[..(self.route_count as usize).min(MAX_ROUTES)]
     }
 
     /// Fields requested by a command / carried in a reply.
@@ -258,9 +299,9 @@ mod tests {
 
     #[test]
     fn kinds_round_trip() {
-        for v in [1, 2, 3, 4, 5, 6, 7, 8, 100, 101, 102] {
+        for v in [1, 2, 3, 4, 5, 6, 7, 8, 9, 100, 101, 102] {
             assert_eq!(Kind::from_u32(v).map(|k| k as u32), Some(v));
         }
-        assert_eq!(Kind::from_u32(9), None);
+        assert_eq!(Kind::from_u32(10), None);
     }
 }

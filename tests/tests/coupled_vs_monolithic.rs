@@ -23,6 +23,7 @@ fn coupled_and_monolithic_agree_bit_for_bit_over_a_thousand_steps() {
         let a = run_small(Mode::Monolithic, &mono, &[&set]);
         let b = run_small(Mode::Coupled, &coup, &[&set]);
         assert_eq!(a["steps"], 1000);
+        assert_eq!(b["routing"], "direct", "the default routing");
         let series = Series::read(&mono);
         assert_eq!(series.rows.len(), 1000, "one row per coupling step");
         // The layer (about 75 disks) keeps many contacts and the beam moves: the comparison is
@@ -46,6 +47,30 @@ fn coupled_and_monolithic_agree_bit_for_bit_over_a_thousand_steps() {
                 "{scheme}: frame {f}"
             );
         }
+        // Every value through the coordinator instead of routed between the participants
+        // (commands one at a time, no command sent ahead): the same bits again.
+        let via = temp_dir(&format!("cvm-via-{scheme}"));
+        let c = run_small(
+            Mode::Coupled,
+            &via,
+            &[&set, "coupling.routing=\"coordinator\""],
+        );
+        assert_eq!(c["routing"], "coordinator");
+        assert!(
+            ta == std::fs::read(via.join("timeseries.csv")).unwrap(),
+            "{scheme}: routed through the coordinator, the time series differs"
+        );
+        // Routed inputs are what the participants waited for besides their commands.
+        let waited = |s: &serde_json::Value| {
+            s["participants"]["beam"]["input_wait_s"].as_f64().unwrap()
+                + s["participants"]["dem"]["input_wait_s"].as_f64().unwrap()
+        };
+        assert!(waited(&b) > 0.0, "{scheme}: direct routing routed nothing");
+        assert_eq!(
+            waited(&c),
+            0.0,
+            "{scheme}: nothing is routed via the coordinator"
+        );
     }
 }
 
