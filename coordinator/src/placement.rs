@@ -192,50 +192,31 @@ impl Drop for ThreadPin {
 mod tests {
     use super::*;
 
+    /// A plan as (coordinator, beam, DEM) CPUs and waits.
+    fn shape(p: &Plan) -> ([&[usize]; 3], [Waiting; 3]) {
+        (
+            [&p.coordinator, &p.beam, &p.dem],
+            [p.coordinator_waits, p.beam_waits, p.dem_waits],
+        )
+    }
+
     #[test]
     fn plans_follow_the_cpu_count_and_scheme() {
+        use Waiting::{Poll, Spin};
         assert_eq!(
             plan(&[3], Scheme::SerialBeamFirst, Routing::Coordinator),
             None
         );
         let serial = plan(&[0, 1], Scheme::SerialBeamFirst, Routing::Coordinator).unwrap();
-        assert_eq!(
-            (&serial.coordinator, &serial.beam, &serial.dem),
-            (&vec![0], &vec![1], &vec![1])
-        );
-        assert_eq!(
-            (
-                serial.coordinator_waits,
-                serial.beam_waits,
-                serial.dem_waits
-            ),
-            (Waiting::Spin, Waiting::Poll, Waiting::Poll)
-        );
+        assert_eq!(shape(&serial), ([&[0][..], &[1], &[1]], [Spin, Poll, Poll]));
         // Routed directly, the coordinator is off the critical path and joins the beam; the
         // DEM, whose waits are the beam's short steps, polls alone.
         let direct = plan(&[0, 1], Scheme::SerialDemFirst, Routing::Direct).unwrap();
-        assert_eq!(
-            (&direct.coordinator, &direct.beam, &direct.dem),
-            (&vec![0], &vec![0], &vec![1])
-        );
-        assert_eq!(
-            (
-                direct.coordinator_waits,
-                direct.beam_waits,
-                direct.dem_waits
-            ),
-            (Waiting::Poll, Waiting::Poll, Waiting::Spin)
-        );
+        assert_eq!(shape(&direct), ([&[0][..], &[0], &[1]], [Poll, Poll, Spin]));
         let parallel = plan(&[0, 1], Scheme::Parallel, Routing::Direct).unwrap();
-        assert_eq!(
-            (parallel.coordinator, parallel.beam, parallel.dem),
-            (vec![0], vec![0], vec![1])
-        );
+        assert_eq!(shape(&parallel).0, [&[0][..], &[0], &[1]]);
         let many = plan(&[2, 5, 7, 9], Scheme::SerialDemFirst, Routing::Direct).unwrap();
-        assert_eq!(
-            (many.coordinator, many.beam, many.dem),
-            (vec![2], vec![5], vec![7])
-        );
+        assert_eq!(shape(&many).0, [&[2][..], &[5], &[7]]);
     }
 
     #[test]

@@ -166,8 +166,8 @@ impl Coupler {
         let next = ahead.then_some(n + 1);
         match self.scheme {
             Scheme::SerialBeamFirst => {
-                self.send_beam_once(beam, state, n)?;
-                self.send_dem_once(dem, state, n)?;
+                self.send_beam(beam, state, n)?;
+                self.send_dem(dem, state, n)?;
                 beam.finish()?;
                 hand_over(state, dt);
                 take_kinematics(beam, state)?;
@@ -179,8 +179,8 @@ impl Coupler {
                 take_force(dem, state, dt)?;
             }
             Scheme::SerialDemFirst => {
-                self.send_dem_once(dem, state, n)?;
-                self.send_beam_once(beam, state, n)?;
+                self.send_dem(dem, state, n)?;
+                self.send_beam(beam, state, n)?;
                 dem.finish()?;
                 take_force(dem, state, dt)?;
                 if let Some(m) = next {
@@ -192,8 +192,8 @@ impl Coupler {
                 take_kinematics(beam, state)?;
             }
             Scheme::Parallel => {
-                self.send_dem_once(dem, state, n)?;
-                self.send_beam_once(beam, state, n)?;
+                self.send_dem(dem, state, n)?;
+                self.send_beam(beam, state, n)?;
                 // The beam's reply first: its impulse is that of the force it was sent, the
                 // DEM's reply of the step before.
                 beam.finish()?;
@@ -224,38 +224,18 @@ impl Coupler {
         }
     }
 
-    fn send_beam_once<B: Link>(
-        &mut self,
-        beam: &mut Client<B>,
-        state: &InterfaceState,
-        n: u64,
-    ) -> Result<(), CallError> {
-        match self.beam.seq(n) {
-            Some(_) => Ok(()),
-            None => self.send_beam(beam, state, n),
-        }
-    }
-
-    fn send_dem_once<D: Link>(
-        &mut self,
-        dem: &mut Client<D>,
-        state: &InterfaceState,
-        n: u64,
-    ) -> Result<(), CallError> {
-        match self.dem.seq(n) {
-            Some(_) => Ok(()),
-            None => self.send_dem(dem, state, n),
-        }
-    }
-
-    /// Send the beam its command for step `n`: the force of the DEM's reply to step `n` (DEM
-    /// first) or `n - 1`, routed from that reply when it belongs to this run.
+    /// Send the beam its command for step `n` unless it went out ahead: the force of the DEM's
+    /// reply to step `n` (DEM first) or `n - 1`, routed from that reply when it belongs to this
+    /// run.
     fn send_beam<B: Link>(
         &mut self,
         beam: &mut Client<B>,
         state: &InterfaceState,
         n: u64,
     ) -> Result<(), CallError> {
+        if self.beam.seq(n).is_some() {
+            return Ok(());
+        }
         let kinematics = FieldSet::of(&[Field::Position, Field::Velocity]);
         let source = if self.scheme == Scheme::SerialDemFirst {
             Some(n)
@@ -284,15 +264,19 @@ impl Coupler {
         Ok(())
     }
 
-    /// Send the DEM its command for step `n`: the window from the beam's position at the step's
-    /// start (its reply to step `n - 1`) to its position at the end (its reply to step `n`,
-    /// beam first) or the start extrapolated, each routed when the reply belongs to this run.
+    /// Send the DEM its command for step `n` unless it went out ahead: the window from the
+    /// beam's position at the step's start (its reply to step `n - 1`) to its position at the
+    /// end (its reply to step `n`, beam first) or the start extrapolated, each routed when the
+    /// reply belongs to this run.
     fn send_dem<D: Link>(
         &mut self,
         dem: &mut Client<D>,
         state: &InterfaceState,
         n: u64,
     ) -> Result<(), CallError> {
+        if self.dem.seq(n).is_some() {
+            return Ok(());
+        }
         let force = FieldSet::of(&[Field::Force]);
         let before = self.routed(&self.beam, n.checked_sub(1), dem.label())?;
         let mut routes = Vec::with_capacity(2);
