@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use interface::Participant;
-use interface::dummy::{DummyBeam, DummyLayer};
+use interface::dummy::{DummyBeam, DummyLayer, Fault, FaultOutcome};
 use interface::scene::{FieldError, SceneError, positive};
 use serde::Deserialize;
 
@@ -64,6 +64,32 @@ pub struct DummyConfig {
     /// Initial height of the layer relative to the plate at rest, m (negative: pressed in).
     #[serde(default)]
     pub height: f64,
+    /// A failure planted in one dummy (`[dummy.fault]`), for testing how a run stops.
+    #[serde(default)]
+    pub fault: Option<FaultConfig>,
+}
+
+/// `[dummy.fault]`: from simulated time `at` on, the dummy `in` fails its steps with `outcome`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FaultConfig {
+    /// Which dummy fails: `"beam"` or `"layer"`.
+    #[serde(rename = "in")]
+    pub side: FaultySide,
+    /// Simulated time, s: the first step whose window reaches past it fails.
+    pub at: f64,
+    /// `"error"` or `"discard"`.
+    pub outcome: FaultOutcome,
+}
+
+/// The dummy a [`FaultConfig`] is planted in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FaultySide {
+    /// The plate (`dummy-beam`).
+    Beam,
+    /// The lumped layer (`dummy-layer`).
+    Layer,
 }
 
 fn one() -> f64 {
@@ -94,10 +120,27 @@ impl DummyConfig {
             if c.vertices < 2 {
                 return Err(FieldError::new("dummy.vertices", "must be at least 2"));
             }
+            if let Some(f) = &c.fault
+                && !(f.at.is_finite() && f.at >= 0.0)
+            {
+                return Err(FieldError::new(
+                    "dummy.fault.at",
+                    format!("must be a time >= 0, got {}", f.at),
+                ));
+            }
             Ok(())
         };
         check().map_err(|e| SceneError::field(&scene.source, e))?;
         Ok(c)
+    }
+
+    /// The fault planted in the dummy of `side`, if any.
+    fn fault_in(&self, side: FaultySide) -> Option<Fault> {
+        let f = self.fault.as_ref().filter(|f| f.side == side)?;
+        Some(Fault {
+            at: f.at,
+            outcome: f.outcome,
+        })
     }
 }
 
@@ -112,22 +155,21 @@ pub fn build(
     match (role, solver) {
         (Role::Beam, "dummy-beam") => {
             let c = DummyConfig::from_scene(scene)?;
-            Ok(Box::new(DummyBeam::new(
-                c.plate_mass,
-                c.plate_stiffness,
-                c.width,
-                c.vertices,
-            )))
+            let mut beam = DummyBeam::new(c.plate_mass, c.plate_stiffness, c.width, c.vertices);
+            beam.fault = c.fault_in(FaultySide::Beam);
+            Ok(Box::new(beam))
         }
         (Role::Dem, "dummy-layer") => {
             let c = DummyConfig::from_scene(scene)?;
-            Ok(Box::new(DummyLayer::new(
+            let mut layer = DummyLayer::new(
                 c.layer_mass,
                 c.contact_stiffness,
                 c.gravity,
                 scene.coupling.dem_substeps,
                 c.height,
-            )))
+            );
+            layer.fault = c.fault_in(FaultySide::Layer);
+            Ok(Box::new(layer))
         }
         (Role::Beam, "fem-solver") => Ok(Box::new(fem_solver::coupled_scene::from_scene_table(
             &scene.source,

@@ -9,6 +9,40 @@
 use crate::contract::{Declaration, Field, FieldSet, Participant, ParticipantError, StepOutcome};
 use crate::snapshot;
 
+/// A failure planted in a dummy, so tests can watch a run stop on a participant's error or
+/// discard (the real solvers fail only on bad physics, which is slow to provoke on cue).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fault {
+    /// Simulated time, s: the step whose window reaches past it fails, and every later one.
+    pub at: f64,
+    /// What the failing step reports.
+    pub outcome: FaultOutcome,
+}
+
+/// What a planted [`Fault`] makes a step report (`"error"` or `"discard"` in a scene).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FaultOutcome {
+    /// An error: the participant cannot go on.
+    Error,
+    /// A discard: the step is refused and the state left as it was.
+    Discard,
+}
+
+impl Fault {
+    /// What the step from `t` of size `dt` reports, if the fault strikes it.
+    fn strike(&self, t: f64, dt: f64) -> Option<Result<StepOutcome, ParticipantError>> {
+        if t + dt <= self.at {
+            return None;
+        }
+        let why = format!("planted fault at t = {:e} s", self.at);
+        Some(match self.outcome {
+            FaultOutcome::Error => Err(ParticipantError::new(why)),
+            FaultOutcome::Discard => Ok(StepOutcome::Discard(why)),
+        })
+    }
+}
+
 /// A rigid plate of mass `mass` on a spring `stiffness`, seen through `vertices` surface
 /// samples spread over `[0, width]` at height `y`. Integrated with the average-acceleration
 /// (trapezoidal) rule, which conserves energy for a constant force over the step.
@@ -22,6 +56,8 @@ pub struct DummyBeam {
     pub width: f64,
     /// Number of surface samples.
     pub vertices: usize,
+    /// A failure to report on cue, if any.
+    pub fault: Option<Fault>,
     state: BeamState,
     force: Vec<[f64; 2]>,
 }
@@ -41,6 +77,7 @@ impl DummyBeam {
             stiffness,
             width,
             vertices,
+            fault: None,
             state: BeamState {
                 y: 0.0,
                 v: 0.0,
@@ -96,9 +133,12 @@ impl Participant for DummyBeam {
         }
     }
 
-    fn do_step(&mut self, _t: f64, dt: f64) -> Result<StepOutcome, ParticipantError> {
+    fn do_step(&mut self, t: f64, dt: f64) -> Result<StepOutcome, ParticipantError> {
         if dt.is_nan() || dt <= 0.0 {
             return Ok(StepOutcome::Discard(format!("step {dt} is not positive")));
+        }
+        if let Some(struck) = self.fault.and_then(|f| f.strike(t, dt)) {
+            return struck;
         }
         let f: f64 = self.force.iter().map(|p| p[1]).sum();
         let (m, k) = (self.mass, self.stiffness);
@@ -177,6 +217,8 @@ pub struct DummyLayer {
     pub gravity: f64,
     /// Substeps per window.
     pub substeps: usize,
+    /// A failure to report on cue, if any.
+    pub fault: Option<Fault>,
     state: LayerState,
     start: Vec<[f64; 2]>,
     end: Vec<[f64; 2]>,
@@ -202,6 +244,7 @@ impl DummyLayer {
             stiffness,
             gravity,
             substeps,
+            fault: None,
             state: LayerState {
                 y: y0,
                 v: 0.0,
@@ -269,7 +312,10 @@ impl Participant for DummyLayer {
         Ok(())
     }
 
-    fn do_step(&mut self, _t: f64, dt: f64) -> Result<StepOutcome, ParticipantError> {
+    fn do_step(&mut self, t: f64, dt: f64) -> Result<StepOutcome, ParticipantError> {
+        if let Some(struck) = self.fault.and_then(|f| f.strike(t, dt)) {
+            return struck;
+        }
         let n = self.substeps.max(1);
         let h = dt / n as f64;
         let (b0, b1) = (mean_height(&self.start), mean_height(&self.end));

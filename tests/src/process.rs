@@ -49,3 +49,30 @@ pub fn shm_files(pid: u32) -> Vec<String> {
         })
         .unwrap_or_default()
 }
+
+/// Live processes whose command line names `out` as an argument: the participants of the run
+/// into that folder (they get `--out DIR`), found even if they outlived the coordinator and
+/// were adopted by another parent.
+pub fn processes_of_run(out: &std::path::Path) -> Vec<(u32, String)> {
+    let out = out.to_string_lossy();
+    let mut found = Vec::new();
+    let Ok(entries) = std::fs::read_dir("/proc") else {
+        return found;
+    };
+    for entry in entries.flatten() {
+        let Ok(p) = entry.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        let cmd = std::fs::read_to_string(format!("/proc/{p}/cmdline")).unwrap_or_default();
+        let state = std::fs::read_to_string(format!("/proc/{p}/stat"))
+            .ok()
+            .and_then(|s| {
+                s.rsplit_once(')')
+                    .map(|(_, r)| r.trim_start().starts_with('Z'))
+            });
+        if state == Some(false) && cmd.split('\0').any(|a| a == out) {
+            found.push((p, cmd));
+        }
+    }
+    found
+}

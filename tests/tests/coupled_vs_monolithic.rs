@@ -5,7 +5,7 @@ use std::path::Path;
 use std::process::Command;
 
 use coordinator::{Mode, Scene};
-use gleb_tests::process::{children_of, runs, shm_files};
+use gleb_tests::process::{children_of, processes_of_run, runs, shm_files};
 use gleb_tests::{Series, check_restart, run_scene, temp_dir};
 
 const SCENE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/small-layer.toml");
@@ -141,7 +141,12 @@ fn kill_mid_run(scene: &str, victim: &str, label: &str) {
 /// After the coupled run `pid` into `out` stopped (after `what`): no orphan process, no
 /// shared-memory file, and the output so far readable.
 fn assert_nothing_left(pid: u32, out: &Path, what: &str) {
-    assert!(children_of(pid).is_empty(), "{what}: orphans left");
+    assert!(children_of(pid).is_empty(), "{what}: children left");
+    assert!(
+        processes_of_run(out).is_empty(),
+        "{what}: orphans left: {:?}",
+        processes_of_run(out)
+    );
     assert!(
         shm_files(pid).is_empty(),
         "{what}: stale shared memory: {:?}",

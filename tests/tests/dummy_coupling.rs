@@ -329,3 +329,87 @@ fn a_participant_built_from_other_sources_is_refused() {
     );
     assert!(stderr.contains("cargo build --workspace"), "{stderr}");
 }
+
+/// A participant that fails or discards a step mid-run stops the run with its own reason (not
+/// its partner's complaint about an input it could not have), at the step it failed, in every
+/// scheme, routed directly or via the coordinator, with the same message as the monolithic run;
+/// exit status 1, no process or shared-memory file left, the rows written so far readable.
+#[test]
+fn a_participant_that_fails_or_discards_stops_the_run_with_its_reason() {
+    use gleb_tests::process::{processes_of_run, shm_files};
+    // Mid-step, so the failing step is step 500 whatever the rounding of t = n dt.
+    let at = 0.05005;
+    let schemes = ["serial-dem-first", "serial-beam-first", "parallel"];
+    for (i, scheme) in schemes.iter().enumerate() {
+        for (side, dummy) in [("beam", "dummy-beam"), ("layer", "dummy-layer")] {
+            // Both outcomes for both sides over the three schemes.
+            let outcome = if (i + side.len()) % 2 == 0 {
+                "error"
+            } else {
+                "discard"
+            };
+            let sets = [
+                "duration=0.2".to_string(),
+                format!("coupling.scheme=\"{scheme}\""),
+                format!("dummy.fault={{in=\"{side}\",at={at},outcome=\"{outcome}\"}}"),
+            ];
+            let case = format!("{scheme}, {outcome} in {dummy}");
+            let scene = coordinator::Scene::load("dummy-oscillator", &sets).unwrap();
+            let opts = coordinator::RunOptions {
+                mode: Mode::Monolithic,
+                out: out_dir(&format!("fault-{i}-{side}-mono")),
+                progress: false,
+                restart: None,
+            };
+            let expected = match coordinator::run(&scene, &opts) {
+                Err(e @ coordinator::RunError::Participant { step: 500, .. }) => e.to_string(),
+                other => panic!("{case}, monolithic: {other:?}"),
+            };
+            let verb = if outcome == "error" {
+                "failed"
+            } else {
+                "discarded the step"
+            };
+            assert!(
+                expected.contains(&format!("`{dummy}` {verb}")) && expected.contains("t = 5"),
+                "{case}: {expected}"
+            );
+            for routing in ["direct", "coordinator"] {
+                let out = out_dir(&format!("fault-{i}-{side}-{routing}"));
+                let mut cmd = coordinator();
+                cmd.args(["run", "dummy-oscillator", "--quiet", "--out"])
+                    .arg(&out);
+                for s in sets
+                    .iter()
+                    .chain([&format!("coupling.routing=\"{routing}\"")])
+                {
+                    cmd.args(["--set", s]);
+                }
+                let child = cmd.stderr(std::process::Stdio::piped()).spawn().unwrap();
+                let pid = child.id();
+                let run = child.wait_with_output().unwrap();
+                let err = String::from_utf8_lossy(&run.stderr);
+                assert_eq!(run.status.code(), Some(1), "{case}, {routing}: {err}");
+                assert_eq!(
+                    err.trim(),
+                    format!("error: {expected}"),
+                    "{case}, {routing}"
+                );
+                assert!(
+                    processes_of_run(&out).is_empty(),
+                    "{case}, {routing}: processes left: {:?}",
+                    processes_of_run(&out)
+                );
+                assert!(
+                    shm_files(pid).is_empty(),
+                    "{case}, {routing}: shared memory left"
+                );
+                let t = Series::read(&out).col("t");
+                assert!(
+                    t.len() >= 50 && t.iter().all(|&t| t <= at),
+                    "{case}, {routing}: rows so far {t:?}"
+                );
+            }
+        }
+    }
+}
