@@ -410,10 +410,14 @@ fn drive<B: Link, D: Link>(
             ));
         }
         let done = step + 1;
-        let due = |every: Option<u64>| every.is_some_and(|k| done % k == 0);
-        let ahead = done < steps && !due(frame_every) && !due(checkpoint_every);
+        // After these steps the coordinator acts between steps (commands sent ahead would
+        // overtake the frame or the checkpoint).
+        let stops_after = |k: u64| {
+            let due = |every: Option<u64>| every.is_some_and(|e| (k + 1).is_multiple_of(e));
+            k + 1 >= steps || due(frame_every) || due(checkpoint_every)
+        };
         coupler
-            .step(&mut beam, &mut dem, &mut state, step, ahead)
+            .step(&mut beam, &mut dem, &mut state, step, stops_after)
             .map_err(|e| fail(e, step))?;
         last_beam_obs.clear();
         last_beam_obs.extend_from_slice(beam.observables());
@@ -471,8 +475,7 @@ fn drive<B: Link, D: Link>(
         json!({
             "solver": name,
             "compute_time_s": c.compute.as_secs_f64(),
-            "wait_time_s": (c.round_trip.saturating_sub(c.compute + c.input_wait + c.queued))
-                .as_secs_f64(),
+            "wait_time_s": c.idle.as_secs_f64(),
             "input_wait_s": c.input_wait.as_secs_f64(),
             "command_latency_s": c.command_latency.as_secs_f64(),
             "reply_latency_s": c.reply_latency.as_secs_f64(),

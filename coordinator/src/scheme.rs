@@ -10,9 +10,9 @@
 //! and sends the values on in the partner's next command (four message hops per step on the
 //! critical path of a serial scheme). Directly: each command names the partner's reply its
 //! inputs come from ([`Route`]), the participants' transports receive each other's replies, and
-//! the coordinator sends every command as soon as the one before it is answered, often before
-//! its inputs exist; it still receives every reply and keeps the same accounts, but is off the
-//! critical path (two hops per step, between processes that share a core). Either way the
+//! the coordinator sends commands up to [`LOOKAHEAD`] steps ahead, before their inputs exist;
+//! it still receives every reply and keeps the same accounts, but is off the critical path (two
+//! hops per step, between the participants). Either way the
 //! solvers see the same values: a routed window end is extrapolated by the same function
 //! ([`extrapolate`]) the coordinator calls.
 
@@ -87,15 +87,21 @@ pub fn sample_beam<B: Link>(
     copy_field(beam, Field::Velocity, &mut state.velocity)
 }
 
-/// The seq numbers of one participant's commands for its last two coupling steps.
+/// How many coupling steps ahead of the one in progress commands go out with direct routing.
+/// One would do (the coordinator collects a step's replies a quarter step late and then sends
+/// the next); two leave room for a hiccup of the coordinator (writing a row, being preempted).
+pub const LOOKAHEAD: u64 = 2;
+
+/// The seq numbers of one participant's commands for its last coupling steps.
 #[derive(Debug, Default, Clone, Copy)]
 struct Sent {
-    last: [Option<(u64, u64)>; 2],
+    last: [Option<(u64, u64)>; LOOKAHEAD as usize + 2],
 }
 
 impl Sent {
     fn record(&mut self, step: u64, seq: u64) {
-        self.last = [Some((step, seq)), self.last[0]];
+        self.last.rotate_right(1);
+        self.last[0] = Some((step, seq));
     }
 
     /// The seq of the command for `step`, if it has been sent.
@@ -145,8 +151,8 @@ impl Coupler {
     }
 
     /// Advance both participants over coupling step `n`, updating `state`. With direct routing
-    /// and `ahead`, the first command of step `n + 1` goes out as soon as possible (pass
-    /// `false` when other commands must come between the steps: a frame, a checkpoint, the
+    /// commands go out up to [`LOOKAHEAD`] steps ahead, but never past a step after which
+    /// `stops_after` says the coordinator must act between steps (a frame, a checkpoint, the
     /// end).
     pub fn step<B: Link, D: Link>(
         &mut self,
@@ -154,56 +160,56 @@ impl Coupler {
         dem: &mut Client<D>,
         state: &mut InterfaceState,
         n: u64,
-        ahead: bool,
+        stops_after: impl Fn(u64) -> bool,
     ) -> Result<(), CallError> {
         let (t, dt) = (self.time(n), self.dt);
         if self.routing == Routing::Coordinator {
             return step_via_coordinator(self.scheme, beam, dem, state, &mut self.scratch, t, dt);
         }
-        // Each participant's commands go out as soon as the commands their routes name have
-        // been sent: the first of step `n` (unless sent ahead), then, once the first reply is
-        // in, both of step `n + 1`, so neither participant ever waits for the coordinator.
-        let next = ahead.then_some(n + 1);
+        // Every command can go out before its inputs exist (they are routed from the partner's
+        // replies), so the participants find their next command waiting and never wait for
+        // the coordinator; it only has to keep the queue filled.
+        let until = (n..n + LOOKAHEAD)
+            .find(|&k| stops_after(k))
+            .unwrap_or(n + LOOKAHEAD);
+        for k in n..=until {
+            match self.scheme {
+                Scheme::SerialBeamFirst => {
+                    self.send_beam(beam, state, k)?;
+                    self.send_dem(dem, state, k)?;
+                }
+                Scheme::SerialDemFirst | Scheme::Parallel => {
+                    self.send_dem(dem, state, k)?;
+                    self.send_beam(beam, state, k)?;
+                }
+            }
+        }
+        // When both hold the next step's command nobody waits on the coordinator during this
+        // step, and it collects the replies late: then the participant taking a reply as its
+        // input (the beam, on the coordinator's core) gets it without competition.
+        let late = until > n;
         match self.scheme {
             Scheme::SerialBeamFirst => {
-                self.send_beam(beam, state, n)?;
-                self.send_dem(dem, state, n)?;
-                beam.finish()?;
+                collect(beam, late)?;
                 hand_over(state, dt);
                 take_kinematics(beam, state)?;
-                if let Some(m) = next {
-                    self.send_beam(beam, state, m)?;
-                    self.send_dem(dem, state, m)?;
-                }
-                dem.finish()?;
+                collect(dem, late)?;
                 take_force(dem, state, dt)?;
             }
             Scheme::SerialDemFirst => {
-                self.send_dem(dem, state, n)?;
-                self.send_beam(beam, state, n)?;
-                dem.finish()?;
+                collect(dem, late)?;
                 take_force(dem, state, dt)?;
-                if let Some(m) = next {
-                    self.send_dem(dem, state, m)?;
-                    self.send_beam(beam, state, m)?;
-                }
-                beam.finish()?;
+                collect(beam, late)?;
                 hand_over(state, dt);
                 take_kinematics(beam, state)?;
             }
             Scheme::Parallel => {
-                self.send_dem(dem, state, n)?;
-                self.send_beam(beam, state, n)?;
                 // The beam's reply first: its impulse is that of the force it was sent, the
                 // DEM's reply of the step before.
-                beam.finish()?;
+                collect(beam, late)?;
                 hand_over(state, dt);
                 take_kinematics(beam, state)?;
-                if let Some(m) = next {
-                    self.send_dem(dem, state, m)?;
-                    self.send_beam(beam, state, m)?;
-                }
-                dem.finish()?;
+                collect(dem, late)?;
                 take_force(dem, state, dt)?;
             }
         }
@@ -309,6 +315,15 @@ impl Coupler {
         dem.start_routed(true, self.time(n), self.dt, &carried, &routes, force)?;
         self.dem.record(n, dem.last_seq());
         Ok(())
+    }
+}
+
+/// Collect a participant's reply to its command of the step, `late` when nobody waits on it.
+fn collect<L: Link>(client: &mut Client<L>, late: bool) -> Result<(), CallError> {
+    if late {
+        client.finish_late()
+    } else {
+        client.finish()
     }
 }
 

@@ -53,6 +53,12 @@ pub trait Link {
     fn send(&mut self, header: &Header, data: &[f64]) -> Result<(), LinkError>;
     /// Wait for the reply to the last command and copy it into `header` and `data`.
     fn receive(&mut self, header: &mut Header, data: &mut Vec<f64>) -> Result<(), LinkError>;
+    /// As `receive`, for a reply nobody waits on the caller for (each participant already
+    /// holds its next command): the wait may end a while after the reply came, so the caller
+    /// does not compete for a core with the participant taking the same reply as its input.
+    fn receive_late(&mut self, header: &mut Header, data: &mut Vec<f64>) -> Result<(), LinkError> {
+        self.receive(header, data)
+    }
 }
 
 /// The in-process transport of the monolithic mode: the command is handled at once by a
@@ -196,9 +202,9 @@ struct Pending {
 
 /// Where the time of the calls to one participant went, summed over the calls.
 ///
-/// `round_trip - compute - input_wait - queued` is the cost of the coupling; the two latencies say how
-/// much of it the delivery of the messages took (the rest is copying and the coordinator's own
-/// work).
+/// `compute` and `idle` are the participant's own account of its time; `round_trip` is the
+/// coordinator's (it includes, with direct routing, the time a reply waited to be collected);
+/// the two latencies say how long the messages took to arrive.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ClientTimes {
     /// Time the participant reported computing.
@@ -212,8 +218,10 @@ pub struct ClientTimes {
     /// Time the participant waited for inputs routed from its partner (part of the round trip
     /// that is the partner's work, not the coupling's cost).
     pub input_wait: Duration,
-    /// Time commands sent ahead waited for the participant to finish the one before.
-    pub queued: Duration,
+    /// Time the participant was idle between commands, waiting for the next command or for its
+    /// routed inputs (it measures this itself: with commands sent ahead and replies collected
+    /// late, the round trip says little about it).
+    pub idle: Duration,
     /// Number of commands sent.
     pub exchanges: u64,
 }
@@ -279,13 +287,17 @@ impl<L: Link> Client<L> {
             .map_err(|e| self.link_error(e))
     }
 
-    fn finish_command(&mut self) -> Result<(), CallError> {
+    fn finish_command(&mut self, late: bool) -> Result<(), CallError> {
         let Some(sent) = self.pending.pop_front() else {
             return Err(self.protocol_error("waited for a reply without a command".into()));
         };
         let mut reply = std::mem::take(&mut self.reply);
         let mut data = std::mem::take(&mut self.reply_data);
-        let received = self.link.receive(&mut reply, &mut data);
+        let received = if late {
+            self.link.receive_late(&mut reply, &mut data)
+        } else {
+            self.link.receive(&mut reply, &mut data)
+        };
         self.reply = reply;
         self.reply_data = data;
         received.map_err(|e| self.link_error(e))?;
@@ -293,7 +305,7 @@ impl<L: Link> Client<L> {
         t.reply_latency += Duration::from_nanos(latency_ns(self.reply.sent_ns));
         t.command_latency += Duration::from_nanos(self.reply.command_latency_ns);
         t.input_wait += Duration::from_nanos(self.reply.input_wait_ns);
-        t.queued += Duration::from_nanos(self.reply.queued_ns);
+        t.idle += Duration::from_nanos(self.reply.idle_ns);
         t.round_trip += sent.sent_at.elapsed();
         t.compute += Duration::from_nanos(self.reply.compute_ns);
         if self.reply.protocol != PROTOCOL_VERSION {
@@ -340,7 +352,7 @@ impl<L: Link> Client<L> {
     fn call(&mut self, header: Header) -> Result<(), CallError> {
         self.command_data.clear();
         self.send_command(header)?;
-        self.finish_command()
+        self.finish_command(false)
     }
 
     /// Ask for the participant's declaration; checks the protocol version.
@@ -456,7 +468,13 @@ impl<L: Link> Client<L> {
     /// Wait for the reply to the oldest unanswered [`Client::start`] (replies come in the
     /// order of the commands).
     pub fn finish(&mut self) -> Result<(), CallError> {
-        self.finish_command()
+        self.finish_command(false)
+    }
+
+    /// As [`Client::finish`], when nothing waits on the caller meanwhile (see
+    /// [`Link::receive_late`]).
+    pub fn finish_late(&mut self) -> Result<(), CallError> {
+        self.finish_command(true)
     }
 
     /// A field of the last reply.

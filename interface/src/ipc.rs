@@ -53,6 +53,12 @@ const WAKE_MARGIN: Duration = Duration::from_micros(100);
 /// loses.
 const NAP_SHARE: f64 = 0.9;
 
+/// A late wait sleeps until this multiple of the interval after the last message: a quarter
+/// of a coupling step after the next one is due. Measured on the paper-size scene, serial
+/// schemes on two CPUs: the beam took the DEM's reply 1.4-1.9 us (median) after it was sent
+/// instead of 4.7-9.5 us with the coordinator polling for the same reply on the beam's core.
+const LATE_SHARE: f64 = 1.25;
+
 /// Polling lasts until this multiple of the predicted wait (plus the spin budget): compute
 /// times jitter by tens of percent on these machines, and a message that arrives after the
 /// waiter has blocked costs a wake-up.
@@ -206,8 +212,8 @@ fn service_name(participant: &str, what: &str) -> Result<ServiceName, LinkError>
 struct Inbox {
     subscriber: Sub,
     listener: Listener<ipc::Service>,
-    /// How long waits on this inbox have lately taken (the prediction for the next one).
-    expected: std::cell::Cell<Prediction>,
+    /// When messages on this inbox have lately come (the prediction for the next one).
+    cadence: std::cell::Cell<Cadence>,
 }
 
 /// The four ports one side of a link needs.
@@ -349,18 +355,23 @@ impl Inbox {
                 .listener_builder()
                 .create()
                 .map_err(transport("create listener"))?,
-            expected: std::cell::Cell::new(Prediction::default()),
+            cadence: std::cell::Cell::new(Cadence::default()),
         })
     }
 
     /// Wait for a message, calling `alive` at least every [`LIVENESS_PERIOD`] while blocked.
     ///
-    /// The wait predicts its own length from the previous ones (see [`Prediction`]): a long
-    /// wait first sleeps through half the predicted time, so the process is already awake and
-    /// polling when the message is due; it polls, yielding its core between polls, until one and
-    /// a half times the prediction plus `spin`; after that it blocks on the event. On two cores
-    /// this keeps a waiter from stealing the core of a partner that computes while saving the
-    /// tens of microseconds a blocked process takes to wake.
+    /// The wait knows when the message is due from the sender's cadence (see [`Cadence`]): a
+    /// `Poll` wait first sleeps through most of the interval, so the process is awake and
+    /// polling when the message is due; it polls, yielding its core between polls, until half
+    /// an interval past the due time plus `spin`; after that it blocks on the event. On two
+    /// cores this keeps a waiter from stealing the core of a partner that computes while saving
+    /// the tens of microseconds a blocked process takes to wake.
+    ///
+    /// A `late` wait is one nobody is waiting on the caller for: it sleeps until a while after
+    /// the message is due ([`LATE_SHARE`]), so it does not compete for a core with another
+    /// process waiting for the same message (the coordinator and a participant taking the
+    /// other's reply as its routed input). Intervals too short to sleep through are polled.
     ///
     /// The nap is a plain sleep, not a timed wait on the event: iceoryx2's event is a socket
     /// whose receive timeout the kernel rounds up to a timer tick (4 ms at 250 Hz), so a nap
@@ -369,23 +380,17 @@ impl Inbox {
     fn wait(
         &self,
         how: Wait,
+        late: bool,
         mut alive: impl FnMut() -> Result<(), LinkError>,
     ) -> Result<iceoryx2::sample::Sample<ipc::Service, [f64], Header>, LinkError> {
         let start = Instant::now();
-        let prediction = self.expected.get();
-        let expected = prediction.next();
-        let (nap, poll_until) = match how {
-            Wait::Poll { spin } => (
-                expected.mul_f64(NAP_SHARE).saturating_sub(WAKE_MARGIN),
-                expected.mul_f64(POLL_SHARE) + spin,
-            ),
-            Wait::Spin { spin } => (Duration::ZERO, expected.mul_f64(POLL_SHARE) + spin),
-        };
+        let cadence = self.cadence.get();
+        let (nap, poll_until) = cadence.plan(how, late, wall_clock_ns());
         let nap_until = start + nap;
         loop {
             if let Some(sample) = self.subscriber.receive().map_err(transport("receive"))? {
-                let took = start.elapsed();
-                self.expected.set(prediction.after(took));
+                self.cadence
+                    .set(cadence.after(sample.user_header().sent_ns));
                 return Ok(sample);
             }
             let waited = start.elapsed();
@@ -414,23 +419,61 @@ impl Inbox {
     }
 }
 
-/// The length of the next wait, predicted from the last few: the shortest of them, so one long
-/// wait (an output step, a slow start) does not make the waiter sleep through the next message.
-#[derive(Debug, Clone, Copy, Default)]
-struct Prediction {
+/// When the next message on an inbox is due, from its sender's cadence: the last message's send
+/// stamp plus the shortest of the last few intervals between stamps. Coupled solvers send once
+/// per coupling step, each step taking nearly the same time, so the interval is steady; the
+/// shortest of the last few keeps one long step (an output step, a slow start) from making the
+/// waiter sleep through the next message. Timed from the sender's stamps rather than from the
+/// start of the wait, so a wait that begins late (its own command came late) does not sleep
+/// too long, and a message received late does not shorten the prediction.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Cadence {
     recent: [Duration; 3],
     next_slot: usize,
+    /// Send stamp of the last message (0 before the first).
+    last_sent_ns: u64,
 }
 
-impl Prediction {
-    fn next(&self) -> Duration {
+impl Cadence {
+    /// The predicted interval between messages (zero until three intervals are known).
+    fn interval(&self) -> Duration {
         self.recent.iter().copied().min().unwrap_or_default()
     }
 
-    fn after(mut self, took: Duration) -> Prediction {
-        self.recent[self.next_slot] = took;
-        self.next_slot = (self.next_slot + 1) % self.recent.len();
+    /// The cadence after a message stamped `sent_ns`.
+    fn after(mut self, sent_ns: u64) -> Cadence {
+        if self.last_sent_ns != 0 {
+            self.recent[self.next_slot] =
+                Duration::from_nanos(sent_ns.saturating_sub(self.last_sent_ns));
+            self.next_slot = (self.next_slot + 1) % self.recent.len();
+        }
+        self.last_sent_ns = sent_ns;
         self
+    }
+
+    /// How long a wait starting at wall-clock `now_ns` sleeps, and until when it polls, both
+    /// from its start.
+    fn plan(&self, how: Wait, late: bool, now_ns: u64) -> (Duration, Duration) {
+        let interval = self.interval();
+        let since = Duration::from_nanos(now_ns.saturating_sub(self.last_sent_ns));
+        let poll_end = interval.mul_f64(POLL_SHARE) + how.spin();
+        let nap_end = if late {
+            interval.mul_f64(LATE_SHARE)
+        } else {
+            match how {
+                Wait::Poll { .. } => interval.mul_f64(NAP_SHARE).saturating_sub(WAKE_MARGIN),
+                Wait::Spin { .. } => Duration::ZERO,
+            }
+        };
+        let mut nap = nap_end.saturating_sub(since);
+        // A sleep lasts at least the timer slack and a wake-up: not worth it for less.
+        if nap < WAKE_MARGIN {
+            nap = Duration::ZERO;
+        }
+        (
+            nap,
+            poll_end.max(nap_end).saturating_sub(since).max(how.spin()),
+        )
     }
 }
 
@@ -493,6 +536,19 @@ impl IpcLink {
         }
     }
 
+    fn take_reply(
+        &mut self,
+        late: bool,
+        header: &mut Header,
+        data: &mut Vec<f64>,
+    ) -> Result<(), LinkError> {
+        let sample = self.ports.inbox.wait(self.wait, late, &mut self.alive)?;
+        *header = *sample.user_header();
+        data.clear();
+        data.extend_from_slice(sample.payload());
+        Ok(())
+    }
+
     /// Replace the liveness check (e.g. once the child process handle exists).
     pub fn set_liveness(&mut self, alive: Liveness) {
         self.alive = alive;
@@ -508,11 +564,11 @@ impl Link for IpcLink {
     }
 
     fn receive(&mut self, header: &mut Header, data: &mut Vec<f64>) -> Result<(), LinkError> {
-        let sample = self.ports.inbox.wait(self.wait, &mut self.alive)?;
-        *header = *sample.user_header();
-        data.clear();
-        data.extend_from_slice(sample.payload());
-        Ok(())
+        self.take_reply(false, header, data)
+    }
+
+    fn receive_late(&mut self, header: &mut Header, data: &mut Vec<f64>) -> Result<(), LinkError> {
+        self.take_reply(true, header, data)
     }
 }
 
@@ -587,7 +643,7 @@ impl Partner {
                         return Ok(Err(format!("input from `{}` missing: {why}", self.name)));
                     }
                     Lookup::Pending => {
-                        let sample = self.inbox.wait(wait, &mut *alive)?;
+                        let sample = self.inbox.wait(wait, false, &mut *alive)?;
                         self.replies.push(sample.user_header(), sample.payload());
                     }
                 }
@@ -608,18 +664,24 @@ fn serve_loop<P: Participant>(
     let mut full = Header::default();
     let mut full_payload = Vec::new();
     let mut scratch = Vec::new();
-    // When the last reply went out: a command sent before that waited in the queue.
+    // When the last reply went out (0 before the first): the participant is idle from then
+    // until a command and its routed inputs are in.
     let mut free_since_ns: u64 = 0;
+    let idle_since = |free_since_ns: u64| {
+        if free_since_ns == 0 {
+            0
+        } else {
+            wall_clock_ns().saturating_sub(free_since_ns)
+        }
+    };
     while !server.terminated() {
-        let command = ports.inbox.wait(wait, &mut *coordinator_alive)?;
+        let command = ports.inbox.wait(wait, false, &mut *coordinator_alive)?;
         let header = *command.user_header();
-        let queued_ns = free_since_ns.saturating_sub(header.sent_ns);
         let command_latency_ns = latency_ns(header.sent_ns.max(free_since_ns));
         let refuse = |why: String| {
             let mut reply = server.reply_header(&header);
             reply.kind = Kind::Error as u32;
             reply.command_latency_ns = command_latency_ns;
-            reply.queued_ns = queued_ns;
             reply.set_text(&why);
             ports.publish(reply.reply_len(), |out, _| *out = reply)
         };
@@ -665,7 +727,7 @@ fn serve_loop<P: Participant>(
         let mut reply = server.reply_header(cmd);
         reply.command_latency_ns = command_latency_ns;
         reply.input_wait_ns = input_wait_ns;
-        reply.queued_ns = queued_ns;
+        reply.idle_ns = idle_since(free_since_ns);
         ports.publish(reply.reply_len(), |out, out_payload| {
             server.handle(cmd, payload, &mut reply, out_payload);
             *out = reply;
@@ -762,20 +824,62 @@ pub fn participant_main<P: Participant>(
 mod tests {
     use super::*;
 
+    const MS: u64 = 1_000_000;
+
+    /// A cadence that has seen messages sent every `every_ms` ms, the last at `last_ms`.
+    fn steady(every_ms: u64, last_ms: u64) -> Cadence {
+        (0..4).rev().fold(Cadence::default(), |c, k| {
+            c.after((last_ms - k * every_ms) * MS)
+        })
+    }
+
     #[test]
-    fn one_long_wait_does_not_lengthen_the_next_nap() {
+    fn one_long_interval_does_not_lengthen_the_next_nap() {
         let ms = Duration::from_millis;
-        let mut p = Prediction::default();
-        assert_eq!(p.next(), Duration::ZERO, "no nap before anything is known");
-        for _ in 0..3 {
-            p = p.after(ms(1));
-        }
-        assert_eq!(p.next(), ms(1));
-        // An output step or a slow start: the prediction stays with the usual wait.
-        p = p.after(ms(40));
-        assert_eq!(p.next(), ms(1));
+        let mut c = Cadence::default();
+        assert_eq!(
+            c.interval(),
+            Duration::ZERO,
+            "no nap before anything is known"
+        );
+        c = steady(1, 100);
+        assert_eq!(c.interval(), ms(1));
+        // An output step or a slow start: the prediction stays with the usual interval.
+        c = c.after(140 * MS);
+        assert_eq!(c.interval(), ms(1));
         // A lasting change is followed once it fills the window.
-        p = p.after(ms(5)).after(ms(5));
-        assert_eq!(p.next(), ms(5));
+        c = c.after(145 * MS).after(150 * MS).after(155 * MS);
+        assert_eq!(c.interval(), ms(5));
+    }
+
+    #[test]
+    fn a_wait_is_timed_from_the_last_message_not_from_its_own_start() {
+        let us = Duration::from_micros;
+        let poll = Wait::Poll { spin: us(30) };
+        let c = steady(1, 100);
+        // Started at once after the last message: nap 0.9 ms less the wake margin.
+        let (nap, poll_until) = c.plan(poll, false, 100 * MS);
+        assert_eq!((nap, poll_until), (us(800), us(1530)));
+        // Started 0.5 ms late (its command came late): the message is still due at 101 ms.
+        let (nap, poll_until) = c.plan(poll, false, 100 * MS + MS / 2);
+        assert_eq!((nap, poll_until), (us(300), us(1030)));
+        // Started after the message was due: no nap, poll at least the spin budget.
+        let (nap, poll_until) = c.plan(poll, false, 103 * MS);
+        assert_eq!((nap, poll_until), (Duration::ZERO, us(30)));
+        // Alone on a core: never a nap.
+        assert_eq!(
+            c.plan(Wait::Spin { spin: us(30) }, false, 100 * MS).0,
+            Duration::ZERO
+        );
+    }
+
+    #[test]
+    fn a_late_wait_sleeps_past_the_due_time_unless_the_interval_is_short() {
+        let us = Duration::from_micros;
+        let poll = Wait::Poll { spin: us(30) };
+        assert_eq!(steady(1, 100).plan(poll, true, 100 * MS).0, us(1250));
+        // Too short to sleep through (a sleep lasts the timer slack and a wake-up): poll.
+        let fast = (0..4).fold(Cadence::default(), |c, k| c.after(1_000_000 + k * 20_000));
+        assert_eq!(fast.plan(poll, true, 1_060_000).0, Duration::ZERO);
     }
 }

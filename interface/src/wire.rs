@@ -14,7 +14,7 @@ use iceoryx2::prelude::ZeroCopySend;
 use crate::contract::{Field, FieldSet};
 
 /// Version of this wire protocol; both sides must agree (checked in the handshake).
-pub const PROTOCOL_VERSION: u32 = 3;
+pub const PROTOCOL_VERSION: u32 = 4;
 
 /// Bytes of text a header can carry (reasons, file paths, observable names).
 pub const TEXT_CAPACITY: usize = 2048;
@@ -131,9 +131,10 @@ pub struct Header {
     pub command_latency_ns: u64,
     /// In a reply: how long the participant waited for inputs routed from its partner, ns.
     pub input_wait_ns: u64,
-    /// In a reply: how long the command waited for the participant to finish the one before
-    /// (a command sent ahead), ns; `command_latency_ns` counts from then on.
-    pub queued_ns: u64,
+    /// In a reply: how long the participant was idle before it could compute this command,
+    /// from its previous reply until the command and its routed inputs were in, ns (0 for its
+    /// first command and in process).
+    pub idle_ns: u64,
     /// In a handshake reply: the participant's source hash ([`crate::Participant::source_id`]).
     pub source_id: u64,
     /// Inputs of a command taken from the partner's replies (the first `route_count`).
@@ -163,7 +164,7 @@ impl Default for Header {
             sent_ns: 0,
             command_latency_ns: 0,
             input_wait_ns: 0,
-            queued_ns: 0,
+            idle_ns: 0,
             source_id: 0,
             routes: [Route::default(); MAX_ROUTES],
             route_count: 0,

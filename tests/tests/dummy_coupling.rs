@@ -82,20 +82,28 @@ fn coupled_and_monolithic_runs_are_bit_identical() {
 /// and both deliveries, so the waiting (round trip less compute) is at least the two latencies;
 /// and on a machine with two or more CPUs the processes were placed.
 fn timing_adds_up(summary: &serde_json::Value, scheme: &str) {
+    let wall = summary["wall_time_s"].as_f64().unwrap();
     for who in ["beam", "dem"] {
         let p = &summary["participants"][who];
         let f = |k: &str| p[k].as_f64().unwrap_or_else(|| panic!("{who}.{k} missing"));
-        let latencies = f("command_latency_s") + f("reply_latency_s");
         assert!(
-            latencies > 0.0,
+            f("command_latency_s") + f("reply_latency_s") > 0.0,
             "{scheme}: {who} reports no delivery latency"
         );
         // 1 us per exchange for the two clocks' readings and the copies between them.
         let slack = 1e-6 * f("exchanges");
+        // The participant's idle time holds the commands' way to it and its wait for inputs.
+        let parts = f("command_latency_s") + f("input_wait_s");
         assert!(
-            latencies <= f("wait_time_s") + slack,
-            "{scheme}: {who} latencies {latencies} s exceed its waiting {} s",
+            parts <= f("wait_time_s") + slack,
+            "{scheme}: {who} command latency and input wait {parts} s exceed its waiting {} s",
             f("wait_time_s")
+        );
+        // It computes or waits, one at a time, within the run.
+        let busy = f("compute_time_s") + f("wait_time_s");
+        assert!(
+            busy <= wall + slack,
+            "{scheme}: {who} computed and waited {busy} s in a run of {wall} s"
         );
     }
     let cpus = coordinator::placement::available().len();
