@@ -19,7 +19,8 @@
 //!   against the plan below on the paper-size scene, five interleaved rounds: +1.4..+24 % over
 //!   the monolithic run (median +8.5 %) against +5.1..+42 % (median +10.6 %); the DEM computed
 //!   at 0.98-1.20 times its monolithic speed, never alone when anything polls on the other
-//!   vCPU (the host's cores seem to be shared);
+//!   vCPU (the host's cores seem to be shared). The coordinator collects replies late (see
+//!   `scheme::Coupler`), so on this CPU only the beam polls when the DEM's reply is due;
 //! - two, serial schemes, every value through the coordinator: the coordinator alone, the beam
 //!   and the DEM together (they never compute at the same time, and the coordinator, which
 //!   waits on both and is on the critical path, polls on its own core without napping); the two

@@ -369,9 +369,10 @@ impl Inbox {
     /// the tens of microseconds a blocked process takes to wake.
     ///
     /// A `late` wait is one nobody is waiting on the caller for: it sleeps until a while after
-    /// the message is due ([`LATE_SHARE`]), so it does not compete for a core with another
-    /// process waiting for the same message (the coordinator and a participant taking the
-    /// other's reply as its routed input). Intervals too short to sleep through are polled.
+    /// the message is due ([`LATE_SHARE`]) and then looks again at the same pace instead of
+    /// polling, so it does not compete for a core with another process waiting for the same
+    /// message (the coordinator and a participant taking the other's reply as its routed
+    /// input). Intervals too short to sleep through are polled.
     ///
     /// The nap is a plain sleep, not a timed wait on the event: iceoryx2's event is a socket
     /// whose receive timeout the kernel rounds up to a timer tick (4 ms at 250 Hz), so a nap
@@ -385,7 +386,11 @@ impl Inbox {
     ) -> Result<iceoryx2::sample::Sample<ipc::Service, [f64], Header>, LinkError> {
         let start = Instant::now();
         let cadence = self.cadence.get();
-        let (nap, poll_until) = cadence.plan(how, late, wall_clock_ns());
+        let Schedule {
+            nap,
+            poll_until,
+            between_polls,
+        } = cadence.plan(how, late, wall_clock_ns());
         let nap_until = start + nap;
         loop {
             if let Some(sample) = self.subscriber.receive().map_err(transport("receive"))? {
@@ -404,7 +409,12 @@ impl Inbox {
                 continue;
             }
             if waited < poll_until {
-                std::thread::yield_now();
+                if between_polls.is_zero() {
+                    std::thread::yield_now();
+                } else {
+                    alive()?;
+                    std::thread::sleep(between_polls.min(LIVENESS_PERIOD));
+                }
                 continue;
             }
             alive()?;
@@ -451,9 +461,8 @@ impl Cadence {
         self
     }
 
-    /// How long a wait starting at wall-clock `now_ns` sleeps, and until when it polls, both
-    /// from its start.
-    fn plan(&self, how: Wait, late: bool, now_ns: u64) -> (Duration, Duration) {
+    /// How a wait starting at wall-clock `now_ns` goes.
+    fn plan(&self, how: Wait, late: bool, now_ns: u64) -> Schedule {
         let interval = self.interval();
         let since = Duration::from_nanos(now_ns.saturating_sub(self.last_sent_ns));
         let poll_end = interval.mul_f64(POLL_SHARE) + how.spin();
@@ -465,16 +474,29 @@ impl Cadence {
                 Wait::Spin { .. } => Duration::ZERO,
             }
         };
-        let mut nap = nap_end.saturating_sub(since);
         // A sleep lasts at least the timer slack and a wake-up: not worth it for less.
-        if nap < WAKE_MARGIN {
-            nap = Duration::ZERO;
+        let worth = |d: Duration| if d < WAKE_MARGIN { Duration::ZERO } else { d };
+        Schedule {
+            nap: worth(nap_end.saturating_sub(since)),
+            poll_until: poll_end.max(nap_end).saturating_sub(since).max(how.spin()),
+            // A late reply is not polled for but looked at again every quarter interval: a
+            // poller would compete with the participant taking the same reply as its input.
+            between_polls: if late {
+                worth(interval.mul_f64(LATE_SHARE - 1.0))
+            } else {
+                Duration::ZERO
+            },
         }
-        (
-            nap,
-            poll_end.max(nap_end).saturating_sub(since).max(how.spin()),
-        )
     }
+}
+
+/// How one wait goes, from its start: a nap, then polling (sleeping `between_polls` between
+/// looks, or yielding the core if that is zero), then blocking on the event.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Schedule {
+    nap: Duration,
+    poll_until: Duration,
+    between_polls: Duration,
 }
 
 /// How a waiting side decides its partner is gone.
@@ -852,34 +874,51 @@ mod tests {
         assert_eq!(c.interval(), ms(5));
     }
 
+    /// The schedule of a wait: nap and polling end, both in us from its start, and the sleep
+    /// between polls.
+    fn schedule(nap: u64, poll_until: u64, between_polls: u64) -> Schedule {
+        let us = Duration::from_micros;
+        Schedule {
+            nap: us(nap),
+            poll_until: us(poll_until),
+            between_polls: us(between_polls),
+        }
+    }
+
     #[test]
     fn a_wait_is_timed_from_the_last_message_not_from_its_own_start() {
-        let us = Duration::from_micros;
-        let poll = Wait::Poll { spin: us(30) };
+        let poll = Wait::Poll {
+            spin: Duration::from_micros(30),
+        };
         let c = steady(1, 100);
         // Started at once after the last message: nap 0.9 ms less the wake margin.
-        let (nap, poll_until) = c.plan(poll, false, 100 * MS);
-        assert_eq!((nap, poll_until), (us(800), us(1530)));
+        assert_eq!(c.plan(poll, false, 100 * MS), schedule(800, 1530, 0));
         // Started 0.5 ms late (its command came late): the message is still due at 101 ms.
-        let (nap, poll_until) = c.plan(poll, false, 100 * MS + MS / 2);
-        assert_eq!((nap, poll_until), (us(300), us(1030)));
-        // Started after the message was due: no nap, poll at least the spin budget.
-        let (nap, poll_until) = c.plan(poll, false, 103 * MS);
-        assert_eq!((nap, poll_until), (Duration::ZERO, us(30)));
-        // Alone on a core: never a nap.
         assert_eq!(
-            c.plan(Wait::Spin { spin: us(30) }, false, 100 * MS).0,
-            Duration::ZERO
+            c.plan(poll, false, 100 * MS + MS / 2),
+            schedule(300, 1030, 0)
         );
+        // Started after the message was due: no nap, poll at least the spin budget.
+        assert_eq!(c.plan(poll, false, 103 * MS), schedule(0, 30, 0));
+        // Alone on a core: never a nap.
+        let spin = Wait::Spin {
+            spin: Duration::from_micros(30),
+        };
+        assert_eq!(c.plan(spin, false, 100 * MS), schedule(0, 1530, 0));
     }
 
     #[test]
     fn a_late_wait_sleeps_past_the_due_time_unless_the_interval_is_short() {
-        let us = Duration::from_micros;
-        let poll = Wait::Poll { spin: us(30) };
-        assert_eq!(steady(1, 100).plan(poll, true, 100 * MS).0, us(1250));
-        // Too short to sleep through (a sleep lasts the timer slack and a wake-up): poll.
+        let poll = Wait::Poll {
+            spin: Duration::from_micros(30),
+        };
+        // Wakes a quarter interval after the due time and looks again every quarter interval.
+        assert_eq!(
+            steady(1, 100).plan(poll, true, 100 * MS),
+            schedule(1250, 1530, 250)
+        );
+        // Too short to sleep through (a sleep lasts the timer slack and a wake-up): polled.
         let fast = (0..4).fold(Cadence::default(), |c, k| c.after(1_000_000 + k * 20_000));
-        assert_eq!(fast.plan(poll, true, 1_060_000).0, Duration::ZERO);
+        assert_eq!(fast.plan(poll, true, 1_060_000), schedule(0, 60, 0));
     }
 }
