@@ -128,8 +128,15 @@ fn paper_part(quick: bool) {
         }
     }
     println!(
-        "{:<20} {:>9} {:>9} {:>13} {:>13} {:>10} {:>10}",
-        "variant", "wall min", "wall med", "vs mono min", "vs mono med", "dem comp", "other"
+        "{:<20} {:>9} {:>9} {:>13} {:>13} {:>10} {:>10} {:>9}",
+        "variant",
+        "wall min",
+        "wall med",
+        "vs mono min",
+        "vs mono med",
+        "dem comp",
+        "other",
+        "coupling"
     );
     for (i, (label, _, _, base)) in variants.iter().enumerate() {
         let s = &samples[i];
@@ -142,20 +149,31 @@ fn paper_part(quick: bool) {
                 .map(|(x, y)| x.dem_compute / y.dem_compute)
                 .collect(),
         );
+        // What the coupling adds to the monolithic run of the same round, apart from the
+        // solvers computing at another speed.
+        let coupling = median(
+            s.iter()
+                .zip(b)
+                .map(|(x, y)| (x.other - y.other) / y.wall)
+                .collect(),
+        );
         println!(
-            "{label:<20} {:>8.3}s {:>8.3}s {:>+12.1}% {:>+12.1}% {:>9.3}x {:>9.3}s",
+            "{label:<20} {:>8.3}s {:>8.3}s {:>+12.1}% {:>+12.1}% {:>9.3}x {:>9.3}s {:>+8.1}%",
             min(s),
             median(s.iter().map(|x| x.wall).collect()),
             100.0 * (min(s) / min(b) - 1.0),
             100.0 * (paired - 1.0),
             dem,
             median(s.iter().map(|x| x.other).collect()),
+            100.0 * coupling,
         );
     }
     println!(
         "(dem comp: the DEM's compute time against the monolithic run of the same round, median; \
          other: wall time less both solvers' compute, median: the coupling's cost and the \
-         coordinator's own work)"
+         coordinator's own work; coupling: other less the monolithic run's other, over its wall \
+         time, median over rounds: what the coupling itself adds, whatever the host does to the \
+         solvers' speed)"
     );
 }
 
