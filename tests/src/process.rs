@@ -1,8 +1,8 @@
 //! What a run leaves behind: its child processes and its shared-memory files.
 
-/// The live (non-zombie) children of process `pid`, with their command lines (arguments
+/// Every live (non-zombie) process: its pid, its parent's pid and its command line (arguments
 /// separated by NUL), read from `/proc`.
-pub fn children_of(pid: u32) -> Vec<(u32, String)> {
+fn live_processes() -> Vec<(u32, u32, String)> {
     let mut found = Vec::new();
     let Ok(entries) = std::fs::read_dir("/proc") else {
         return found;
@@ -19,12 +19,21 @@ pub fn children_of(pid: u32) -> Vec<(u32, String)> {
         let mut fields = after.split_whitespace();
         let state = fields.next().unwrap_or("");
         let ppid: u32 = fields.next().and_then(|s| s.parse().ok()).unwrap_or(0);
-        if ppid == pid && state != "Z" {
+        if state != "Z" {
             let cmd = std::fs::read_to_string(format!("/proc/{p}/cmdline")).unwrap_or_default();
-            found.push((p, cmd));
+            found.push((p, ppid, cmd));
         }
     }
     found
+}
+
+/// The live children of process `pid`, with their command lines.
+pub fn children_of(pid: u32) -> Vec<(u32, String)> {
+    live_processes()
+        .into_iter()
+        .filter(|(_, ppid, _)| *ppid == pid)
+        .map(|(p, _, cmd)| (p, cmd))
+        .collect()
 }
 
 /// Whether a command line (NUL-separated) runs `solver`: its executable is named so, or it is
@@ -55,24 +64,9 @@ pub fn shm_files(pid: u32) -> Vec<String> {
 /// were adopted by another parent.
 pub fn processes_of_run(out: &std::path::Path) -> Vec<(u32, String)> {
     let out = out.to_string_lossy();
-    let mut found = Vec::new();
-    let Ok(entries) = std::fs::read_dir("/proc") else {
-        return found;
-    };
-    for entry in entries.flatten() {
-        let Ok(p) = entry.file_name().to_string_lossy().parse::<u32>() else {
-            continue;
-        };
-        let cmd = std::fs::read_to_string(format!("/proc/{p}/cmdline")).unwrap_or_default();
-        let state = std::fs::read_to_string(format!("/proc/{p}/stat"))
-            .ok()
-            .and_then(|s| {
-                s.rsplit_once(')')
-                    .map(|(_, r)| r.trim_start().starts_with('Z'))
-            });
-        if state == Some(false) && cmd.split('\0').any(|a| a == out) {
-            found.push((p, cmd));
-        }
-    }
-    found
+    live_processes()
+        .into_iter()
+        .filter(|(_, _, cmd)| cmd.split('\0').any(|a| a == out))
+        .map(|(p, _, cmd)| (p, cmd))
+        .collect()
 }
