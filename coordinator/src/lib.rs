@@ -5,6 +5,7 @@
 pub mod analysis;
 pub mod builtin;
 pub mod check;
+pub mod compare;
 pub mod launch;
 pub mod output;
 pub mod participants;

@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use coordinator::participants::{self, Role};
-use coordinator::{Mode, RunOptions, Scene, builtin, launch};
+use coordinator::{Mode, RunOptions, Scene, builtin, compare, launch};
 use interface::ipc::{self, Domain};
 
 #[derive(Parser)]
@@ -28,6 +28,17 @@ enum ModeArg {
     Monolithic,
 }
 
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+enum RunModeArg {
+    /// Each solver in its own process, exchanging over iceoryx2 shared memory.
+    Coupled,
+    /// Both solvers in this process (for verifying the coupling).
+    Monolithic,
+    /// Coupled into OUT/coupled, then monolithic into OUT/monolithic, then compared bit for bit
+    /// (exit status 1 if they differ).
+    Both,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run a scene (a TOML file or a built-in name).
@@ -36,7 +47,7 @@ enum Command {
         scene: String,
         /// Where the participants run.
         #[arg(long, value_enum, default_value = "coupled")]
-        mode: ModeArg,
+        mode: RunModeArg,
         /// Output folder (default: out/<scene name>).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -85,6 +96,30 @@ enum Command {
         #[arg(long, value_name = "SECONDS")]
         case_timeout: Option<f64>,
     },
+    /// Compare two runs' output folders: scenes, time series and summary figures (exit status 0
+    /// when within the tolerance, identical when none is given; 1 otherwise; 2 if unreadable).
+    Compare {
+        /// The reference run's output folder.
+        a: PathBuf,
+        /// The output folder compared with it (overlay plots go to B/compare/).
+        b: PathBuf,
+        /// Relative tolerance: the tube around A is this fraction of A's time span wide in time
+        /// and of each column's range in value; a summary figure may differ by this fraction.
+        #[arg(long, value_name = "REL")]
+        tolerance: Option<f64>,
+        /// Absolute tolerance, added to the tube's value half-width and to each figure's.
+        #[arg(long, value_name = "ABS")]
+        abs_tolerance: Option<f64>,
+        /// Compare only these time-series columns (repeatable, or comma-separated).
+        #[arg(long, value_name = "NAME", num_args = 1.., value_delimiter = ',')]
+        series: Vec<String>,
+        /// Print the comparison as JSON.
+        #[arg(long)]
+        json: bool,
+        /// Do not draw the overlay plots.
+        #[arg(long)]
+        no_plots: bool,
+    },
     /// Validate a scene and print what follows from it.
     Check {
         /// Scene file or built-in scene name.
@@ -120,6 +155,33 @@ fn stem(scene: &str) -> String {
         .map_or_else(|| scene.to_string(), |s| s.to_string_lossy().into_owned())
 }
 
+/// Run a scene once, write its report and say where its results are.
+fn run_once(loaded: &Scene, opts: &RunOptions) -> ExitCode {
+    match coordinator::run(loaded, opts) {
+        Ok(report) => {
+            // The one-page report; a plotting failure must not fail a finished run.
+            match coordinator::report::write_report(&report.out) {
+                Ok(path) => eprintln!("report: {}", path.display()),
+                Err(e) => eprintln!("warning: no report: {e}"),
+            }
+            let s = &report.summary;
+            println!(
+                "{} run of {} finished: {} coupling steps in {:.2} s wall; results in {}",
+                s["mode"].as_str().unwrap_or("?"),
+                loaded.source,
+                s["steps"],
+                s["wall_time_s"].as_f64().unwrap_or(0.0),
+                report.out.display()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
@@ -139,36 +201,87 @@ fn main() -> ExitCode {
                 }
             };
             launch::install_interrupt_handler();
-            let opts = RunOptions {
-                mode: match mode {
-                    ModeArg::Coupled => Mode::Coupled,
-                    ModeArg::Monolithic => Mode::Monolithic,
-                },
-                out: out.unwrap_or_else(|| PathBuf::from("out").join(stem(&scene))),
-                progress: !quiet,
-                restart,
+            let out = out.unwrap_or_else(|| PathBuf::from("out").join(stem(&scene)));
+            let one = |mode: Mode, out: PathBuf| {
+                let opts = RunOptions {
+                    mode,
+                    out,
+                    progress: !quiet,
+                    restart: restart.clone(),
+                };
+                run_once(&loaded, &opts)
             };
-            match coordinator::run(&loaded, &opts) {
-                Ok(report) => {
-                    // The one-page report; a plotting failure must not fail a finished run.
-                    match coordinator::report::write_report(&report.out) {
-                        Ok(path) => eprintln!("report: {}", path.display()),
-                        Err(e) => eprintln!("warning: no report: {e}"),
+            match mode {
+                RunModeArg::Coupled => one(Mode::Coupled, out),
+                RunModeArg::Monolithic => one(Mode::Monolithic, out),
+                RunModeArg::Both => {
+                    let (coupled, monolithic) = (out.join("coupled"), out.join("monolithic"));
+                    for (mode, dir) in [
+                        (Mode::Coupled, coupled.clone()),
+                        (Mode::Monolithic, monolithic.clone()),
+                    ] {
+                        let status = one(mode, dir);
+                        if status != ExitCode::SUCCESS {
+                            return status;
+                        }
                     }
-                    let s = &report.summary;
-                    println!(
-                        "{} run of {} finished: {} coupling steps in {:.2} s wall; results in {}",
-                        s["mode"].as_str().unwrap_or("?"),
-                        loaded.source,
-                        s["steps"],
-                        s["wall_time_s"].as_f64().unwrap_or(0.0),
-                        report.out.display()
-                    );
-                    ExitCode::SUCCESS
+                    let opts = compare::Options {
+                        plots: true,
+                        ..compare::Options::default()
+                    };
+                    match compare::compare(&monolithic, &coupled, &opts) {
+                        Ok(c) => {
+                            print!("\n{}", compare::render(&c));
+                            if c.identical() {
+                                println!("coupled and monolithic runs are identical to the bit");
+                                ExitCode::SUCCESS
+                            } else {
+                                println!("coupled and monolithic runs DIFFER (see above)");
+                                ExitCode::FAILURE
+                            }
+                        }
+                        Err(e) => {
+                            eprintln!("error: {e}");
+                            ExitCode::from(2)
+                        }
+                    }
+                }
+            }
+        }
+        Command::Compare {
+            a,
+            b,
+            tolerance,
+            abs_tolerance,
+            series,
+            json,
+            no_plots,
+        } => {
+            let opts = compare::Options {
+                tolerance: compare::Tolerance {
+                    rel: tolerance,
+                    abs: abs_tolerance,
+                },
+                series,
+                plots: !no_plots,
+            };
+            match compare::compare(&a, &b, &opts) {
+                Ok(c) => {
+                    if json {
+                        let text = serde_json::to_string_pretty(&c).expect("JSON values serialize");
+                        println!("{text}");
+                    } else {
+                        print!("{}", compare::render(&c));
+                    }
+                    if c.passes() {
+                        ExitCode::SUCCESS
+                    } else {
+                        ExitCode::FAILURE
+                    }
                 }
                 Err(e) => {
                     eprintln!("error: {e}");
-                    ExitCode::FAILURE
+                    ExitCode::from(2)
                 }
             }
         }

@@ -264,6 +264,29 @@ pub fn line_plot(plot: &LinePlot, stem: &Path) -> Result<Vec<PathBuf>, PlotError
     render(plot, stem)
 }
 
+/// Line plots stacked one above the other, each with its own axes (a comparison's overlay above
+/// its difference).
+struct Stacked<'a>(&'a [LinePlot]);
+
+impl Figure for Stacked<'_> {
+    fn size(&self) -> (u32, u32) {
+        (1000, 420 * self.0.len().max(1) as u32)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn {
+        let panels = root.split_evenly((self.0.len().max(1), 1));
+        for (plot, area) in self.0.iter().zip(&panels) {
+            plot.draw(area)?;
+        }
+        Ok(())
+    }
+}
+
+/// Draw line plots stacked vertically to `stem.svg` and `stem.png`.
+pub fn stacked_plot(plots: &[LinePlot], stem: &Path) -> Result<Vec<PathBuf>, PlotError> {
+    render(&Stacked(plots), stem)
+}
+
 /// A disk of the granular layer, m.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Disk {
