@@ -115,8 +115,7 @@ fn solver_figures(scene: &Scene) -> Result<Vec<String>, SceneError> {
             loaded.loads.clear();
             loaded.added_mass_per_length += m / cfg.length;
             if let Ok(b) = fem_solver::Beam::new(&loaded)
-                && let Ok(modes) = fem_solver::modal::solve(&b, 1)
-                && let Some(f) = modes.frequencies_hz().first()
+                && let Ok(f) = fem_solver::modal::first_bending_frequency_hz(&b)
             {
                 lines.push(format!(
                     "mass-loaded beam (layer mass {:.4e} kg/m added): first frequency {f:.3} Hz, \

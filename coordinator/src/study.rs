@@ -158,18 +158,13 @@ fn point_load_stiffness(beam: &BeamConfig, x: f64) -> Result<f64, String> {
     Ok(1.0 / b.centreline(x, &d)[1])
 }
 
-/// First natural frequency of the scene's beam with `added` kg/m more non-structural mass, Hz.
+/// First bending frequency of the scene's beam with `added` kg/m more non-structural mass, Hz.
 fn first_frequency(beam: &BeamConfig, added: f64) -> Result<f64, String> {
     let mut cfg = beam.clone();
     cfg.loads.clear();
     cfg.added_mass_per_length += added;
     let b = Beam::new(&cfg).map_err(|e| e.to_string())?;
-    let modes = modal::solve(&b, 1).map_err(|e| e.to_string())?;
-    modes
-        .frequencies_hz()
-        .first()
-        .copied()
-        .ok_or_else(|| "the beam has no free mode".into())
+    modal::first_bending_frequency_hz(&b).map_err(|e| e.to_string())
 }
 
 /// Compute the study's figures from the run in `dir`; `table` is the resolved scene.

@@ -110,7 +110,8 @@ fn run_modal(beam: &Beam, probes: &[f64], count: usize) -> Result<Value, SolveEr
     Ok(json!({
         "analysis": "modal",
         "frequencies_hz": modes.frequencies_hz(),
-        "solver": if beam.dofs().free.len() <= modal::DENSE_LIMIT { "dense" } else { "subspace-iteration" },
+        "families": modes.families.iter().map(|f| f.name()).collect::<Vec<_>>(),
+        "solver": modal::solver_name(beam),
         "node_x": node_x,
         "mode_shapes_w": shapes,
         "mode_shape_normalization": "phi^T M phi = 1 (kg^-1/2), largest |w| positive",

@@ -193,6 +193,24 @@ impl SymMatrix {
         self.inner.to_dense()
     }
 
+    /// Call `f(row, column, value)` for every stored entry (both triangles).
+    pub fn for_each_entry(&self, mut f: impl FnMut(usize, usize, f64)) {
+        let a = self.inner.as_ref();
+        let (col_ptr, row_idx, val) = (a.col_ptr(), a.row_idx(), a.val());
+        for j in 0..self.dim() {
+            for k in col_ptr[j]..col_ptr[j + 1] {
+                f(row_idx[k], j, val[k]);
+            }
+        }
+    }
+
+    /// The largest absolute column sum, an upper bound of the spectral norm.
+    pub fn norm_1(&self) -> f64 {
+        let mut sums = vec![0.0_f64; self.dim()];
+        self.for_each_entry(|_, j, v| sums[j] += v.abs());
+        sums.into_iter().fold(0.0, f64::max)
+    }
+
     /// The diagonal.
     pub fn diagonal(&self) -> Vec<f64> {
         let a = self.inner.as_ref();

@@ -30,6 +30,9 @@ pub enum SolveError {
     },
     /// An eigen solver that did not converge.
     NoConvergence(String),
+    /// Eigenpairs that failed their check (residual, orthogonality or Sturm count): refused
+    /// rather than reported.
+    EigenCheck(String),
 }
 
 impl fmt::Display for SolveError {
@@ -56,6 +59,11 @@ impl fmt::Display for SolveError {
                  time step"
             ),
             SolveError::NoConvergence(m) => f.write_str(m),
+            SolveError::EigenCheck(m) => write!(
+                f,
+                "modal analysis refused, the eigen solver's result failed its check: {m}; \
+                 please report this beam"
+            ),
         }
     }
 }
