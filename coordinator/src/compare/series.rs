@@ -65,27 +65,31 @@ pub(super) fn compare_rows(
         cut_short: (a.malformed, b.malformed),
         first_time_mismatch: mismatch,
     };
-    let end = |s: Option<(f64, f64)>| s.map_or("-".into(), |s| format!("t = {}", s.1));
-    if rows.a != rows.b {
-        let (short, long) = if rows.b < rows.a {
-            ("B", "A")
+    let end = |s: Option<(f64, f64)>| s.map_or(f64::NEG_INFINITY, |s| s.1);
+    let (ea, eb) = (end(rows.a_span), end(rows.b_span));
+    let show = |e: f64| {
+        if e.is_finite() {
+            format!("t = {e}")
         } else {
-            ("A", "B")
+            "no rows".into()
+        }
+    };
+    if ea != eb {
+        // The one that ends first stopped early (or was asked for a shorter duration).
+        let (short, n, e, long, m, f) = if eb < ea {
+            ("B", rows.b, eb, "A", rows.a, ea)
+        } else {
+            ("A", rows.a, ea, "B", rows.b, eb)
         };
         problems.push(format!(
-            "{short} stopped early: {} rows to {} against {long}'s {} rows to {}",
-            rows.a.min(rows.b),
-            end(if short == "B" {
-                rows.b_span
-            } else {
-                rows.a_span
-            }),
-            rows.a.max(rows.b),
-            end(if short == "B" {
-                rows.a_span
-            } else {
-                rows.b_span
-            }),
+            "{short} stopped early: {n} rows to {} against {long}'s {m} rows to {}",
+            show(e),
+            show(f)
+        ));
+    } else if rows.a != rows.b {
+        problems.push(format!(
+            "A has {} rows and B {} over the same span: rows at different times",
+            rows.a, rows.b
         ));
     }
     for (side, n) in [("A", a.malformed), ("B", b.malformed)] {
@@ -358,4 +362,56 @@ pub(super) fn compare_columns(
         ));
     }
     (columns, unmatched)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn range_extrema_agree_with_a_scan() {
+        let v: Vec<f64> = (0..37).map(|i| ((i * 7919) % 23) as f64 - 11.0).collect();
+        let ext = RangeExtrema::new(&v);
+        for lo in 0..v.len() {
+            for hi in lo + 1..=v.len() {
+                let s = &v[lo..hi];
+                let scan = (
+                    s.iter().copied().fold(f64::INFINITY, f64::min),
+                    s.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                );
+                assert_eq!(ext.get(lo, hi), scan, "{lo}..{hi}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_step_a_little_late_is_inside_the_tube_and_a_late_one_is_not() {
+        // A unit step at t = 0.5 on 0..1 s, sampled every 10 ms; the tube at 2 % is 20 ms wide
+        // in time either side and 0.02 in value.
+        let t: Vec<f64> = (0..=100).map(|i| i as f64 * 0.01).collect();
+        let step =
+            |at: f64| -> Vec<f64> { t.iter().map(|x| if *x >= at { 1.0 } else { 0.0 }).collect() };
+        let a = step(0.5);
+        let tol = Tolerance {
+            rel: Some(0.02),
+            abs: None,
+        };
+        let tube = Tube::new(&t, &a, tol);
+        let inside = |b: &[f64]| {
+            t.iter().zip(b).all(|(x, y)| {
+                let (l, u) = tube.at(*x);
+                l <= *y && *y <= u
+            })
+        };
+        assert!(
+            inside(&step(0.51)),
+            "10 ms late: in the tube (pointwise it is off by 1)"
+        );
+        assert!(inside(&step(0.52)), "20 ms late: on its edge");
+        assert!(!inside(&step(0.54)), "40 ms late: out");
+        let lifted: Vec<f64> = a.iter().map(|y| y + 0.019).collect();
+        assert!(inside(&lifted), "0.019 up: in");
+        let lifted: Vec<f64> = a.iter().map(|y| y + 0.021).collect();
+        assert!(!inside(&lifted), "0.021 up: out");
+    }
 }
