@@ -251,6 +251,14 @@ fn missing_extra_and_renamed_columns_and_other_times_are_named() {
     }
     assert_eq!(c.columns.len(), 13, "the other columns are still compared");
 
+    // A run that finished a shorter duration ends earlier; it did not stop early.
+    let short = out_dir("cols-short");
+    run_dummy(&short, &["duration=0.03"]).unwrap();
+    assert_eq!(
+        exact(&a, &short).problems[0],
+        "B ends earlier: 30 rows to t = 0.03 against A's 50 rows to t = 0.05"
+    );
+
     // Rows every 2 ms against every 1 ms: the same span, other times.
     let other = out_dir("cols-other");
     run_dummy(&other, &["output.interval=2e-3"]).unwrap();

@@ -275,7 +275,8 @@ pub fn compare(a: &Path, b: &Path, opts: &Options) -> Result<Comparison, Compare
     let (scene, scene_keys) = compare_scenes(a, b, &mut problems)?;
     let ta = read_series(a)?;
     let tb = read_series(b)?;
-    let (rows, ga, gb) = compare_rows(&ta, &tb, tol, &mut problems);
+    let finished = |d: &Path| d.join("summary.json").is_file();
+    let (rows, ga, gb) = compare_rows(&ta, &tb, tol, (finished(a), finished(b)), &mut problems);
     let (columns, unmatched) = compare_columns(&ta, &tb, &ga, &gb, opts, &mut problems);
     let (figures_compared, figures) = compare_summaries(a, b, tol, &mut problems)?;
     let tube = (!tol.exact()).then(|| (tube_dt(&ga, tol), tol.rel(), tol.abs()));

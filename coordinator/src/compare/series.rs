@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use super::show::time;
 use super::{
     Column, CompareError, Options, Point, Rows, Tolerance, Unmatched, Verdict, unreadable,
 };
@@ -44,6 +45,7 @@ pub(super) fn compare_rows(
     a: &Table,
     b: &Table,
     tol: Tolerance,
+    finished: (bool, bool),
     problems: &mut Vec<String>,
 ) -> (Rows, Vec<f64>, Vec<f64>) {
     let ga = a.numbers("t").unwrap_or_default();
@@ -69,20 +71,26 @@ pub(super) fn compare_rows(
     let (ea, eb) = (end(rows.a_span), end(rows.b_span));
     let show = |e: f64| {
         if e.is_finite() {
-            format!("t = {e}")
+            format!("t = {}", time(e))
         } else {
             "no rows".into()
         }
     };
     if ea != eb {
-        // The one that ends first stopped early (or was asked for a shorter duration).
-        let (short, n, e, long, m, f) = if eb < ea {
-            ("B", rows.b, eb, "A", rows.a, ea)
+        // The one that ends first stopped early if it wrote no summary (a run writes it last),
+        // else it finished a shorter run.
+        let (short, n, e, long, m, f, done) = if eb < ea {
+            ("B", rows.b, eb, "A", rows.a, ea, finished.1)
         } else {
-            ("A", rows.a, ea, "B", rows.b, eb)
+            ("A", rows.a, ea, "B", rows.b, eb, finished.0)
+        };
+        let how = if done {
+            "ends earlier"
+        } else {
+            "stopped early"
         };
         problems.push(format!(
-            "{short} stopped early: {n} rows to {} against {long}'s {m} rows to {}",
+            "{short} {how}: {n} rows to {} against {long}'s {m} rows to {}",
             show(e),
             show(f)
         ));
@@ -105,8 +113,10 @@ pub(super) fn compare_rows(
         let off = ga.iter().zip(&gb).any(|(x, y)| (x - y).abs() > dt);
         if tol.exact() || off {
             problems.push(format!(
-                "rows at different times from row {i} on (A t = {x}, B t = {y}); B is compared \
-                 with A interpolated at B's times"
+                "rows at different times from row {i} on (A t = {}, B t = {}); B is compared \
+                 with A interpolated at B's times",
+                time(x),
+                time(y)
             ));
         }
     }

@@ -86,7 +86,7 @@ pub(super) fn overlay_plots(
 }
 
 /// A time as the eye reads it: to the nanosecond, trailing zeros dropped.
-fn time(t: f64) -> String {
+pub(super) fn time(t: f64) -> String {
     let s = format!("{t:.9}");
     s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
