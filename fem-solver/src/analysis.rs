@@ -111,7 +111,7 @@ fn run_modal(beam: &Beam, probes: &[f64], count: usize) -> Result<Value, SolveEr
         "analysis": "modal",
         "frequencies_hz": modes.frequencies_hz(),
         "families": modes.families.iter().map(|f| f.name()).collect::<Vec<_>>(),
-        "solver": modal::solver_name(beam),
+        "solver": modal::solver_name(beam, count),
         "node_x": node_x,
         "mode_shapes_w": shapes,
         "mode_shape_normalization": "phi^T M phi = 1 (kg^-1/2), largest |w| positive",

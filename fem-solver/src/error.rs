@@ -30,6 +30,16 @@ pub enum SolveError {
     },
     /// An eigen solver that did not converge.
     NoConvergence(String),
+    /// A mesh so fine that round-off in its stiffness matrix, not the elements, limits the
+    /// accuracy of the lowest modes.
+    MeshTooFine {
+        /// The mesh's element count.
+        elements: usize,
+        /// The relative precision of the lowest eigenvalues on it.
+        floor: f64,
+        /// The most elements a modal analysis accepts.
+        max_elements: usize,
+    },
     /// Eigenpairs that failed their check (residual, orthogonality or Sturm count): refused
     /// rather than reported.
     EigenCheck(String),
@@ -59,6 +69,19 @@ impl fmt::Display for SolveError {
                  time step"
             ),
             SolveError::NoConvergence(m) => f.write_str(m),
+            SolveError::MeshTooFine {
+                elements,
+                floor,
+                max_elements,
+            } => write!(
+                f,
+                "modal analysis refused at {elements} elements: round-off in the stiffness \
+                 matrix, which grows as the element count to the power 3.5, limits the lowest \
+                 frequencies to a relative {:.1e} or worse; use at most {max_elements} \
+                 elements (beam.elements), where the first mode's discretization error is \
+                 already below 1e-12",
+                floor / 2.0
+            ),
             SolveError::EigenCheck(m) => write!(
                 f,
                 "modal analysis refused, the eigen solver's result failed its check: {m}; \

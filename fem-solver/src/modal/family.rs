@@ -54,10 +54,13 @@ pub struct Problem {
     pub m: SymMatrix,
     /// Global DOF of each family DOF.
     pub dofs: Vec<usize>,
+    /// Elements of the mesh.
+    pub elements: usize,
     /// A positive shift far below the family's first elastic eigenvalue (rad^2/s^2): `K +
     /// shift M` is positive definite even with rigid-body modes free. For bending EI / (mu
     /// L^4), 1/12 of the lowest first eigenvalue of any supports (a cantilever's, 12.36 EI /
-    /// (mu L^4)); for the bar EA / (10 mu L^2), 1/25 of a fixed-free bar's (pi^2 / 4).
+    /// (mu L^4); clamped-clamped: 500); for the bar EA / (10 mu L^2), 1/25 of a fixed-free
+    /// bar's (pi^2 / 4; fixed-fixed: pi^2).
     pub shift: f64,
 }
 
@@ -98,6 +101,7 @@ pub fn split(beam: &Beam) -> Result<[Problem; 2], SolveError> {
             k,
             m,
             dofs,
+            elements: beam.elements(),
             shift,
         }
     };

@@ -73,12 +73,58 @@ impl Modes {
     }
 }
 
+/// Which eigen-solver a family is solved with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// Dense for small families or when the modes asked for are a large part of the family,
+    /// subspace iteration otherwise (see [`Method::for_family`]).
+    Auto,
+    /// Dense (all modes); refused above [`DENSE_LIMIT`] free DOFs.
+    Dense,
+    /// Subspace iteration on the sparse factorization.
+    SubspaceIteration,
+}
+
+/// Family size up to which [`Method::Auto`] is always dense. Measured for 5 modes of a
+/// clamped-clamped strip (`cargo bench -p fem-solver --bench modal`): at 30 elements (58
+/// bending DOFs) dense and subspace iteration both take about 2 ms, at 120 elements 33 against
+/// 5 ms, at 450 elements 860 against 13 ms.
+pub const DENSE_PREFERRED: usize = 60;
+
+impl Method {
+    /// The solver [`Method::Auto`] picks for `count` modes of a family of `n` free DOFs.
+    pub fn for_family(self, n: usize, count: usize) -> Method {
+        match self {
+            Method::Auto if n <= DENSE_PREFERRED => Method::Dense,
+            // Subspace iteration works on 2 count vectors; once that is a third of the family
+            // the dense solve is both cheaper and exact.
+            Method::Auto if n <= DENSE_LIMIT && 6 * count >= n => Method::Dense,
+            Method::Auto => Method::SubspaceIteration,
+            other => other,
+        }
+    }
+
+    /// Its name in output.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Auto => "auto",
+            Method::Dense => "dense",
+            Method::SubspaceIteration => "subspace-iteration",
+        }
+    }
+}
+
 /// The lowest `count` modes of the frame, bending and axial together (fewer if the beam has
 /// fewer free DOFs).
 pub fn solve(beam: &Beam, count: usize) -> Result<Modes, SolveError> {
+    solve_by(beam, count, Method::Auto)
+}
+
+/// [`solve`] with a chosen eigen-solver (tests and benchmarks compare them).
+pub fn solve_by(beam: &Beam, count: usize, method: Method) -> Result<Modes, SolveError> {
     let mut found = Vec::new();
     for problem in family::split(beam)? {
-        found.extend(family_modes(beam, &problem, count)?);
+        found.extend(family_modes(beam, &problem, count, method)?);
     }
     // Stable: at equal frequencies bending (solved first) comes first.
     found.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -96,7 +142,7 @@ pub fn solve(beam: &Beam, count: usize) -> Result<Modes, SolveError> {
 pub fn bending(beam: &Beam, count: usize) -> Result<Modes, SolveError> {
     let [bending, _] = family::split(beam)?;
     let mut modes = Modes::with_capacity(count);
-    for (omega, family, shape) in family_modes(beam, &bending, count)? {
+    for (omega, family, shape) in family_modes(beam, &bending, count, Method::Auto)? {
         modes.omega.push(omega);
         modes.families.push(family);
         modes.shapes.push(shape);
@@ -113,22 +159,19 @@ pub fn first_bending_frequency_hz(beam: &Beam) -> Result<f64, SolveError> {
         .ok_or_else(|| SolveError::NoConvergence("the beam has no free bending DOF".into()))
 }
 
-/// Which solver [`solve`] uses for this beam: "dense" if every family is within
-/// [`DENSE_LIMIT`], else "subspace-iteration".
-pub fn solver_name(beam: &Beam) -> &'static str {
-    let free = beam.dofs().free.len();
-    // The bending family holds at most 2/3 of the free DOFs plus one node's worth.
-    let bending = beam
-        .dofs()
-        .free
+/// Which solver [`solve`] uses for `count` modes of this beam ("dense",
+/// "subspace-iteration", or both names joined by "+" when the families differ).
+pub fn solver_name(beam: &Beam, count: usize) -> String {
+    let Ok(problems) = family::split(beam) else {
+        return "none".into();
+    };
+    let mut names: Vec<&str> = problems
         .iter()
-        .filter(|&&d| d % NODE_DOFS != 0)
-        .count();
-    if bending.max(free - bending) <= DENSE_LIMIT {
-        "dense"
-    } else {
-        "subspace-iteration"
-    }
+        .filter(|p| !p.dofs.is_empty())
+        .map(|p| Method::Auto.for_family(p.dofs.len(), count).name())
+        .collect();
+    names.dedup();
+    names.join("+")
 }
 
 /// The lowest `count` modes of one family as `(omega, family, global shape)`, checked.
@@ -136,13 +179,28 @@ fn family_modes(
     beam: &Beam,
     p: &Problem,
     count: usize,
+    method: Method,
 ) -> Result<Vec<(f64, Family, Vec<f64>)>, SolveError> {
     let n = p.dofs.len();
     let count = count.min(n);
     if count == 0 {
         return Ok(Vec::new());
     }
-    let (lambda, x) = if n <= DENSE_LIMIT {
+    if p.family == Family::Bending && beam.elements() > max_elements() {
+        return Err(SolveError::MeshTooFine {
+            elements: beam.elements(),
+            floor: round_off_floor(p, 500.0 * p.shift),
+            max_elements: max_elements(),
+        });
+    }
+    let method = method.for_family(n, count);
+    if method == Method::Dense && n > DENSE_LIMIT {
+        return Err(SolveError::NoConvergence(format!(
+            "modal: {n} free {} DOFs are more than the dense solver takes ({DENSE_LIMIT})",
+            p.family
+        )));
+    }
+    let (lambda, x) = if method == Method::Dense {
         let (k, m) = (p.k.to_dense(), p.m.to_dense());
         // Shift and invert resolves the lowest modes best; when the set asked for reaches high
         // into the spectrum, where it loses accuracy, the mass reduction takes over.
@@ -246,18 +304,51 @@ fn verify(p: &Problem, lambda: &[f64], x: &Mat<f64>, count: usize) -> Result<(),
     // Each eigenvalue within its tolerance of a true one of the same rank: fewer than j + 1
     // true eigenvalues below lambda_j - delta, at least j + 1 below lambda_j + delta.
     for (j, &l) in lambda.iter().enumerate().take(count) {
-        let delta = cluster(l);
+        if l.abs() < 0.5 * p.shift {
+            // A rigid-body mode, zero to round-off: the count at the shift above covers it.
+            continue;
+        }
+        let delta = cluster(l) + round_off_floor(p, l) * l.abs();
         let (low, high) = (sturm(l - delta)?, sturm(l + delta)?);
         if low > j || high <= j {
             return refuse(format!(
                 "mode {} at {l:.9e} rad^2/s^2 is not bracketed by the Sturm count within a \
-                 relative {EIGENVALUE_TOLERANCE:.0e} ({low} eigenvalues below, {high} below \
-                 its upper end)",
-                j + 1
+                 relative {:.1e} ({low} eigenvalues below, {high} below its upper end)",
+                j + 1,
+                delta / l.abs()
             ));
         }
     }
     Ok(())
+}
+
+/// The relative precision to which eigenvalue `lambda` of a family is defined at all in
+/// floating point. Rounding each entry of K by eps moves the eigenvalue of a smooth bending mode
+/// by about eps N^3.5 relative (N elements; entries N^4 times the eigenvalue's scale, summed
+/// with random signs over N rows; measured: the first frequency of a clamped strip drifts by
+/// 8e-5 at 2500 elements and 1e-3 at 5000, whatever the solver), an axial mode by eps N^1.5;
+/// lower modes than a clamped-clamped first one (a cantilever's) carry more, as the square
+/// root of the ratio. A Sturm bracket cannot be narrower; the factor 10 covers the widest one
+/// measured (3.4e-5 needed at 1500 clamped-pinned elements, where eps N^3.5 is 3.2e-5).
+fn round_off_floor(p: &Problem, lambda: f64) -> f64 {
+    let (exponent, reference) = match p.family {
+        Family::Bending => (3.5, 500.0 * p.shift),
+        Family::Axial => (1.5, 100.0 * p.shift),
+    };
+    let scale = (reference / lambda.abs().max(p.shift)).max(1.0).sqrt();
+    10.0 * f64::EPSILON * (p.elements.max(1) as f64).powf(exponent) * scale
+}
+
+/// The largest [`round_off_floor`] of a clamped-clamped first mode a modal analysis accepts:
+/// 1e-4 on omega^2 (5e-5 on a frequency), reached at 1106 elements; the discretization error
+/// of the first mode is below 1e-12 there, so a finer mesh only adds round-off.
+pub const MAX_ROUND_OFF: f64 = 1e-4;
+
+/// The most elements a modal analysis accepts ([`MAX_ROUND_OFF`] for the bending modes).
+pub fn max_elements() -> usize {
+    (MAX_ROUND_OFF / (10.0 * f64::EPSILON))
+        .powf(1.0 / 3.5)
+        .floor() as usize
 }
 
 /// The highest angular frequency of the mesh, rad/s, and whether it is exact. Exact (dense

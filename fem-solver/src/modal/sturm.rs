@@ -4,8 +4,15 @@
 
 use crate::assembly::SymMatrix;
 
-/// The number of eigenvalues below `s`, or `None` if a pivot vanished (`s` on an eigenvalue).
+/// The number of eigenvalues below `s`, or `None` if the factorization breaks down at `s` and at
+/// two neighbours 1e-9 and 2e-9 above it (a pivot that vanishes or overflows: `s` on an
+/// eigenvalue, or within round-off of a rigid-body mode).
 pub fn count_below(k: &SymMatrix, m: &SymMatrix, s: f64) -> Option<usize> {
+    (0..3).find_map(|i| inertia(k, m, s + f64::from(i) * 1e-9 * s.abs()))
+}
+
+/// The negative pivots of the LDL^T of `K - s M`, without pivoting.
+fn inertia(k: &SymMatrix, m: &SymMatrix, s: f64) -> Option<usize> {
     let n = k.dim();
     // Lower band of A = K - s M: band[i * (w + 1) + d] = A[i][i - d].
     let mut w = 0;

@@ -1,6 +1,7 @@
 //! Subspace iteration (Bathe) for the lowest modes of a large mesh: each iteration solves with
 //! the sparse factorization of `K + sigma M`, so its cost is linear in the mesh.
 
+use super::BACKWARD_TOLERANCE;
 use super::eigen::{self, Reduction};
 use crate::assembly::{SymMatrix, Symbolic, dot};
 use crate::error::SolveError;
@@ -45,6 +46,7 @@ pub fn lowest(
             .wrapping_add(1_442_695_040_888_963_407);
         (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
     });
+    let (k_norm, m_norm) = (k_sigma.norm_1(), m.norm_1());
     let mut previous = vec![f64::INFINITY; count];
     for _ in 0..500 {
         let b = sparse_times(m, &x);
@@ -54,22 +56,31 @@ pub fn lowest(
         let k_r = Mat::from_fn(q, q, |i, j| 0.5 * (k_r[(i, j)] + k_r[(j, i)]));
         let m_r = y.transpose() * sparse_times(m, &y);
         let m_r = Mat::from_fn(q, q, |i, j| 0.5 * (m_r[(i, j)] + m_r[(j, i)]));
-        let (lambda, qv) = eigen::generalized(&k_r, &m_r, 0.0, Reduction::Mass)?;
+        // K_r is positive definite; M_r only semi-definite once vectors of a small family
+        // converge onto each other, so reduce with K_r.
+        let (lambda, qv) = eigen::generalized(&k_r, &m_r, 0.0, Reduction::ShiftInvert)?;
         x = &y * &qv;
         // Relative to the highest wanted eigenvalue: rigid-body modes (lambda = sigma, tiny)
         // carry round-off of the order of the others and would never meet a relative test.
         let scale = lambda[count - 1].abs();
-        let converged = (0..count).all(|i| (lambda[i] - previous[i]).abs() <= 1e-12 * scale);
+        let settled = (0..count).all(|i| (lambda[i] - previous[i]).abs() <= 1e-12 * scale);
         previous.copy_from_slice(&lambda[..count]);
+        // The vectors converge as the square root of the eigenvalues: go on until every wanted
+        // pair also meets the backward-error check with two decades to spare.
+        let converged = settled
+            && (0..count).all(|j| {
+                let col: Vec<f64> = (0..n).map(|i| x[(i, j)]).collect();
+                let mut r = k_sigma.mul(&col);
+                m.mul_add(-lambda[j], &col, &mut r);
+                let eta = dot(&r, &r).sqrt()
+                    / ((k_norm + lambda[j].abs() * m_norm) * dot(&col, &col).sqrt());
+                eta <= 1e-2 * BACKWARD_TOLERANCE
+            });
         if converged {
-            // Rayleigh quotients on the shifted matrix, then undo the shift.
-            let lambda = (0..q)
-                .map(|j| {
-                    let col: Vec<f64> = (0..n).map(|i| x[(i, j)]).collect();
-                    dot(&col, &k_sigma.mul(&col)) / dot(&col, &m.mul(&col)) - sigma
-                })
-                .collect();
-            return Ok((lambda, x));
+            // The Ritz values are those of K + sigma M, found without a product with K (whose
+            // round-off would be eps lambda_max, 25 rad^2/s^2 on a rigid-body mode of a fine
+            // mesh): undo the shift.
+            return Ok((lambda.into_iter().map(|l| l - sigma).collect(), x));
         }
     }
     Err(SolveError::NoConvergence(format!(

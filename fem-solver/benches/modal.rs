@@ -1,0 +1,60 @@
+//! Modal analysis time against the element count: five bending modes of a clamped-clamped
+//! strip by the dense solver and by subspace iteration, and the highest frequency (the explicit
+//! step). Run: `cargo bench -p fem-solver --bench modal`.
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use fem_solver::config::{BeamConfig, MassKind, RayleighDamping, Support};
+use fem_solver::modal::{self, Method};
+use fem_solver::Beam;
+use std::hint::black_box;
+
+fn strip(elements: usize) -> Beam {
+    Beam::new(&BeamConfig {
+        length: 0.37,
+        width: 0.025,
+        thickness: 0.002,
+        youngs_modulus: 200e9,
+        density: 7850.0,
+        elements,
+        ends: [Support::Clamped, Support::Clamped],
+        added_mass_per_length: 0.0,
+        origin: [0.0, 0.0],
+        mass: MassKind::Consistent,
+        damping: RayleighDamping::default(),
+        loads: Vec::new(),
+        prescribed: Vec::new(),
+    })
+    .expect("valid beam")
+}
+
+fn lowest_modes(c: &mut Criterion) {
+    let mut group = c.benchmark_group("modal_5_modes");
+    group.sample_size(10);
+    for n in [10, 30, 100, 300, 450, 1000] {
+        let beam = strip(n);
+        for method in [Method::Dense, Method::SubspaceIteration] {
+            if method == Method::Dense && 2 * n > modal::DENSE_LIMIT {
+                continue;
+            }
+            group.bench_with_input(BenchmarkId::new(method.name(), n), &beam, |b, beam| {
+                b.iter(|| black_box(modal::solve_by(beam, 5, method).expect("modes")))
+            });
+        }
+    }
+    group.finish();
+}
+
+fn highest_frequency(c: &mut Criterion) {
+    let mut group = c.benchmark_group("modal_max_frequency");
+    group.sample_size(10);
+    for n in [10, 100, 300, 1000] {
+        let beam = strip(n);
+        group.bench_with_input(BenchmarkId::from_parameter(n), &beam, |b, beam| {
+            b.iter(|| black_box(modal::max_frequency(beam)))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, lowest_modes, highest_frequency);
+criterion_main!(benches);
