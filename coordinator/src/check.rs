@@ -111,18 +111,15 @@ fn solver_figures(scene: &Scene) -> Result<Vec<String>, SceneError> {
             c.dt / beam.critical_time_step()
         ));
         if let (Some(m), Some(cfg)) = (layer_mass, &scene.beam) {
-            let mut loaded = cfg.clone();
-            loaded.loads.clear();
-            loaded.added_mass_per_length += m / cfg.length;
-            if let Ok(b) = fem_solver::Beam::new(&loaded)
-                && let Ok(f) = fem_solver::modal::first_bending_frequency_hz(&b)
-            {
-                lines.push(format!(
+            // The same prediction the free-vibration study reports.
+            match crate::study::first_frequency(cfg, m / cfg.length) {
+                Ok(f) => lines.push(format!(
                     "mass-loaded beam (layer mass {:.4e} kg/m added): first frequency {f:.3} Hz, \
                      {:.0} coupling steps per period",
                     m / cfg.length,
                     1.0 / (f * c.dt)
-                ));
+                )),
+                Err(e) => lines.push(format!("mass-loaded beam: no frequency: {e}")),
             }
         }
     }

@@ -158,8 +158,9 @@ fn point_load_stiffness(beam: &BeamConfig, x: f64) -> Result<f64, String> {
     Ok(1.0 / b.centreline(x, &d)[1])
 }
 
-/// First bending frequency of the scene's beam with `added` kg/m more non-structural mass, Hz.
-fn first_frequency(beam: &BeamConfig, added: f64) -> Result<f64, String> {
+/// First bending frequency of the scene's beam with `added` kg/m more non-structural mass, Hz:
+/// the bare beam (`added = 0`) and the mass-loaded prediction of the studies and of `check`.
+pub fn first_frequency(beam: &BeamConfig, added: f64) -> Result<f64, String> {
     let mut cfg = beam.clone();
     cfg.loads.clear();
     cfg.added_mass_per_length += added;

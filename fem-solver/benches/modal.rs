@@ -3,9 +3,9 @@
 //! step). Run: `cargo bench -p fem-solver --bench modal`.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use fem_solver::Beam;
 use fem_solver::config::{BeamConfig, MassKind, RayleighDamping, Support};
 use fem_solver::modal::{self, Method};
-use fem_solver::Beam;
 use std::hint::black_box;
 
 fn strip(elements: usize) -> Beam {

@@ -20,23 +20,47 @@ const CASES: [([Support; 2], usize, [f64; 5]); 5] = [
     (
         [C, C],
         0,
-        [4.730_040_745, 7.853_204_624, 10.995_607_84, 14.137_165_49, 17.278_759_66],
+        [
+            4.730_040_745,
+            7.853_204_624,
+            10.995_607_84,
+            14.137_165_49,
+            17.278_759_66,
+        ],
     ),
     ([P, P], 0, [PI, 2.0 * PI, 3.0 * PI, 4.0 * PI, 5.0 * PI]),
     (
         [C, F],
         0,
-        [1.875_104_069, 4.694_091_133, 7.854_757_438, 10.995_540_73, 14.137_168_39],
+        [
+            1.875_104_069,
+            4.694_091_133,
+            7.854_757_438,
+            10.995_540_73,
+            14.137_168_39,
+        ],
     ),
     (
         [C, P],
         0,
-        [3.926_602_312, 7.068_582_745, 10.210_176_12, 13.351_768_78, 16.493_361_43],
+        [
+            3.926_602_312,
+            7.068_582_745,
+            10.210_176_12,
+            13.351_768_78,
+            16.493_361_43,
+        ],
     ),
     (
         [F, F],
         2,
-        [4.730_040_745, 7.853_204_624, 10.995_607_84, 14.137_165_49, 17.278_759_66],
+        [
+            4.730_040_745,
+            7.853_204_624,
+            10.995_607_84,
+            14.137_165_49,
+            17.278_759_66,
+        ],
     ),
 ];
 
@@ -135,7 +159,10 @@ fn every_mesh_and_end_condition_against_the_closed_forms() {
 fn a_mesh_too_fine_for_double_precision_is_refused() {
     let beam = Beam::new(&strip([C, C], 5000)).expect("valid beam");
     let err = modal::bending(&beam, 1).unwrap_err().to_string();
-    assert!(err.contains("beam.elements") && err.contains("at most"), "{err}");
+    assert!(
+        err.contains("beam.elements") && err.contains("at most"),
+        "{err}"
+    );
     let beam = Beam::new(&strip([C, C], modal::max_elements())).expect("valid beam");
     assert!(modal::bending(&beam, 1).is_ok());
 }

@@ -1,13 +1,13 @@
 //! Natural frequencies and mode shapes: `K phi = omega^2 M phi` over the free DOFs.
 //!
 //! A straight frame's axial and bending DOFs are uncoupled, so each [`Family`] is solved on its
-//! own ([`family`]), and the two spectra are merged. Up to [`DENSE_LIMIT`] free DOFs a family is
+//! own (`family.rs`), and the two spectra are merged. Up to [`DENSE_LIMIT`] free DOFs a family is
 //! solved densely by shift and invert (all modes, the lowest exact to round-off relative to
-//! themselves; [`eigen`]); larger families by subspace iteration on the sparse factorization
-//! ([`subspace`]). Every pair returned is checked ([`verify`]): its backward error, the
+//! themselves; `eigen.rs`); larger families by subspace iteration on the sparse factorization
+//! (`subspace.rs`). Every pair returned is checked (`verify`): its backward error, the
 //! M-orthogonality of the set, and a Sturm count proving that no mode below the highest one
 //! returned was missed. A failed check is an error, never a number: the dense solver of the
-//! linear algebra crate once returned wrong pairs silently (see [`eigen`]).
+//! linear algebra crate once returned wrong pairs silently (see `eigen.rs`).
 
 mod bound;
 mod eigen;
@@ -31,7 +31,7 @@ pub const DENSE_LIMIT: usize = 1000;
 
 /// Largest accepted normwise backward error `||K x - lambda M x|| / ((||K|| + |lambda| ||M||)
 /// ||x||)` of a returned pair. A backward-stable solver gives 1e-16 to 1e-14 on these banded
-/// matrices; the defective solver of [`eigen`] gave 2e-3. 1e-10 separates the two by four
+/// matrices; the defective solver of `eigen.rs` gave 2e-3. 1e-10 separates the two by four
 /// decades each way.
 pub const BACKWARD_TOLERANCE: f64 = 1e-10;
 
@@ -260,7 +260,7 @@ fn verify(p: &Problem, lambda: &[f64], x: &Mat<f64>, count: usize) -> Result<(),
         let mut r = p.k.mul(c);
         r.iter_mut().zip(mc).for_each(|(r, m)| *r -= lambda[j] * m);
         let eta = dot(&r, &r).sqrt() / ((k_norm + lambda[j].abs() * m_norm) * dot(c, c).sqrt());
-        if !(eta <= BACKWARD_TOLERANCE) {
+        if eta.is_nan() || eta > BACKWARD_TOLERANCE {
             return refuse(format!(
                 "mode {} has a backward error of {eta:.1e} (at most {BACKWARD_TOLERANCE:.0e})",
                 j + 1
@@ -268,7 +268,7 @@ fn verify(p: &Problem, lambda: &[f64], x: &Mat<f64>, count: usize) -> Result<(),
         }
         for (i, mi) in m_cols.iter().enumerate().take(j + 1) {
             let e = (dot(mi, c) - f64::from(u8::from(i == j))).abs();
-            if !(e <= ORTHOGONALITY_TOLERANCE) {
+            if e.is_nan() || e > ORTHOGONALITY_TOLERANCE {
                 return refuse(format!(
                     "modes {} and {} are not M-orthonormal: |x_i^T M x_j - delta_ij| = {e:.1e}",
                     i + 1,
@@ -339,7 +339,7 @@ fn round_off_floor(p: &Problem, lambda: f64) -> f64 {
     10.0 * f64::EPSILON * (p.elements.max(1) as f64).powf(exponent) * scale
 }
 
-/// The largest [`round_off_floor`] of a clamped-clamped first mode a modal analysis accepts:
+/// The largest round-off floor (`round_off_floor`) of a clamped-clamped first mode a modal analysis accepts:
 /// 1e-4 on omega^2 (5e-5 on a frequency), reached at 1106 elements; the discretization error
 /// of the first mode is below 1e-12 there, so a finer mesh only adds round-off.
 pub const MAX_ROUND_OFF: f64 = 1e-4;

@@ -82,4 +82,3 @@ fn verify_refuses_wrong_pairs_and_missed_modes() {
     let err = verify(&p, &lambda[1..], &skipped, 4).unwrap_err();
     assert!(err.to_string().contains("Sturm"), "{err}");
 }
-

@@ -1,0 +1,78 @@
+//! The mass-loaded frequency that `check` prints and the free-vibration study reports, on every
+//! mesh of the gleb scenes' beam: the closed form of the strip with the layer's mass spread on
+//! it, within the Hermite elements' error.
+
+use coordinator::{Scene, check, study};
+use fem_solver::config::Support;
+use std::f64::consts::PI;
+
+/// beta_1 L of the first bending mode for the scene's ends.
+fn first_root(ends: [Support; 2]) -> f64 {
+    use Support::{Clamped as C, Free as F, Pinned as P};
+    match ends {
+        [C, C] | [F, F] => 4.730_040_745,
+        [P, P] => PI,
+        [C, P] | [P, C] => 3.926_602_312,
+        [C, F] | [F, C] => 1.875_104_069,
+        other => panic!("no closed form here for {other:?}"),
+    }
+}
+
+/// Every element count from 10 to 120, each gleb scene, a layer mass from zero to five times the
+/// beam's: the frequency is within (beta h)^4 / 720 (twice the asymptotic error of cubic
+/// Hermite elements) plus 1e-7 above the closed form, never below it by more than 1e-7.
+#[test]
+fn the_prediction_is_the_closed_form_on_every_mesh() {
+    for name in ["gleb-free-vibration", "gleb-settle", "gleb-bending"] {
+        let scene = Scene::load(name, &[]).expect("scene");
+        let beam = scene.beam.clone().expect("a fem-solver beam");
+        let mu = beam.density * beam.width * beam.thickness + beam.added_mass_per_length;
+        let ei = beam.youngs_modulus * beam.width * beam.thickness.powi(3) / 12.0;
+        let bl = first_root(beam.ends);
+        for n in 10..=120 {
+            let mut b = beam.clone();
+            b.elements = n;
+            for ratio in [0.0, 1.0, 5.0] {
+                let added = ratio * mu;
+                let f = study::first_frequency(&b, added).expect("frequency");
+                let exact = bl * bl / (2.0 * PI * b.length.powi(2)) * (ei / (mu + added)).sqrt();
+                let e = f / exact - 1.0;
+                let bound = (bl / n as f64).powi(4) / 720.0 + 1e-7;
+                assert!(
+                    e > -1e-7 && e <= bound,
+                    "{name}, {n} elements, added {added} kg/m: {f} Hz vs {exact} Hz ({e:.2e})"
+                );
+            }
+        }
+    }
+}
+
+/// `check` prints that prediction, on the meshes where the old solver failed (46, 48, 100).
+#[test]
+fn check_prints_the_study_prediction() {
+    for n in [46, 48, 100] {
+        let set = vec![format!("beam.elements={n}")];
+        let scene = Scene::load("gleb-free-vibration", &set).expect("scene");
+        let text = check::report(&scene).expect("valid scene");
+        let line = text
+            .lines()
+            .find(|l| l.starts_with("mass-loaded beam"))
+            .unwrap_or_else(|| panic!("no mass-loaded line:\n{text}"));
+        let printed: f64 = line
+            .split("first frequency ")
+            .nth(1)
+            .and_then(|r| r.split_whitespace().next())
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| panic!("no frequency in {line}"));
+        let per_length: f64 = line
+            .split('(')
+            .nth(1)
+            .and_then(|r| r.split_whitespace().nth(2))
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| panic!("no layer mass in {line}"));
+        let beam = scene.beam.clone().expect("beam");
+        let f = study::first_frequency(&beam, per_length).expect("frequency");
+        // check prints three decimals of a mass per length printed to five digits.
+        assert!((printed - f).abs() < 2e-3 + 1e-4 * f, "{n}: {line} vs {f}");
+    }
+}
