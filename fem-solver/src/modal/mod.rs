@@ -86,9 +86,9 @@ pub enum Method {
 }
 
 /// Family size up to which [`Method::Auto`] is always dense. Measured for 5 modes of a
-/// clamped-clamped strip (`cargo bench -p fem-solver --bench modal`): at 30 elements (58
-/// bending DOFs) dense and subspace iteration both take about 2 ms, at 120 elements 33 against
-/// 5 ms, at 450 elements 860 against 13 ms.
+/// clamped-clamped strip, both families (`cargo bench -p fem-solver --bench modal`): 10
+/// elements 0.06 ms dense against 0.19 ms by subspace iteration, 30 elements 0.5 against 0.9
+/// ms, 100 elements 8.7 against 1.6 ms, 450 elements 520 against 10 ms.
 pub const DENSE_PREFERRED: usize = 60;
 
 impl Method {
