@@ -94,16 +94,17 @@ fn solver_figures(scene: &Scene) -> Result<Vec<String>, SceneError> {
     }
     if c.beam_solver == "fem-solver" {
         let beam = fem_solver::coupled_scene::from_scene_table(&scene.source, &scene.table, None)?;
-        let freqs = beam.natural_frequencies_hz(3).unwrap_or_default();
+        let freqs = match beam.natural_frequencies_hz(3) {
+            Ok(f) => {
+                let f: Vec<String> = f.iter().map(|f| format!("{f:.3}")).collect();
+                format!("lowest frequencies {} Hz", f.join(", "))
+            }
+            Err(e) => format!("no frequencies: {e}"),
+        };
         lines.push(format!(
-            "beam: mass {:.6e} kg, {} interface vertices, lowest frequencies {} Hz",
+            "beam: mass {:.6e} kg, {} interface vertices, {freqs}",
             beam.total_mass(),
             beam.vertex_count(),
-            freqs
-                .iter()
-                .map(|f| format!("{f:.3}"))
-                .collect::<Vec<_>>()
-                .join(", ")
         ));
         lines.push(format!(
             "beam: critical explicit (central-difference) step {:.6e} s; the coupling step is {:.1}x it",

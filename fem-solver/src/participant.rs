@@ -493,7 +493,12 @@ impl Participant for BeamParticipant {
             return Ok(());
         };
         let beam = self.beam();
-        let frequencies = beam.natural_frequencies_hz(5).map_err(error)?;
+        // A mesh the modal analysis refuses (too fine for double precision) still ran: say why
+        // the figure is missing instead of failing the run at its end.
+        let (frequencies, frequencies_error) = match beam.natural_frequencies_hz(5) {
+            Ok(f) => (Some(f), None),
+            Err(e) => (None, Some(e.to_string())),
+        };
         let figures = json!({
             "solver": "fem-solver",
             "scheme": self.coupling.scheme.name(),
@@ -502,6 +507,7 @@ impl Participant for BeamParticipant {
             "total_mass_kg": beam.total_mass(),
             "bending_stiffness_N_m2": beam.section().ei,
             "natural_frequencies_of_the_bare_beam_hz": frequencies,
+            "natural_frequencies_error": frequencies_error,
             "critical_explicit_step_s": beam.critical_step(),
             "steps": self.steps,
             "t_end_s": self.integrator.state().t,
