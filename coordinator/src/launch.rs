@@ -87,11 +87,120 @@ fn participant_command(solver: &str) -> Result<(PathBuf, Vec<String>), String> {
     }
 }
 
+/// One participant process of a fleet.
+struct Member {
+    role: Role,
+    /// The solver it runs (its name, or the executable's path for an outside one).
+    solver: String,
+    child: Child,
+}
+
+/// A participant process that ended without being told to: who, which executable, and how.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Death {
+    /// Its role.
+    pub role: Role,
+    /// The solver it ran (`fem-solver`, `dummy-beam`, or an executable's path).
+    pub solver: String,
+    /// Its process id.
+    pub pid: u32,
+    /// How it ended, e.g. `was killed by SIGKILL (signal 9)` or `exited with status 2`.
+    pub how: String,
+}
+
+impl std::fmt::Display for Death {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "participant `{}` ({}, pid {}) {}",
+            self.role.name(),
+            self.solver,
+            self.pid,
+            self.how
+        )
+    }
+}
+
+/// How a participant process ended, as a verb phrase: `was killed by SIGKILL (signal 9)`,
+/// `exited with status 2`.
+pub fn ended(status: ExitStatus) -> String {
+    let name = |sig: i32| match sig {
+        1 => "SIGHUP",
+        2 => "SIGINT",
+        3 => "SIGQUIT",
+        4 => "SIGILL",
+        6 => "SIGABRT",
+        7 => "SIGBUS",
+        8 => "SIGFPE",
+        9 => "SIGKILL",
+        11 => "SIGSEGV",
+        13 => "SIGPIPE",
+        15 => "SIGTERM",
+        _ => "a signal",
+    };
+    match (status.code(), status.signal()) {
+        (Some(code), _) => format!("exited with status {code}"),
+        (None, Some(sig)) => format!("was killed by {} (signal {sig})", name(sig)),
+        (None, None) => "ended".into(),
+    }
+}
+
+type Members = Rc<RefCell<Vec<Member>>>;
+
 /// The participant processes of one coupled run and their shared-memory domain.
+///
+/// Every link's liveness check looks at every member, so a participant that dies is noticed in
+/// any phase, also while the coordinator waits for its partner (to connect, say, while the DEM
+/// builds its packing); the first death is kept ([`Fleet::death`]) for the run's message.
 pub struct Fleet {
     /// The run's isolated iceoryx2 namespace.
     pub domain: Domain,
-    children: Vec<(Role, Rc<RefCell<Child>>)>,
+    members: Members,
+    death: Rc<RefCell<Option<Death>>>,
+}
+
+/// Look at every member for the link to `own` (`None`: for no link in particular); the first
+/// that ended is recorded in `death` and returned as the link's error. A partner that exited
+/// with status 0 was told to terminate (it has answered `Terminate`) and is no death.
+fn check_members(
+    members: &Members,
+    death: &RefCell<Option<Death>>,
+    own: Option<Role>,
+) -> Result<(), LinkError> {
+    if INTERRUPTED.load(Ordering::SeqCst) {
+        return Err(LinkError::Interrupted);
+    }
+    if let Some(d) = death.borrow().as_ref() {
+        return Err(LinkError::Died {
+            status: d.to_string(),
+        });
+    }
+    for m in members.borrow_mut().iter_mut() {
+        match m.child.try_wait() {
+            Ok(Some(status)) if status.success() && Some(m.role) != own => {}
+            Ok(Some(status)) => {
+                let d = Death {
+                    role: m.role,
+                    solver: m.solver.clone(),
+                    pid: m.child.id(),
+                    how: ended(status),
+                };
+                let error = LinkError::Died {
+                    status: d.to_string(),
+                };
+                *death.borrow_mut() = Some(d);
+                return Err(error);
+            }
+            Ok(None) => {}
+            Err(e) => {
+                return Err(LinkError::Transport(format!(
+                    "cannot query the process of `{}`: {e}",
+                    m.role.name()
+                )));
+            }
+        }
+    }
+    Ok(())
 }
 
 impl Fleet {
@@ -99,7 +208,8 @@ impl Fleet {
     pub fn new() -> Fleet {
         Fleet {
             domain: Domain::unique(),
-            children: Vec::new(),
+            members: Rc::new(RefCell::new(Vec::new())),
+            death: Rc::new(RefCell::new(None)),
         }
     }
 
@@ -135,6 +245,10 @@ impl Fleet {
         let child = Command::new(&program)
             .args(&args)
             .process_group(0)
+            .env(
+                interface::ipc::COORDINATOR_PID_ENV,
+                std::process::id().to_string(),
+            )
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::inherit())
@@ -142,31 +256,37 @@ impl Fleet {
             .map_err(|e| {
                 LinkError::Transport(format!("cannot start {}: {e}", program.display()))
             })?;
-        let child = Rc::new(RefCell::new(child));
-        self.children.push((role, child.clone()));
+        self.members.borrow_mut().push(Member {
+            role,
+            solver: solver.to_string(),
+            child,
+        });
+        let (members, death) = (self.members.clone(), self.death.clone());
         link.set_liveness(Box::new(move || {
-            if INTERRUPTED.load(Ordering::SeqCst) {
-                return Err(LinkError::Interrupted);
-            }
-            match child.borrow_mut().try_wait() {
-                Ok(Some(status)) => Err(LinkError::Died {
-                    status: describe(status),
-                }),
-                Ok(None) => Ok(()),
-                Err(e) => Err(LinkError::Transport(format!(
-                    "cannot query the process: {e}"
-                ))),
-            }
+            check_members(&members, &death, Some(role))
         }));
         link.connect(CONNECT_TIMEOUT)?;
         Ok(link)
     }
 
+    /// The first participant that ended without being told to, if any has (seen by a link's
+    /// liveness check or by [`Fleet::check`]).
+    pub fn death(&self) -> Option<Death> {
+        self.death.borrow().clone()
+    }
+
+    /// Look at every participant now: the first that ended, as [`Fleet::death`].
+    pub fn check(&self) -> Option<Death> {
+        let _ = check_members(&self.members, &self.death, None);
+        self.death()
+    }
+
     /// Process ids of the running children (for tests and messages).
     pub fn pids(&self) -> Vec<(Role, u32)> {
-        self.children
+        self.members
+            .borrow()
             .iter()
-            .map(|(r, c)| (*r, c.borrow().id()))
+            .map(|m| (m.role, m.child.id()))
             .collect()
     }
 
@@ -175,22 +295,21 @@ impl Fleet {
     pub fn wait_all(&mut self, grace: Duration) -> Vec<(Role, ExitStatus)> {
         let deadline = std::time::Instant::now() + grace;
         let mut ended = Vec::new();
-        for (role, child) in self.children.drain(..) {
-            let mut child = child.borrow_mut();
+        for mut m in self.members.borrow_mut().drain(..) {
             let status = loop {
-                match child.try_wait() {
+                match m.child.try_wait() {
                     Ok(Some(s)) => break Some(s),
                     Ok(None) if std::time::Instant::now() < deadline => {
                         std::thread::sleep(Duration::from_millis(2));
                     }
                     _ => {
-                        let _ = child.kill();
-                        break child.wait().ok();
+                        let _ = m.child.kill();
+                        break m.child.wait().ok();
                     }
                 }
             };
             if let Some(s) = status {
-                ended.push((role, s));
+                ended.push((m.role, s));
             }
         }
         ended
@@ -205,10 +324,9 @@ impl Default for Fleet {
 
 impl Drop for Fleet {
     fn drop(&mut self) {
-        for (_, child) in self.children.drain(..) {
-            let mut child = child.borrow_mut();
-            let _ = child.kill();
-            let _ = child.wait();
+        for mut m in self.members.borrow_mut().drain(..) {
+            let _ = m.child.kill();
+            let _ = m.child.wait();
         }
         self.domain.remove_leftovers();
     }

@@ -384,6 +384,13 @@ fn main() -> ExitCode {
             spin_us,
             wait,
         } => {
+            // Before any work: a participant outlives no coordinator.
+            ipc::watch_coordinator(
+                Domain {
+                    prefix: domain.clone(),
+                },
+                name.clone(),
+            );
             let spin = Duration::from_secs_f64(spin_us.max(0.0) * 1e-6);
             let Some(wait) = ipc::Wait::parse(&wait, spin) else {
                 eprintln!("error: --wait takes `poll` or `spin`, got `{wait}`");

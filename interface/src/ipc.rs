@@ -392,6 +392,7 @@ impl Inbox {
             between_polls,
         } = cadence.plan(how, late, wall_clock_ns());
         let nap_until = start + nap;
+        let mut checked = start;
         loop {
             if let Some(sample) = self.subscriber.receive().map_err(transport("receive"))? {
                 self.cadence
@@ -410,6 +411,11 @@ impl Inbox {
             }
             if waited < poll_until {
                 if between_polls.is_zero() {
+                    // A long poll (a long predicted wait) still looks at the partner.
+                    if checked.elapsed() >= LIVENESS_PERIOD {
+                        alive()?;
+                        checked = Instant::now();
+                    }
                     std::thread::yield_now();
                 } else {
                     alive()?;
@@ -594,6 +600,60 @@ impl Link for IpcLink {
     }
 }
 
+/// The environment variable through which the coordinator tells a participant its process id,
+/// so a participant whose coordinator died before it started looking knows at once.
+pub const COORDINATOR_PID_ENV: &str = "GLEB_COORDINATOR_PID";
+
+/// How often a participant's watchdog thread looks whether its coordinator is still alive.
+pub const PARENT_WATCH_PERIOD: Duration = Duration::from_millis(50);
+
+/// Held while a participant creates or removes the run's shared-memory files, so the watchdog
+/// does not remove them while the main thread creates them (and then leaves them behind).
+static DOMAIN_FILES: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// Start a thread that ends this process (status 1) within [`PARENT_WATCH_PERIOD`] of its
+/// coordinator's death, whatever the main thread is doing (building or settling a model,
+/// computing a step, writing output, waiting), and removes the run's shared-memory files on the
+/// way out. The coordinator is the parent process: the one named by [`COORDINATOR_PID_ENV`]
+/// if set, else the parent at the call. When the parent process dies the participant is
+/// re-parented (to init or a subreaper), which `getppid` shows.
+///
+/// A thread rather than `PR_SET_PDEATHSIG`: that signal fires when the *thread* that spawned
+/// the child ends (the coordinator may spawn from a worker thread), and a fatal signal would
+/// leave the shared-memory files behind.
+pub fn watch_coordinator(domain: Domain, name: String) {
+    let expected = std::env::var(COORDINATOR_PID_ENV)
+        .ok()
+        .and_then(|v| v.parse::<u32>().ok())
+        .unwrap_or_else(std::os::unix::process::parent_id);
+    let gone = move || {
+        // Held until the process ends: the main thread creates no file past this point.
+        let _files = DOMAIN_FILES.lock().unwrap_or_else(|e| e.into_inner());
+        eprintln!(
+            "participant {name}: the coordinator (pid {expected}) is gone; exiting and removing \
+             the run's shared memory"
+        );
+        domain.remove_leftovers();
+        std::process::exit(1);
+    };
+    if std::os::unix::process::parent_id() != expected {
+        gone();
+    }
+    let spawned = std::thread::Builder::new()
+        .name("coordinator-watch".into())
+        .spawn(move || {
+            loop {
+                std::thread::sleep(PARENT_WATCH_PERIOD);
+                if std::os::unix::process::parent_id() != expected {
+                    gone();
+                }
+            }
+        });
+    if let Err(e) = spawned {
+        eprintln!("participant: cannot start the coordinator watchdog: {e}");
+    }
+}
+
 /// Run `participant` as the process `name` of `domain` until the coordinator sends `Terminate`
 /// or goes away. Returns an error if the coordinator disappears mid-run.
 pub fn serve<P: Participant>(
@@ -602,9 +662,11 @@ pub fn serve<P: Participant>(
     name: &str,
     wait: Wait,
 ) -> Result<(), LinkError> {
+    let files = DOMAIN_FILES.lock().unwrap_or_else(|e| e.into_inner());
     let node = node(domain, &format!("participant-{name}"))?;
     let services = services(&node, name, false)?;
     let ports = Ports::new(&services, false)?;
+    drop(files);
     let mut server = Server::new(participant);
     let parent = std::os::unix::process::parent_id();
     let mut coordinator_alive = || {
@@ -618,6 +680,7 @@ pub fn serve<P: Participant>(
     if served == Err(LinkError::CoordinatorGone) {
         // Nobody else will clean up after a coordinator that was killed: the participants close
         // their own ports and remove what is left of the run's domain on the way out.
+        let _files = DOMAIN_FILES.lock().unwrap_or_else(|e| e.into_inner());
         drop(ports);
         drop(services);
         drop(node);
@@ -811,6 +874,13 @@ pub fn participant_main<P: Participant>(
         eprintln!("participant: --scene, --domain and --name are required");
         return 2;
     };
+    // Before any heavy work: building the model (a DEM packing) may take long.
+    watch_coordinator(
+        Domain {
+            prefix: domain.clone(),
+        },
+        name.clone(),
+    );
     let source = scene.display().to_string();
     let table: toml::Table = match std::fs::read_to_string(&scene)
         .map_err(|e| e.to_string())

@@ -45,18 +45,42 @@ pub fn runs(cmdline: &str, solver: &str) -> bool {
         .any(|a| a == solver || a.ends_with(&suffix))
 }
 
-/// Shared-memory files in `/dev/shm` of the runs started by the coordinator process `pid` (each
-/// run's iceoryx2 prefix begins with `gleb_<pid>_`).
+/// Shared-memory files of the runs started by the coordinator process `pid` (each run's
+/// iceoryx2 prefix begins with `gleb_<pid>_`): in `/dev/shm` and under iceoryx2's root
+/// directory `/tmp/iceoryx2` (its node and service descriptions).
 pub fn shm_files(pid: u32) -> Vec<String> {
+    fn collect(dir: &std::path::Path, tag: &str, found: &mut Vec<String>) {
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            return;
+        };
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if name.starts_with(tag) {
+                found.push(e.path().display().to_string());
+            } else if e.path().is_dir() {
+                collect(&e.path(), tag, found);
+            }
+        }
+    }
     let tag = format!("gleb_{pid}_");
-    std::fs::read_dir("/dev/shm")
-        .map(|d| {
-            d.flatten()
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .filter(|n| n.starts_with(&tag))
-                .collect()
-        })
-        .unwrap_or_default()
+    let mut found = Vec::new();
+    collect(std::path::Path::new("/dev/shm"), &tag, &mut found);
+    collect(std::path::Path::new("/tmp/iceoryx2"), &tag, &mut found);
+    found
+}
+
+/// Poll `done` every 20 ms until it holds or `within` has passed; whether it held.
+pub fn eventually(within: std::time::Duration, mut done: impl FnMut() -> bool) -> bool {
+    let start = std::time::Instant::now();
+    loop {
+        if done() {
+            return true;
+        }
+        if start.elapsed() > within {
+            return false;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
 }
 
 /// Live processes whose command line names `out` as an argument: the participants of the run

@@ -5,7 +5,9 @@ use std::path::Path;
 use std::process::Command;
 
 use coordinator::{Mode, Scene};
-use gleb_tests::process::{children_of, processes_of_run, runs, shm_files};
+use std::time::Duration;
+
+use gleb_tests::process::{children_of, eventually, processes_of_run, runs, shm_files};
 use gleb_tests::{Series, check_restart, run_scene, temp_dir};
 
 const SCENE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/small-layer.toml");
@@ -162,6 +164,75 @@ fn assert_nothing_left(pid: u32, out: &Path, what: &str) {
 fn killing_either_solver_stops_the_run_cleanly() {
     kill_mid_run(SCENE, "dem-solver", "dem");
     kill_mid_run(SCENE, "fem-solver", "fem");
+}
+
+/// SIGKILL the coordinator `pid` of the run into `out` and check that within 2 s no process of
+/// the run is left (its participants were adopted by init and must notice) and none of its
+/// shared-memory files.
+fn kill_coordinator_and_expect_nothing_left(
+    mut child: std::process::Child,
+    out: &Path,
+    when: &str,
+) {
+    let pid = child.id();
+    let participants = children_of(pid);
+    assert_eq!(participants.len(), 2, "{when}: {participants:?}");
+    let killed = std::time::Instant::now();
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let gone = eventually(Duration::from_secs(2), || processes_of_run(out).is_empty());
+    assert!(
+        gone,
+        "{when}: orphans 2 s after the coordinator was killed: {:?}",
+        processes_of_run(out)
+    );
+    let exited = killed.elapsed().as_secs_f64();
+    assert!(
+        exited < 1.0,
+        "{when}: the participants took {exited:.2} s to exit"
+    );
+    let clean = eventually(Duration::from_secs(2), || shm_files(pid).is_empty());
+    assert!(clean, "{when}: shared memory left: {:?}", shm_files(pid));
+}
+
+#[test]
+fn a_killed_coordinator_leaves_nothing_behind_in_set_up_and_in_the_loop() {
+    // During set-up: the DEM builds and settles a packing of 2000 disks (about 13 s unoptimized),
+    // the beam has connected and waits for its first command.
+    let out = temp_dir("kill-coordinator-setup");
+    let exe = coordinator::launch::find_executable("coordinator").unwrap();
+    let child = Command::new(&exe)
+        .args([
+            "run",
+            SCENE,
+            "--quiet",
+            "--set",
+            "packing.layers=100",
+            "--out",
+        ])
+        .arg(&out)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    assert!(eventually(Duration::from_secs(30), || children_of(
+        child.id()
+    )
+    .len()
+        == 2));
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(
+        !out.join("timeseries.csv").exists(),
+        "the packing was built already: not set-up any more"
+    );
+    kill_coordinator_and_expect_nothing_left(child, &out, "set-up");
+    // In the time loop.
+    let out = temp_dir("kill-coordinator-loop");
+    let child = start_long_run(SCENE, &out);
+    kill_coordinator_and_expect_nothing_left(child, &out, "loop");
+    assert!(
+        Series::read(&out).rows.len() >= 19,
+        "the rows so far stay readable"
+    );
 }
 
 #[test]
