@@ -424,7 +424,20 @@ fn main() -> ExitCode {
                 }
             };
             let domain = Domain { prefix: domain };
-            match ipc::serve(p, &domain, &name, wait) {
+            // `[dummy] routes = false`: a dummy that cannot take routed inputs, as an outside
+            // participant may be (the coordinator then routes through itself).
+            let routes = loaded
+                .table
+                .get("dummy")
+                .and_then(|d| d.get("routes"))
+                .and_then(toml::Value::as_bool)
+                .unwrap_or(true);
+            let capabilities = if routes {
+                interface::wire::CAPABILITY_ROUTES
+            } else {
+                0
+            };
+            match ipc::serve_with(p, &domain, &name, wait, capabilities) {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(e) => {
                     eprintln!("error: participant {name}: {e}");

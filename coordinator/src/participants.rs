@@ -67,6 +67,14 @@ pub struct DummyConfig {
     /// A failure planted in one dummy (`[dummy.fault]`), for testing how a run stops.
     #[serde(default)]
     pub fault: Option<FaultConfig>,
+    /// Whether the dummies' processes take routed inputs (their handshake's routes
+    /// capability); `false` stands in for an outside participant that cannot route.
+    #[serde(default = "yes")]
+    pub routes: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// `[dummy.fault]`: from simulated time `at` on, the dummy `in` fails its steps with `outcome`.

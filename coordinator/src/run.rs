@@ -13,7 +13,7 @@ use interface::{CallError, Client, Declaration, Field, Link, LocalLink, SceneErr
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
-use crate::launch::{Fleet, INTERRUPTED};
+use crate::launch::{Death, Fleet, INTERRUPTED};
 use crate::output::{FrameIndex, TimeSeries, participant_figures};
 use crate::participants::{self, Role};
 use crate::placement::{self, Plan, ThreadPin};
@@ -75,6 +75,22 @@ pub enum RunError {
     Mismatch(String),
     /// A built-in participant's executable was built from other sources than this coordinator.
     Stale(String),
+    /// A participant process ended without being told to (in any phase: set-up, handshake,
+    /// loop, output, termination); reported for the participant that died, whichever link
+    /// noticed it.
+    Died {
+        /// Who died and how.
+        death: Death,
+        /// Simulated time at the start of the step in progress, s.
+        t: f64,
+        /// Index of the coupling step in progress (0 in set-up).
+        step: u64,
+        /// Steps in the run.
+        steps: u64,
+        /// Whether the participants were still being started and connected (building their
+        /// models).
+        setting_up: bool,
+    },
 }
 
 impl fmt::Display for RunError {
@@ -93,6 +109,26 @@ impl fmt::Display for RunError {
             ),
             RunError::Mismatch(m) => write!(f, "interface mismatch: {m}"),
             RunError::Stale(m) => write!(f, "stale participant: {m}"),
+            RunError::Died {
+                death,
+                t,
+                step,
+                steps,
+                setting_up,
+            } => {
+                write!(f, "{death}")?;
+                if *setting_up {
+                    write!(
+                        f,
+                        " while the run was setting up, at t = 0 s (before step 1 of {steps})"
+                    )
+                } else {
+                    write!(
+                        f,
+                        " at simulated time t = {t:.6e} s (coupling step {step} of {steps})"
+                    )
+                }
+            }
         }
     }
 }
@@ -166,7 +202,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError> {
                     coordinator_wait,
                     wait(Role::Beam),
                 )
-                .map_err(|e| launch_error(Role::Beam, e))?;
+                .map_err(|e| blame(&fleet, launch_error(Role::Beam, e), true))?;
             let dem_link = fleet
                 .launch(
                     Role::Dem,
@@ -176,16 +212,38 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError> {
                     coordinator_wait,
                     wait(Role::Dem),
                 )
-                .map_err(|e| launch_error(Role::Dem, e))?;
+                .map_err(|e| blame(&fleet, launch_error(Role::Dem, e), true))?;
             let beam = Client::new(Role::Beam.name(), beam_link);
             let dem = Client::new(Role::Dem.name(), dem_link);
             let pin = plan.as_ref().and_then(|p| place(p, &fleet));
             let placed = plan.as_ref().filter(|_| pin.is_some());
-            let report = drive(scene, opts, beam, dem, placed, scene.coupling.routing)?;
+            let report = drive(scene, opts, beam, dem, placed, scene.coupling.routing)
+                .map_err(|e| blame(&fleet, e, false))?;
             drop(pin);
             fleet.wait_all(Duration::from_secs(5));
             Ok(report)
         }
+    }
+}
+
+/// The error a coupled run reports: if a participant process has ended without being told to,
+/// its death (whichever link noticed, and whatever the partner said about it), at the step
+/// `e` happened in (`setting_up`: while the participants were started and connected);
+/// otherwise `e`.
+fn blame(fleet: &Fleet, e: RunError, setting_up: bool) -> RunError {
+    let Some(death) = fleet.check() else {
+        return e;
+    };
+    let (t, step, steps) = match &e {
+        RunError::Participant { t, step, steps, .. } => (*t, *step, *steps),
+        _ => (0.0, 0, 0),
+    };
+    RunError::Died {
+        death,
+        t,
+        step,
+        steps,
+        setting_up,
     }
 }
 
@@ -279,6 +337,36 @@ fn check_declarations(beam: &Declaration, dem: &Declaration) -> Result<usize, Ru
     }
 }
 
+/// The routing a run uses: `wanted`, unless it is direct and a participant's handshake says
+/// it cannot take routed inputs; then every value goes through the coordinator (the same bits,
+/// tested) and the second value says why, for the summary.
+fn negotiate_routing(
+    wanted: Routing,
+    beam: &interface::client::Handshake,
+    dem: &interface::client::Handshake,
+) -> (Routing, Option<String>) {
+    if wanted != Routing::Direct {
+        return (wanted, None);
+    }
+    let unable: Vec<String> = [(Role::Beam, beam), (Role::Dem, dem)]
+        .into_iter()
+        .filter(|(_, hs)| !hs.routes())
+        .map(|(role, hs)| format!("{} ({})", role.name(), hs.name))
+        .collect();
+    if unable.is_empty() {
+        (Routing::Direct, None)
+    } else {
+        let who = unable.join(" and ");
+        (
+            Routing::Coordinator,
+            Some(format!(
+                "direct routing asked for, but {who} cannot take routed inputs (no routes \
+                 capability in its handshake): every value went through the coordinator"
+            )),
+        )
+    }
+}
+
 /// Every how many steps an event with `interval` seconds happens (0: never).
 fn every(interval: f64, dt: f64) -> Option<u64> {
     (interval > 0.0).then(|| ((interval / dt).round() as u64).max(1))
@@ -309,6 +397,7 @@ fn drive<B: Link, D: Link>(
     let n = check_declarations(&beam_hs.declaration, &dem_hs.declaration)?;
     beam.initialize(n).map_err(|e| fail(e, 0))?;
     dem.initialize(n).map_err(|e| fail(e, 0))?;
+    let (routing, routing_fallback) = negotiate_routing(routing, &beam_hs, &dem_hs);
     if routing == Routing::Direct {
         beam.connect(Role::Dem.name()).map_err(|e| fail(e, 0))?;
         dem.connect(Role::Beam.name()).map_err(|e| fail(e, 0))?;
@@ -503,6 +592,7 @@ fn drive<B: Link, D: Link>(
         "exchanges": beam.times().exchanges + dem.times().exchanges,
         "placement": plan,
         "routing": (opts.mode == Mode::Coupled).then(|| routing.name()),
+        "routing_fallback": routing_fallback,
         "participants": {
             "beam": timing(&beam.times(), &beam_hs.name),
             "dem": timing(&dem.times(), &dem_hs.name),

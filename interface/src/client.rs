@@ -175,6 +175,15 @@ pub struct Handshake {
     pub declaration: Declaration,
     /// The hash of the sources it was built from, if it says.
     pub source_id: Option<u64>,
+    /// What its transport can do ([`crate::wire::CAPABILITY_ROUTES`]).
+    pub capabilities: u32,
+}
+
+impl Handshake {
+    /// Whether it takes inputs routed from its partner's replies.
+    pub fn routes(&self) -> bool {
+        self.capabilities & crate::wire::CAPABILITY_ROUTES != 0
+    }
 }
 
 /// A typed handle on one participant.
@@ -387,6 +396,7 @@ impl<L: Link> Client<L> {
             name,
             declaration,
             source_id: (r.source_id != 0).then_some(r.source_id),
+            capabilities: r.capabilities,
         })
     }
 

@@ -33,7 +33,7 @@ use crate::Participant;
 use crate::client::{Link, LinkError};
 use crate::route::{Lookup, PartnerReplies, complete};
 use crate::serve::Server;
-use crate::wire::{Header, Kind, latency_ns, wall_clock_ns};
+use crate::wire::{CAPABILITY_ROUTES, Header, Kind, latency_ns, wall_clock_ns};
 
 /// How often a blocked waiter checks that its partner is alive.
 pub const LIVENESS_PERIOD: Duration = Duration::from_millis(20);
@@ -662,12 +662,25 @@ pub fn serve<P: Participant>(
     name: &str,
     wait: Wait,
 ) -> Result<(), LinkError> {
+    serve_with(participant, domain, name, wait, CAPABILITY_ROUTES)
+}
+
+/// As [`serve`], announcing `capabilities` in the handshake: without [`CAPABILITY_ROUTES`] the
+/// participant refuses [`Kind::Connect`] and the coordinator routes every input through itself
+/// (what a participant of another implementation that cannot route does; tests use it).
+pub fn serve_with<P: Participant>(
+    participant: P,
+    domain: &Domain,
+    name: &str,
+    wait: Wait,
+    capabilities: u32,
+) -> Result<(), LinkError> {
     let files = DOMAIN_FILES.lock().unwrap_or_else(|e| e.into_inner());
     let node = node(domain, &format!("participant-{name}"))?;
     let services = services(&node, name, false)?;
     let ports = Ports::new(&services, false)?;
     drop(files);
-    let mut server = Server::new(participant);
+    let mut server = Server::with_capabilities(participant, capabilities);
     let parent = std::os::unix::process::parent_id();
     let mut coordinator_alive = || {
         if std::os::unix::process::parent_id() == parent {
@@ -771,6 +784,10 @@ fn serve_loop<P: Participant>(
             ports.publish(reply.reply_len(), |out, _| *out = reply)
         };
         if header.kind() == Some(Kind::Connect) {
+            if server.capabilities() & CAPABILITY_ROUTES == 0 {
+                refuse("this participant does not take routed inputs".into())?;
+                continue;
+            }
             match Partner::open(node, &header.text()) {
                 Ok(p) => {
                     partner = Some(p);

@@ -18,18 +18,31 @@ pub struct Server<P: Participant> {
     declaration: Declaration,
     vertices: Option<usize>,
     terminated: bool,
+    capabilities: u32,
 }
 
 impl<P: Participant> Server<P> {
-    /// Serve `participant`.
+    /// Serve `participant` over a transport that cannot route inputs (capabilities 0).
     pub fn new(participant: P) -> Self {
+        Server::with_capabilities(participant, 0)
+    }
+
+    /// Serve `participant`, announcing the transport's `capabilities` (bits such as
+    /// [`crate::wire::CAPABILITY_ROUTES`]) in the handshake reply.
+    pub fn with_capabilities(participant: P, capabilities: u32) -> Self {
         let declaration = participant.declare();
         Server {
             participant,
             declaration,
             vertices: None,
             terminated: false,
+            capabilities,
         }
+    }
+
+    /// The capabilities announced in the handshake.
+    pub fn capabilities(&self) -> u32 {
+        self.capabilities
     }
 
     /// The participant being served.
@@ -129,6 +142,7 @@ impl<P: Participant> Server<P> {
                 reply.outputs = d.provides.0;
                 reply.observables = d.observables.len() as u32;
                 reply.arg = u64::from(PROTOCOL_VERSION);
+                reply.capabilities = self.capabilities;
                 reply.source_id = p.source_id();
                 let mut text = p.name().to_string();
                 for name in &d.observables {

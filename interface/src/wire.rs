@@ -8,13 +8,35 @@
 //!
 //! Both sides check the protocol version and the payload length against the header before they
 //! touch the data: a mismatch is a clear error, not garbage.
+//!
+//! The layout is a public contract (`docs/protocol.md`, and `interface/include/gleb_wire.h` for
+//! C, C++, Fortran and Python implementers): its size and every field offset are checked at
+//! compile time below, and the iceoryx2 type name of the header is pinned ([`HEADER_TYPE_NAME`])
+//! so that moving this module changes nothing on the wire. Changing the layout, the type name or
+//! the meaning of a field is a protocol change: bump [`PROTOCOL_VERSION`] and the name's suffix.
 
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::contract::{Field, FieldSet};
 
 /// Version of this wire protocol; both sides must agree (checked in the handshake).
-pub const PROTOCOL_VERSION: u32 = 4;
+pub const PROTOCOL_VERSION: u32 = 5;
+
+/// The iceoryx2 type name of [`Header`] (the user header of every message service): a
+/// participant in another language declares exactly this name, and the services of another
+/// protocol version refuse it (`IncompatibleTypes`) before any message is exchanged.
+pub const HEADER_TYPE_NAME: &str = "gleb.wire.Header.v5";
+
+/// The iceoryx2 type name of the payload's element (a slice of `f64`).
+pub const PAYLOAD_TYPE_NAME: &str = "f64";
+
+/// Size of [`Header`] in bytes (alignment 8).
+pub const HEADER_SIZE: usize = 2264;
+
+/// Capability bit of a handshake reply ([`Header::capabilities`]): the participant's transport
+/// accepts [`Kind::Connect`] and completes commands whose inputs are routed from the partner's
+/// replies. Without it the coordinator sends every input itself.
+pub const CAPABILITY_ROUTES: u32 = 1;
 
 /// Bytes of text a header can carry (reasons, file paths, observable names).
 pub const TEXT_CAPACITY: usize = 2048;
@@ -84,9 +106,11 @@ impl Kind {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
 pub struct Route {
-    /// The input field (a [`Field`] as `u32`).
+    /// The input field, as its bit in a [`FieldSet`] (`1 << field`, e.g. 16 for
+    /// [`Field::Force`]); exactly one bit set.
     pub input: u32,
-    /// The field of the partner's reply it is taken from.
+    /// The field of the partner's reply it is taken from, as its bit (exactly one bit set;
+    /// [`Field::Position`]'s when `extrapolate` is 1).
     pub source: u32,
     /// 1: the input is the source position moved on by the command's `dt` at the partner's
     /// velocity in the same reply ([`crate::route::extrapolate`]); 0: a copy.
@@ -99,6 +123,7 @@ pub struct Route {
 
 /// The fixed part of every message.
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[type_name("gleb.wire.Header.v5")]
 #[repr(C)]
 pub struct Header {
     /// [`PROTOCOL_VERSION`] of the sender.
@@ -143,6 +168,10 @@ pub struct Header {
     pub route_count: u32,
     /// Bytes of `text` in use.
     pub text_len: u32,
+    /// In a handshake reply: what the participant can do ([`CAPABILITY_ROUTES`]); 0 elsewhere.
+    pub capabilities: u32,
+    /// Zero; keeps `text` 8-byte aligned.
+    pub reserved: u32,
     /// UTF-8 text: a reason, a path, or observable names.
     pub text: [u8; TEXT_CAPACITY],
 }
@@ -169,10 +198,47 @@ impl Default for Header {
             routes: [Route::default(); MAX_ROUTES],
             route_count: 0,
             text_len: 0,
+            capabilities: 0,
+            reserved: 0,
             text: [0; TEXT_CAPACITY],
         }
     }
 }
+
+// The layout written in docs/protocol.md and include/gleb_wire.h, checked by the compiler.
+const _: () = {
+    use std::mem::{align_of, offset_of, size_of};
+    assert!(size_of::<Route>() == 24 && align_of::<Route>() == 8);
+    assert!(offset_of!(Route, input) == 0);
+    assert!(offset_of!(Route, source) == 4);
+    assert!(offset_of!(Route, extrapolate) == 8);
+    assert!(offset_of!(Route, reserved) == 12);
+    assert!(offset_of!(Route, seq) == 16);
+    assert!(size_of::<Header>() == HEADER_SIZE && align_of::<Header>() == 8);
+    assert!(offset_of!(Header, protocol) == 0);
+    assert!(offset_of!(Header, kind) == 4);
+    assert!(offset_of!(Header, seq) == 8);
+    assert!(offset_of!(Header, t) == 16);
+    assert!(offset_of!(Header, dt) == 24);
+    assert!(offset_of!(Header, inputs) == 32);
+    assert!(offset_of!(Header, outputs) == 36);
+    assert!(offset_of!(Header, vertices) == 40);
+    assert!(offset_of!(Header, observables) == 44);
+    assert!(offset_of!(Header, arg) == 48);
+    assert!(offset_of!(Header, compute_ns) == 56);
+    assert!(offset_of!(Header, sent_ns) == 64);
+    assert!(offset_of!(Header, command_latency_ns) == 72);
+    assert!(offset_of!(Header, input_wait_ns) == 80);
+    assert!(offset_of!(Header, idle_ns) == 88);
+    assert!(offset_of!(Header, source_id) == 96);
+    assert!(offset_of!(Header, routes) == 104);
+    assert!(offset_of!(Header, route_count) == 200);
+    assert!(offset_of!(Header, text_len) == 204);
+    assert!(offset_of!(Header, capabilities) == 208);
+    assert!(offset_of!(Header, reserved) == 212);
+    assert!(offset_of!(Header, text) == 216);
+    assert!(TEXT_CAPACITY == 2048 && MAX_ROUTES == 4);
+};
 
 impl Header {
     /// A command or reply header of `kind`.
