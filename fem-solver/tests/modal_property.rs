@@ -87,7 +87,14 @@ proptest! {
                 prop_assert!((a - b).abs() <= 1e-6 * a, "dense {:?} subspace {:?}", fd, fs);
             }
         }
-        prop_assert_eq!(&dense.families, &subspace.families);
+        // The order of the rigid-body modes (all at zero) is round-off; elastic ones must match.
+        let families = |m: &modal::Modes| {
+            let mut rigid: Vec<_> = (0..fd.len()).filter(|&i| fd[i] < 1e-3 * elastic).map(|i| m.families[i].name()).collect();
+            rigid.sort_unstable();
+            let elastic: Vec<_> = (0..fd.len()).filter(|&i| fd[i] >= 1e-3 * elastic).map(|i| m.families[i]).collect();
+            (rigid, elastic)
+        };
+        prop_assert_eq!(families(&dense), families(&subspace));
 
         let spectrum = nalgebra_spectrum(&beam);
         let top = spectrum[spectrum.len() - 1];
