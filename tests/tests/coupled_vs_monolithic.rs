@@ -113,9 +113,10 @@ fn start_long_run(scene: &str, out: &Path) -> std::process::Child {
 }
 
 /// Kill `victim` mid-run of `scene` and check that the coordinator stops the run as promised:
-/// noticed within a second, the message names the participant (`label`) and the simulated time,
-/// exit status 1, no orphan process, no shared-memory file, the output so far readable.
-fn kill_mid_run(scene: &str, victim: &str, label: &str) {
+/// noticed within a second, the message names the participant's role, executable and pid and
+/// the simulated time, exit status 1, no orphan process, no shared-memory file, the output so
+/// far readable.
+fn kill_mid_run(scene: &str, victim: &str, role: &str) {
     let out = temp_dir(&format!("kill-{victim}"));
     let child = start_long_run(scene, &out);
     let pid = child.id();
@@ -133,11 +134,63 @@ fn kill_mid_run(scene: &str, victim: &str, label: &str) {
     assert!(noticed < 1.0, "{victim}: noticed after {noticed} s");
     assert_eq!(output.status.code(), Some(1));
     let err = String::from_utf8_lossy(&output.stderr);
-    assert!(
-        err.contains(&format!("`{label}`")) && err.contains("died") && err.contains("t = "),
-        "{err}"
+    let expected = format!(
+        "participant `{role}` ({victim}, pid {target}) was killed by SIGKILL (signal 9) at \
+         simulated time t = "
     );
+    assert!(err.contains(&expected), "{expected}\n{err}");
     assert_nothing_left(pid, &out, victim);
+}
+
+#[test]
+fn a_participant_killed_while_its_partner_sets_up_is_reported_within_a_second() {
+    // The DEM builds and settles 2000 disks (about 13 s unoptimized); the beam, set up long
+    // ago, waits for its first command and is killed.
+    let out = temp_dir("kill-in-set-up");
+    let exe = coordinator::launch::find_executable("coordinator").unwrap();
+    let child = Command::new(&exe)
+        .args([
+            "run",
+            SCENE,
+            "--quiet",
+            "--set",
+            "packing.layers=100",
+            "--out",
+        ])
+        .arg(&out)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let pid = child.id();
+    assert!(eventually(Duration::from_secs(30), || children_of(pid)
+        .len()
+        == 2));
+    std::thread::sleep(Duration::from_millis(500));
+    let (target, _) = children_of(pid)
+        .into_iter()
+        .find(|(_, cmd)| runs(cmd, "fem-solver"))
+        .unwrap();
+    let killed = std::time::Instant::now();
+    Command::new("kill")
+        .args(["-9", &target.to_string()])
+        .status()
+        .unwrap();
+    let output = child.wait_with_output().unwrap();
+    let noticed = killed.elapsed().as_secs_f64();
+    let err = String::from_utf8_lossy(&output.stderr);
+    assert!(noticed < 1.0, "noticed after {noticed} s: {err}");
+    assert_eq!(output.status.code(), Some(1), "{err}");
+    let expected = format!(
+        "participant `beam` (fem-solver, pid {target}) was killed by SIGKILL (signal 9) while \
+         the run was setting up"
+    );
+    assert!(err.contains(&expected), "{expected}\n{err}");
+    assert!(
+        eventually(Duration::from_secs(2), || processes_of_run(&out).is_empty()),
+        "processes left: {:?}",
+        processes_of_run(&out)
+    );
+    assert!(shm_files(pid).is_empty(), "{:?}", shm_files(pid));
 }
 
 /// After the coupled run `pid` into `out` stopped (after `what`): no orphan process, no
@@ -163,7 +216,7 @@ fn assert_nothing_left(pid: u32, out: &Path, what: &str) {
 #[test]
 fn killing_either_solver_stops_the_run_cleanly() {
     kill_mid_run(SCENE, "dem-solver", "dem");
-    kill_mid_run(SCENE, "fem-solver", "fem");
+    kill_mid_run(SCENE, "fem-solver", "beam");
 }
 
 /// SIGKILL the coordinator `pid` of the run into `out` and check that within 2 s no process of
@@ -254,8 +307,8 @@ fn ctrl_c_stops_the_whole_run_cleanly() {
 
 #[test]
 fn killing_either_solver_dummy_stops_the_run_cleanly() {
-    kill_mid_run("dummy-oscillator", "dummy-beam", "dummy-beam");
-    kill_mid_run("dummy-oscillator", "dummy-layer", "dummy-layer");
+    kill_mid_run("dummy-oscillator", "dummy-beam", "beam");
+    kill_mid_run("dummy-oscillator", "dummy-layer", "dem");
 }
 
 #[test]
