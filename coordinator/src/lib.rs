@@ -6,6 +6,7 @@ pub mod analysis;
 pub mod builtin;
 pub mod check;
 pub mod compare;
+pub mod conform;
 pub mod launch;
 pub mod output;
 pub mod participants;

@@ -128,6 +128,38 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Check a beam participant against the protocol and the physics a coupling relies on
+    /// (docs/protocol.md): exit status 0 if every check passes, 1 if one fails, 2 if it cannot
+    /// be run.
+    Conform {
+        /// The beam: an executable speaking the participant protocol, or a built-in name
+        /// (fem-solver, dummy-beam).
+        #[arg(long)]
+        beam: String,
+        /// The scene it is started with (a file or built-in name; default: a 0.5 m clamped
+        /// aluminium strip, steps of 0.1 ms). Its coupling.dt is the step.
+        #[arg(long)]
+        scene: Option<String>,
+        /// Override a scene value (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Folder for the scene and state files (default: a fresh temporary folder).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Steps of the loaded run.
+        #[arg(long, default_value_t = 300)]
+        steps: usize,
+        /// Downward force on each surface sample, N.
+        #[arg(long, default_value_t = 0.2)]
+        force: f64,
+        /// Allowed mismatch of the reported velocities and the change of positions, relative
+        /// to the largest speed.
+        #[arg(long, default_value_t = 0.05)]
+        velocity_tolerance: f64,
+        /// Allowed share of the interface work not found in the reported energy.
+        #[arg(long, default_value_t = 0.01)]
+        energy_tolerance: f64,
+    },
     /// Serve a built-in dummy participant (started by the coordinator itself).
     #[command(hide = true)]
     Participant {
@@ -290,6 +322,63 @@ fn main() -> ExitCode {
                 println!("{:<24} {}", s.name, s.about);
             }
             ExitCode::SUCCESS
+                    } else {
+                        ExitCode::FAILURE
+                    }
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(2)
+                }
+            }
+        }
+        Command::Conform {
+            beam,
+            scene,
+            set,
+            out,
+            steps,
+            force,
+            velocity_tolerance,
+            energy_tolerance,
+        } => {
+            let loaded = match &scene {
+                Some(s) => Scene::load(s, &set),
+                // The dummy reads its plate from the [dummy] table of its own scene.
+                None if beam == "dummy-beam" => Scene::load("dummy-oscillator", &set),
+                None => Scene::from_text(
+                    "conform-beam",
+                    coordinator::conform::DEFAULT_BEAM_SCENE,
+                    &set,
+                ),
+            };
+            let loaded = match loaded {
+                Ok(s) => s,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(2);
+                }
+            };
+            launch::install_interrupt_handler();
+            let dir = out.unwrap_or_else(|| {
+                std::env::temp_dir().join(format!("gleb-conform-{}", std::process::id()))
+            });
+            let case = coordinator::conform::BeamCase {
+                dt: loaded.coupling.dt,
+                steps,
+                force_per_sample: force,
+                velocity_tolerance,
+                energy_tolerance,
+            };
+            println!(
+                "conformance of beam `{beam}` (docs/protocol.md), steps of {:e} s",
+                case.dt
+            );
+            match coordinator::conform::beam_process(&beam, &loaded, &dir, &case) {
+                Ok(report) => {
+                    println!("{report}");
+                    if report.passed() {
+                        ExitCode::SUCCESS
         }
         Command::Scenes { print: Some(name) } => match builtin::find(&name) {
             Some(text) => {

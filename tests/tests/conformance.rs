@@ -1,21 +1,36 @@
-//! The beam-side conformance suite, instantiated for every beam participant and every transport.
-
-use std::time::Duration;
+//! The beam-side conformance suite (`coordinator::conform`), instantiated for every beam
+//! participant and every transport, and against deliberately broken beams: each physics check
+//! has one that trips it.
 
 use coordinator::Scene;
-use coordinator::launch::Fleet;
+use coordinator::conform::{self, BeamCase, Report, Status};
 use coordinator::participants::{self, Role};
-use gleb_tests::conformance::{BeamCase, beam_side};
+use gleb_tests::conformance::beam_side;
 use gleb_tests::temp_dir;
-use interface::ipc::Wait;
-use interface::{Client, LocalLink};
+use interface::dummy::DummyBeam;
+use interface::{
+    Client, Declaration, Field, LocalLink, Participant, ParticipantError, StepOutcome,
+};
 
 fn dummy_case() -> BeamCase {
     BeamCase {
-        dt: 1e-4,
         steps: 500,
         force_per_sample: 1.0,
+        ..BeamCase::new(1e-4)
     }
+}
+
+fn passes_over_iceoryx2(solver: &str, scene: &Scene, name: &str, case: &BeamCase) -> Report {
+    let report = conform::beam_process(solver, scene, &temp_dir(name), case).expect("runs");
+    assert!(report.passed(), "{solver} over iceoryx2:\n{report}");
+    for check in ["protocol.routed-equals-unrouted", "protocol.clean-exit"] {
+        assert_eq!(
+            report.get(check).map(|c| c.status),
+            Some(Status::Pass),
+            "{check} must run and pass:\n{report}"
+        );
+    }
+    report
 }
 
 #[test]
@@ -28,102 +43,174 @@ fn dummy_beam_in_process() {
 
 #[test]
 fn dummy_beam_over_iceoryx2() {
-    let dir = temp_dir("conf-dummy-ipc");
     let scene = Scene::load("dummy-oscillator", &[]).unwrap();
-    let file = scene.write_to(&dir).unwrap();
-    let mut fleet = Fleet::new();
-    let link = fleet
-        .launch(
-            Role::Beam,
-            "dummy-beam",
-            &file,
-            &dir,
-            Wait::Poll {
-                spin: Duration::from_micros(30),
-            },
-            Wait::Poll {
-                spin: Duration::from_micros(30),
-            },
-        )
-        .unwrap();
-    let mut c = Client::new("beam", link);
-    beam_side(&mut c, &dir, &dummy_case());
-    drop(c);
-    fleet.wait_all(Duration::from_secs(5));
+    passes_over_iceoryx2("dummy-beam", &scene, "conf-dummy-ipc", &dummy_case());
 }
 
-/// The reference strip of the CalculiX data: 0.5 m aluminium, clamped at both ends.
-const FEM_SCENE: &str = r#"
-duration = 0.01
-[beam]
-length = 0.5
-width = 0.05
-thickness = 0.003
-youngs_modulus = 70e9
-density = 2700.0
-elements = 20
-ends = ["clamped", "clamped"]
-[coupling]
-dt = 1e-4
-samples_per_element = 2
-"#;
-
-fn fem_case() -> BeamCase {
-    BeamCase {
-        dt: 1e-4,
-        steps: 300,
-        force_per_sample: 0.2,
-    }
+fn fem_scene(sets: &[String]) -> Scene {
+    Scene::from_text("fem-conformance", conform::DEFAULT_BEAM_SCENE, sets).unwrap()
 }
 
 #[test]
 fn fem_solver_in_process() {
-    let scene = Scene::from_text("fem-conformance", FEM_SCENE, &[]).unwrap();
-    let p = participants::build(Role::Beam, &scene, None).unwrap();
+    let p = participants::build(Role::Beam, &fem_scene(&[]), None).unwrap();
     let mut c = Client::new("beam", LocalLink::new(p));
-    beam_side(&mut c, &temp_dir("conf-fem-local"), &fem_case());
+    let r = beam_side(&mut c, &temp_dir("conf-fem-local"), &BeamCase::new(1e-4));
+    assert_eq!(
+        r.get("protocol.routed-equals-unrouted").map(|c| c.status),
+        Some(Status::Skip),
+        "in process nothing is routed"
+    );
 }
 
 #[test]
 fn fem_solver_over_iceoryx2() {
-    let dir = temp_dir("conf-fem-ipc");
-    let scene = Scene::from_text("fem-conformance", FEM_SCENE, &[]).unwrap();
-    let file = scene.write_to(&dir).unwrap();
-    let mut fleet = Fleet::new();
-    let link = fleet
-        .launch(
-            Role::Beam,
-            "fem-solver",
-            &file,
-            &dir,
-            // Both wait policies of the transport: the coordinator spins, the beam naps first.
-            Wait::Spin {
-                spin: Duration::from_micros(30),
-            },
-            Wait::Poll {
-                spin: Duration::from_micros(30),
-            },
-        )
-        .unwrap();
-    let mut c = Client::new("beam", link);
-    beam_side(&mut c, &dir, &fem_case());
-    drop(c);
-    fleet.wait_all(Duration::from_secs(5));
+    passes_over_iceoryx2(
+        "fem-solver",
+        &fem_scene(&[]),
+        "conf-fem-ipc",
+        &BeamCase::new(1e-4),
+    );
 }
 
 #[test]
-fn fem_solver_with_generalized_alpha_is_passive() {
-    // Numerical dissipation may only remove energy: the passivity check of the suite holds.
-    let scene = Scene::from_text(
-        "fem-conformance",
-        FEM_SCENE,
-        &[
-            "coupling.beam_scheme=\"generalized-alpha\"".into(),
-            "coupling.beam_rho_inf=0.0".into(),
-        ],
-    )
-    .unwrap();
+fn fem_solver_with_generalized_alpha_conforms() {
+    // Numerical dissipation only removes energy: measured 1.29 % of the interface work over the
+    // suite's run with rho_inf = 0 (the most dissipative setting), so 2 % is allowed here.
+    let scene = fem_scene(&[
+        "coupling.beam_scheme=\"generalized-alpha\"".into(),
+        "coupling.beam_rho_inf=0.0".into(),
+    ]);
     let p = participants::build(Role::Beam, &scene, None).unwrap();
     let mut c = Client::new("beam", LocalLink::new(p));
-    beam_side(&mut c, &temp_dir("conf-fem-ga"), &fem_case());
+    let case = BeamCase {
+        energy_tolerance: 0.02,
+        ..BeamCase::new(1e-4)
+    };
+    beam_side(&mut c, &temp_dir("conf-fem-ga"), &case);
+}
+
+/// How a [`Broken`] beam departs from the contract.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Flaw {
+    /// Moves against the load (reads the force with the wrong sign).
+    AgainstLoad,
+    /// Reports velocities twice too large.
+    FastVelocity,
+    /// Reports half the interface work it received (energy from nowhere).
+    CreatesEnergy,
+    /// Creeps up by 1 nm a step while unloaded.
+    Creeps,
+}
+
+/// A dummy beam with one flaw.
+struct Broken {
+    inner: DummyBeam,
+    flaw: Flaw,
+    unloaded: bool,
+    creep: f64,
+}
+
+impl Participant for Broken {
+    fn name(&self) -> &str {
+        "broken-beam"
+    }
+    fn declare(&self) -> Declaration {
+        self.inner.declare()
+    }
+    fn initialize(&mut self, vertices: usize) -> Result<(), ParticipantError> {
+        self.inner.initialize(vertices)
+    }
+    fn read(&mut self, field: Field, data: &[[f64; 2]]) -> Result<(), ParticipantError> {
+        self.unloaded = data.iter().all(|f| f[1] == 0.0);
+        if self.flaw == Flaw::AgainstLoad {
+            let flipped: Vec<[f64; 2]> = data.iter().map(|f| [-f[0], -f[1]]).collect();
+            return self.inner.read(field, &flipped);
+        }
+        self.inner.read(field, data)
+    }
+    fn do_step(&mut self, t: f64, dt: f64) -> Result<StepOutcome, ParticipantError> {
+        let out = self.inner.do_step(t, dt)?;
+        if self.flaw == Flaw::Creeps && self.unloaded && out == StepOutcome::Ok {
+            self.creep += 1e-9;
+        }
+        Ok(out)
+    }
+    fn write(&self, field: Field, out: &mut [[f64; 2]]) -> Result<(), ParticipantError> {
+        self.inner.write(field, out)?;
+        for p in out.iter_mut() {
+            match (self.flaw, field) {
+                (Flaw::FastVelocity, Field::Velocity) => p[1] *= 2.0,
+                (Flaw::Creeps, Field::Position) => p[1] += self.creep,
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+    fn observe(&self, out: &mut [f64]) {
+        self.inner.observe(out);
+        if self.flaw == Flaw::CreatesEnergy {
+            out[2] *= 0.5; // interface_work
+        }
+    }
+    fn save_state(&self) -> Vec<u8> {
+        self.inner.save_state()
+    }
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ParticipantError> {
+        self.inner.restore_state(bytes)
+    }
+    fn write_frame(&mut self, index: u64) -> Result<(), ParticipantError> {
+        self.inner.write_frame(index)
+    }
+    fn terminate(&mut self) -> Result<(), ParticipantError> {
+        self.inner.terminate()
+    }
+}
+
+#[test]
+fn each_physics_check_fails_its_broken_beam_and_says_by_how_much() {
+    let cases = [
+        (
+            Flaw::AgainstLoad,
+            "physics.moves-with-load",
+            "moved 1.320e-4 m on average",
+        ),
+        (
+            Flaw::FastVelocity,
+            "physics.velocity-matches-positions",
+            "49.998 % of the largest speed",
+        ),
+        (
+            Flaw::CreatesEnergy,
+            "physics.work-matches-energy",
+            "-100.0000 % lost (negative: created",
+        ),
+        (
+            Flaw::Creeps,
+            "physics.at-rest-stays-at-rest",
+            "largest displacement 1.000e-8 m",
+        ),
+    ];
+    for (flaw, check, says) in cases {
+        let beam = Broken {
+            inner: DummyBeam::new(1.0, 4.0e4, 1.0, 5),
+            flaw,
+            unloaded: true,
+            creep: 0.0,
+        };
+        let mut c = Client::new("beam", LocalLink::new(beam));
+        let dir = temp_dir(&format!("conf-broken-{flaw:?}"));
+        let report = conform::beam_side(&mut c, &dir, &dummy_case(), None);
+        let failed: Vec<&str> = report.failures().iter().map(|c| c.name).collect();
+        println!("{flaw:?}:\n{report}");
+        // A beam moving against the load also reports work the load did not do; every other
+        // flaw trips its own check alone.
+        let expected: &[&str] = match flaw {
+            Flaw::AgainstLoad => &[check, "physics.work-matches-energy"],
+            _ => &[check],
+        };
+        assert_eq!(failed, expected, "{flaw:?}:\n{report}");
+        let detail = &report.get(check).unwrap().detail;
+        assert!(detail.contains(says), "{flaw:?}: `{detail}` lacks `{says}`");
+    }
 }
