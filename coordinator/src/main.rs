@@ -207,9 +207,24 @@ fn run_once(loaded: &Scene, opts: &RunOptions) -> ExitCode {
             );
             ExitCode::SUCCESS
         }
+        Err(coordinator::RunError::Unstable(v)) => {
+            // Stopped by the stability guard: the output so far, its summary and the report
+            // (stability first) are there; exit status 3 says the result is not physical.
+            eprintln!("error: {v}");
+            match coordinator::report::write_report(&opts.out) {
+                Ok(path) => eprintln!("report: {}", path.display()),
+                Err(e) => eprintln!("warning: no report: {e}"),
+            }
+            ExitCode::from(3)
+        }
         Err(e) => {
             eprintln!("error: {e}");
-            ExitCode::FAILURE
+            // A bad scene is the caller's input, as for `check`: status 2.
+            if matches!(e, coordinator::RunError::Scene(_)) {
+                ExitCode::from(2)
+            } else {
+                ExitCode::FAILURE
+            }
         }
     }
 }
@@ -317,21 +332,6 @@ fn main() -> ExitCode {
                 }
             }
         }
-        Command::Scenes { print: None } => {
-            for s in builtin::SCENES {
-                println!("{:<24} {}", s.name, s.about);
-            }
-            ExitCode::SUCCESS
-                    } else {
-                        ExitCode::FAILURE
-                    }
-                }
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    ExitCode::from(2)
-                }
-            }
-        }
         Command::Conform {
             beam,
             scene,
@@ -379,6 +379,21 @@ fn main() -> ExitCode {
                     println!("{report}");
                     if report.passed() {
                         ExitCode::SUCCESS
+                    } else {
+                        ExitCode::FAILURE
+                    }
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(2)
+                }
+            }
+        }
+        Command::Scenes { print: None } => {
+            for s in builtin::SCENES {
+                println!("{:<24} {}", s.name, s.about);
+            }
+            ExitCode::SUCCESS
         }
         Command::Scenes { print: Some(name) } => match builtin::find(&name) {
             Some(text) => {

@@ -13,6 +13,7 @@ use interface::{CallError, Client, Declaration, Field, Link, LocalLink, SceneErr
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
+use crate::guard::{self, Guard, Violation};
 use crate::launch::{Death, Fleet, INTERRUPTED};
 use crate::output::{FrameIndex, TimeSeries, participant_figures};
 use crate::participants::{self, Role};
@@ -73,6 +74,9 @@ pub enum RunError {
     },
     /// The participants' interfaces do not fit together.
     Mismatch(String),
+    /// The stability guard stopped a run that became unphysical (exit status 3); the output
+    /// up to that step, `summary.json` with its `stability` and the report are written.
+    Unstable(Box<Violation>),
     /// A built-in participant's executable was built from other sources than this coordinator.
     Stale(String),
     /// A participant process ended without being told to (in any phase: set-up, handshake,
@@ -108,6 +112,7 @@ impl fmt::Display for RunError {
                 "{error}, at simulated time t = {t:.6e} s (coupling step {step} of {steps})"
             ),
             RunError::Mismatch(m) => write!(f, "interface mismatch: {m}"),
+            RunError::Unstable(v) => write!(f, "{v}"),
             RunError::Stale(m) => write!(f, "stale participant: {m}"),
             RunError::Died {
                 death,
@@ -484,6 +489,13 @@ fn drive<B: Link, D: Link>(
         take_frame(&mut beam, &mut dem, 0, &mut frame)?;
     }
 
+    let mut guard = Guard::new(
+        scene.guard,
+        guard_context(scene),
+        &beam_hs.declaration.observables,
+        &dem_hs.declaration.observables,
+    );
+    let mut unstable = None;
     let bar = progress_bar(opts.progress, steps, first_step, scene.duration);
     let mut coupler = Coupler::new(scene.coupling.scheme, routing, first_step, dt);
     let mut last_beam_obs = Vec::new();
@@ -512,6 +524,34 @@ fn drive<B: Link, D: Link>(
         last_beam_obs.extend_from_slice(beam.observables());
         last_dem_obs.clear();
         last_dem_obs.extend_from_slice(dem.observables());
+        if let Err(v) = guard.check(
+            done,
+            done as f64 * dt,
+            &last_beam_obs,
+            &last_dem_obs,
+            &state,
+        ) {
+            // The step that violated is the last row. The commands already sent ahead are
+            // finished (in every mode the same steps: the participants end in one state) and
+            // not recorded.
+            write_row(done, &last_beam_obs, &last_dem_obs, &state)?;
+            let at_violation = state.clone();
+            let drained = (done..=step + scheme::sent_ahead(step, stops_after)).try_for_each(|k| {
+                coupler
+                    .step(&mut beam, &mut dem, &mut state, k, |_| true)
+                    .map_err(|e| fail(e, k))
+            });
+            state = at_violation;
+            if let Err(e) = drained {
+                let diagnosis = format!(
+                    "{} (finishing the steps already commanded then failed: {e})",
+                    v.diagnosis
+                );
+                return Err(RunError::Unstable(Box::new(Violation { diagnosis, ..v })));
+            }
+            unstable = Some((done, v));
+            break;
+        }
         if done % row_every == 0 || done == steps {
             write_row(done, &last_beam_obs, &last_dem_obs, &state)?;
         }
@@ -600,6 +640,8 @@ fn drive<B: Link, D: Link>(
         "impulse_to_beam_ns": state.impulse_to_beam,
         "impulse_from_dem_ns": state.impulse_from_dem,
         "energy": energy_summary(&beam_final, &dem_final),
+        "stability": guard.summary(),
+        "steps_done": unstable.as_ref().map_or(steps, |(done, _)| *done),
         "final": { "beam": beam_final, "dem": dem_final },
         "figures": {
             "beam": participant_figures(&opts.out, &beam_hs.name),
@@ -609,10 +651,47 @@ fn drive<B: Link, D: Link>(
     });
     let text = serde_json::to_string_pretty(&summary).expect("JSON values serialize");
     std::fs::write(opts.out.join("summary.json"), text).map_err(io("cannot write summary.json"))?;
+    if let Some((_, v)) = unstable {
+        return Err(RunError::Unstable(Box::new(v)));
+    }
     Ok(RunReport {
         summary,
         out: opts.out.clone(),
     })
+}
+
+/// What the guard knows of the run for its diagnoses: the scheme and steps, and the beam's mass,
+/// first frequency and the gravity when the scene states them in a form the coordinator reads
+/// (the built-in beam's `[beam]`, or the dummies' `[dummy]`).
+fn guard_context(scene: &Scene) -> guard::Context {
+    let dummy = scene.table.get("dummy");
+    let dummy_value = |k: &str| dummy.and_then(|d| d.get(k)).and_then(toml::Value::as_float);
+    let beam_mass = scene
+        .beam
+        .as_ref()
+        .map(|b| (b.density * b.width * b.thickness + b.added_mass_per_length) * b.length)
+        .or_else(|| dummy_value("plate_mass"));
+    let beam_frequency_hz = scene
+        .beam
+        .as_ref()
+        .and_then(|b| study::first_frequency(b, 0.0).ok());
+    let gravity = scene
+        .table
+        .get("gravity")
+        .and_then(toml::Value::as_array)
+        .and_then(|g| {
+            let c: Vec<f64> = g.iter().filter_map(toml::Value::as_float).collect();
+            (c.len() == 2).then(|| c[0].hypot(c[1]))
+        })
+        .or_else(|| dummy_value("gravity").map(f64::abs));
+    guard::Context {
+        scheme: scene.coupling.scheme,
+        dt: scene.coupling.dt,
+        dem_substeps: scene.coupling.dem_substeps,
+        beam_mass,
+        beam_frequency_hz,
+        gravity,
+    }
 }
 
 /// The energy terms of both sides at the end, and how well the interface conserved energy:

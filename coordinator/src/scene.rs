@@ -174,6 +174,8 @@ pub struct Scene {
     /// `[beam]` as the built-in beam solver reads it, if the scene has a beam it understands
     /// (for the applied-load column and the studies' beam closed forms).
     pub beam: Option<fem_solver::BeamConfig>,
+    /// `[guard]`: the stability guard's thresholds (on by default).
+    pub guard: crate::guard::GuardConfig,
 }
 
 fn parse_error(source: &str, message: String) -> SceneError {
@@ -231,6 +233,9 @@ impl Scene {
             .ok_or_else(|| field(FieldError::new("coupling", "missing table [coupling]")))?;
         let output: OutputConfig = sub_table(source, &table, "output")?.unwrap_or_default();
         let study: Option<Study> = sub_table(source, &table, "study")?;
+        let guard: crate::guard::GuardConfig =
+            sub_table(source, &table, "guard")?.unwrap_or_default();
+        guard.validate().map_err(field)?;
         let beam = table.get("beam").and_then(|b| b.clone().try_into().ok());
         let scene = Scene {
             source: source.to_string(),
@@ -240,6 +245,7 @@ impl Scene {
             output,
             study,
             beam,
+            guard,
         };
         scene.validate().map_err(field)?;
         Ok(scene)

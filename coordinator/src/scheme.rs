@@ -92,6 +92,16 @@ pub fn sample_beam<B: Link>(
 /// the next); two leave room for a hiccup of the coordinator (writing a row, being preempted).
 pub const LOOKAHEAD: u64 = 2;
 
+/// How many steps past `n` the commands sent with step `n` reach under direct routing: up to
+/// [`LOOKAHEAD`], never past a step after which `stops_after` says the coordinator acts. A run
+/// that stops early finishes exactly these steps in every mode and routing, so all of them end
+/// in the same state.
+pub fn sent_ahead(n: u64, stops_after: impl Fn(u64) -> bool) -> u64 {
+    (n..n + LOOKAHEAD)
+        .find(|&k| stops_after(k))
+        .map_or(LOOKAHEAD, |k| k - n)
+}
+
 /// The seq numbers of one participant's commands for its last coupling steps.
 #[derive(Debug, Default, Clone, Copy)]
 struct Sent {
@@ -169,9 +179,7 @@ impl Coupler {
         // Every command can go out before its inputs exist (they are routed from the partner's
         // replies), so the participants find their next command waiting and never wait for
         // the coordinator; it only has to keep the queue filled.
-        let until = (n..n + LOOKAHEAD)
-            .find(|&k| stops_after(k))
-            .unwrap_or(n + LOOKAHEAD);
+        let until = n + sent_ahead(n, stops_after);
         for k in n..=until {
             match self.scheme {
                 Scheme::SerialBeamFirst => {

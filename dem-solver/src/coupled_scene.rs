@@ -12,7 +12,7 @@ use crate::participant::DemParticipant;
 
 /// Tables of a coupled scene that belong to others (the coordinator, the beam, the dummies,
 /// the study).
-const FOREIGN: [&str; 5] = ["beam", "coupling", "output", "dummy", "study"];
+const FOREIGN: [&str; 6] = ["beam", "coupling", "output", "dummy", "study", "guard"];
 
 /// Build the DEM participant from the scene `table` (its top-level DEM keys, and
 /// `coupling.dem_substeps`); `source` names the scene in errors.

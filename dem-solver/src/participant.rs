@@ -104,6 +104,7 @@ impl DemParticipant {
             v.push(format!("wall{k}_fy"));
         }
         v.push("contacts".into());
+        v.push("max_overlap_ratio".into());
         v
     }
 
@@ -257,6 +258,7 @@ impl Participant for DemParticipant {
             v.push(f[1]);
         }
         v.push(self.sim.contact_count() as f64);
+        v.push(self.sim.max_overlap_ratio());
         for (o, x) in out.iter_mut().zip(v) {
             *o = x;
         }

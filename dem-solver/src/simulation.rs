@@ -381,6 +381,26 @@ impl Simulation {
         }
     }
 
+    /// The largest overlap of any contact at the current state, as a fraction of the smaller
+    /// radius (of the disk's radius for a wall or the boundary); 0 without contacts. What a
+    /// soft-contact model can be trusted with: about 1 % is accurate, tens of percent are not
+    /// grains any more.
+    pub fn max_overlap_ratio(&self) -> f64 {
+        let mut worst: f64 = 0.0;
+        self.visit_pairs(|c| {
+            let r = self.disks.packed[c.i]
+                .radius
+                .min(self.disks.packed[c.j].radius);
+            worst = worst.max(c.overlap / r);
+        });
+        for b in &self.boundary_contacts {
+            let d = &self.disks.packed[b.disk as usize];
+            let dist = (d.x - b.point[0]).hypot(d.y - b.point[1]);
+            worst = worst.max((d.radius - dist).max(0.0) / d.radius);
+        }
+        worst
+    }
+
     /// Visit every disk-disk contact (forces recomputed from the current state).
     pub fn visit_pairs(&self, f: impl FnMut(&PairContact)) {
         let c = self.coefficients();
