@@ -39,6 +39,42 @@ pub const SCENES: &[Builtin] = &[
         toml: include_str!("../scenes/gleb-bending.toml"),
     },
     Builtin {
+        name: "hard-heavy-layer",
+        about: "hard case: steel shot 50 times the strip's mass (added-mass instability of staggered coupling)",
+        base: None,
+        toml: include_str!("../scenes/hard-heavy-layer.toml"),
+    },
+    Builtin {
+        name: "hard-stiff-contacts",
+        about: "hard case: the paper's layer with 2e6 N/m contacts, 500 DEM substeps per coupling step",
+        base: Some(GLEB),
+        toml: include_str!("../scenes/hard-stiff-contacts.toml"),
+    },
+    Builtin {
+        name: "hard-impact",
+        about: "hard case: a 5 mm steel disk dropped at 3 m/s; the impact lasts about one coupling step",
+        base: None,
+        toml: include_str!("../scenes/hard-impact.toml"),
+    },
+    Builtin {
+        name: "hard-thick-layer",
+        about: "hard case: 30 rows of sand, about 3 times the strip's mass",
+        base: Some(GLEB),
+        toml: include_str!("../scenes/hard-thick-layer.toml"),
+    },
+    Builtin {
+        name: "hard-undamped",
+        about: "hard case: the default system with Newmark, no numerical dissipation in the beam",
+        base: Some(GLEB),
+        toml: include_str!("../scenes/hard-undamped.toml"),
+    },
+    Builtin {
+        name: "hard-cantilever",
+        about: "hard case: the layer on a clamped-free strip, grains sliding off its tip",
+        base: None,
+        toml: include_str!("../scenes/hard-cantilever.toml"),
+    },
+    Builtin {
         name: "dummy-oscillator",
         about: "solver dummies: a lumped mass on a spring-supported plate (two-mass oscillator with a closed form)",
         base: None,

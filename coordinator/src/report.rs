@@ -443,6 +443,9 @@ fn assemble(page: &Page, summary: Option<&serde_json::Value>) -> String {
         "# Report: {name}\n\nOutput folder `{}`.\n",
         page.dir.display()
     );
+    if let Some(stability) = summary.and_then(|s| s.get("stability")) {
+        out.push_str(&stability_section(stability));
+    }
     if !page.notes.is_empty() {
         out.push_str("\n## Missing or partial data\n\n");
         for n in &page.notes {
@@ -450,6 +453,58 @@ fn assemble(page: &Page, summary: Option<&serde_json::Value>) -> String {
         }
     }
     out.push_str(&page.body);
+    out
+}
+
+/// The stability guard's verdict, first on the page: an unstable run's figures are not results.
+fn stability_section(s: &serde_json::Value) -> String {
+    let mut out = String::from("\n## Stability\n\n");
+    let verdict = s["verdict"].as_str().unwrap_or("unknown");
+    if let Some(v) = s.get("first_violation").filter(|v| !v.is_null()) {
+        let _ = writeln!(
+            out,
+            "**UNSTABLE: the run was stopped at t = {:.6e} s (coupling step {}); nothing below \
+             is a physical result.**\n\n{}\n",
+            v["t_s"].as_f64().unwrap_or(f64::NAN),
+            v["step"],
+            v["diagnosis"].as_str().unwrap_or("")
+        );
+    } else {
+        let _ = writeln!(
+            out,
+            "Verdict: **{verdict}** (guard {}, checks: {}).\n",
+            s["guard"].as_str().unwrap_or("?"),
+            s["checks"]
+                .as_array()
+                .map(|c| c
+                    .iter()
+                    .filter_map(|x| x.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "))
+                .unwrap_or_default()
+        );
+    }
+    let w = &s["worst"];
+    let num = |k: &str| {
+        w[k].as_f64()
+            .map_or("-".to_string(), |x| format!("{x:.3e}"))
+    };
+    let t = &s["thresholds"];
+    let _ = writeln!(
+        out,
+        "| worst over the run | value | limit |\n|---|---|---|\n\
+         | interface energy error / energy scale | {} | {} |\n\
+         | energy created / energy scale | {} | {} |\n\
+         | largest overlap / radius | {} | {} |\n\
+         | energy scale (J) | {} | |",
+        num("interface_energy_error_over_scale"),
+        t["energy_tolerance"],
+        num("energy_created_over_scale"),
+        t["energy_tolerance"],
+        num("max_overlap_ratio"),
+        t["max_overlap_ratio"],
+        num("energy_scale_j"),
+    );
     out
 }
 
