@@ -10,6 +10,11 @@ use crate::scene::Scene;
 
 /// Validate `scene` and describe it, or return the first error (naming file, field and reason).
 pub fn report(scene: &Scene) -> Result<String, SceneError> {
+    // Every table, then the size, before anything heavy (the DEM's packing) is built.
+    for role in [Role::Beam, Role::Dem] {
+        participants::validate(role, scene)?;
+    }
+    let size = crate::estimate::check_size(scene)?;
     // Building the participants runs every solver's own validation of its tables (the built-in
     // solvers are built once, below, where their figures are read).
     if scene.coupling.beam_solver != "fem-solver" {
@@ -21,6 +26,7 @@ pub fn report(scene: &Scene) -> Result<String, SceneError> {
     let c = &scene.coupling;
     let mut s = String::new();
     let _ = writeln!(s, "scene: {} (valid)", scene.source);
+    let _ = writeln!(s, "{size}");
     let _ = writeln!(
         s,
         "duration: {:.6e} s in {} coupling steps",

@@ -7,6 +7,7 @@ pub mod builtin;
 pub mod check;
 pub mod compare;
 pub mod conform;
+pub mod estimate;
 pub mod guard;
 pub mod launch;
 pub mod output;

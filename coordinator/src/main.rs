@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::Ordering;
 use std::time::Duration;
 
 use clap::{Parser, Subcommand, ValueEnum};
@@ -60,6 +61,9 @@ enum Command {
         /// Do not show a progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Run a layer larger than the documented cap (never one that exceeds the memory).
+        #[arg(long)]
+        allow_large: bool,
     },
     /// List the built-in scenes (or print one's full TOML).
     Scenes {
@@ -127,6 +131,9 @@ enum Command {
         /// Override a scene value (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Accept a layer larger than the documented cap (never one that exceeds the memory).
+        #[arg(long)]
+        allow_large: bool,
     },
     /// Check a beam participant against the protocol and the physics a coupling relies on
     /// (docs/protocol.md): exit status 0 if every check passes, 1 if one fails, 2 if it cannot
@@ -239,7 +246,9 @@ fn main() -> ExitCode {
             set,
             restart,
             quiet,
+            allow_large,
         } => {
+            coordinator::estimate::ALLOW_LARGE.store(allow_large, Ordering::Relaxed);
             let loaded = match Scene::load(&scene, &set) {
                 Ok(s) => s,
                 Err(e) => {
@@ -463,7 +472,16 @@ fn main() -> ExitCode {
                 }
             }
         }
-        Command::Check { scene, set } => match Scene::load(&scene, &set) {
+        Command::Check {
+            scene,
+            set,
+            allow_large,
+        } => match (
+            coordinator::estimate::ALLOW_LARGE.store(allow_large, Ordering::Relaxed),
+            Scene::load(&scene, &set),
+        )
+            .1
+        {
             Ok(s) => match coordinator::check::report(&s) {
                 Ok(text) => {
                     print!("{text}");

@@ -115,10 +115,7 @@ impl DummyConfig {
                 FieldError::new("dummy", "the dummy participants need a [dummy] table"),
             )
         })?;
-        let c: DummyConfig = table.try_into().map_err(|e: toml::de::Error| SceneError {
-            source: scene.source.clone(),
-            kind: interface::scene::SceneErrorKind::Parse(format!("[dummy]: {e}")),
-        })?;
+        let c: DummyConfig = interface::scene::from_value(&scene.source, "dummy", table)?;
         let check = || -> Result<(), FieldError> {
             positive("dummy.plate_mass", c.plate_mass)?;
             positive("dummy.plate_stiffness", c.plate_stiffness)?;
@@ -200,6 +197,35 @@ pub fn build(
                 ),
             ),
         )),
+    }
+}
+
+/// Validate `role`'s part of `scene` as its solver would, without the heavy work: the beam is
+/// built (its matrices are quick), the DEM's tables are parsed and validated but no packing is
+/// generated or settled, the dummies are built. An outside executable validates its own tables
+/// when it starts; here only its path is checked.
+pub fn validate(role: Role, scene: &Scene) -> Result<(), SceneError> {
+    match (role, role.solver(scene)) {
+        (Role::Dem, "dem-solver") => {
+            dem_solver::coupled_scene::validate_scene_table(&scene.source, &scene.table).map(|_| ())
+        }
+        (_, solver) if is_builtin(solver) => build(role, scene, None).map(|_| ()),
+        (role, path) => {
+            if std::path::Path::new(path).is_file() {
+                Ok(())
+            } else {
+                Err(SceneError::field(
+                    &scene.source,
+                    FieldError::new(
+                        format!("coupling.{}_solver", role.name()),
+                        format!(
+                            "`{path}` is neither a built-in solver (fem-solver, dem-solver, \
+                             dummy-beam, dummy-layer) nor an executable file"
+                        ),
+                    ),
+                ))
+            }
+        }
     }
 }
 

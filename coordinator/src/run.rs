@@ -163,6 +163,15 @@ struct CoordinatorState {
 
 /// Run `scene` as `opts` says.
 pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError> {
+    // The whole scene, every participant's tables, before anything is written or started: a
+    // bad scene is refused here in both modes (exit status 2), not by a participant process.
+    for role in [Role::Beam, Role::Dem] {
+        participants::validate(role, scene).map_err(RunError::Scene)?;
+    }
+    let size = crate::estimate::check_size(scene).map_err(RunError::Scene)?;
+    if opts.progress {
+        eprintln!("{size}");
+    }
     std::fs::create_dir_all(&opts.out).map_err(io("cannot create the output folder"))?;
     let scene_file = scene
         .write_to(&opts.out)

@@ -307,11 +307,8 @@ fn sub_table<T: serde::de::DeserializeOwned>(
 ) -> Result<Option<T>, SceneError> {
     match table.get(key) {
         None => Ok(None),
-        Some(v) => v
-            .clone()
-            .try_into()
-            .map(Some)
-            .map_err(|e: toml::de::Error| parse_error(source, format!("[{key}]: {e}"))),
+        // Type errors name the field (`study.settle_time`), not only the table.
+        Some(v) => interface::scene::from_value(source, key, v.clone()).map(Some),
     }
 }
 

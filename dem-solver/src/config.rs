@@ -290,7 +290,38 @@ impl ContactConfig {
     }
 }
 
+impl SceneConfig {
+    /// How many disks the scene holds, estimated without generating the packing (from above:
+    /// the generator's rows times its disks per row); a packing loaded from a file counts 0.
+    pub fn estimated_disks(&self) -> f64 {
+        self.particles.len() as f64
+            + self
+                .packing
+                .as_ref()
+                .and_then(PackingConfig::estimated_disks)
+                .unwrap_or(0.0)
+    }
+}
+
 impl PackingConfig {
+    /// How many disks this packing generates, estimated from above without generating it;
+    /// `None` for a packing loaded from a file or one that does not validate.
+    pub fn estimated_disks(&self) -> Option<f64> {
+        if self.file.is_some() {
+            return None;
+        }
+        let spec = self.layer_spec().ok()?;
+        let r = spec.radius.max();
+        let pitch = 2.0 * r;
+        let per_row = ((spec.x1 - spec.x0) / pitch).floor().max(1.0);
+        let rows = match spec.count {
+            crate::packing::LayerCount::Layers(n) => n as f64,
+            // Hexagonal rows rise by sqrt(3) r, random ones by at least the pitch.
+            crate::packing::LayerCount::Height(h) => (h / (3f64.sqrt() * r)).ceil() + 1.0,
+        };
+        Some(per_row * rows)
+    }
+
     fn layer_spec(&self) -> Result<LayerSpec, FieldError> {
         let kind = self.kind.ok_or_else(|| {
             FieldError::new(

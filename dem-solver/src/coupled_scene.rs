@@ -5,7 +5,7 @@
 
 use std::path::PathBuf;
 
-use interface::scene::{FieldError, SceneError, SceneErrorKind};
+use interface::scene::{FieldError, SceneError};
 
 use crate::config::SceneConfig;
 use crate::participant::DemParticipant;
@@ -21,17 +21,22 @@ pub fn from_scene_table(
     table: &toml::Table,
     out_dir: Option<PathBuf>,
 ) -> Result<DemParticipant, SceneError> {
+    let (config, substeps) = validate_scene_table(source, table)?;
+    DemParticipant::new(&config, substeps, out_dir).map_err(|e| SceneError::field(source, e))
+}
+
+/// Parse and validate the DEM's part of the scene `table` without building the layer (no
+/// packing is generated or settled): what the coordinator checks before it starts anything.
+/// Returns the configuration and the substeps per coupling step.
+pub fn validate_scene_table(
+    source: &str,
+    table: &toml::Table,
+) -> Result<(SceneConfig, usize), SceneError> {
     let mut own = table.clone();
     for key in FOREIGN {
         own.remove(key);
     }
-    let config: SceneConfig =
-        toml::Value::Table(own)
-            .try_into()
-            .map_err(|e: toml::de::Error| SceneError {
-                source: source.to_string(),
-                kind: SceneErrorKind::Parse(e.to_string()),
-            })?;
+    let config: SceneConfig = interface::scene::from_value(source, "", toml::Value::Table(own))?;
     let substeps = match table.get("coupling").and_then(|c| c.get("dem_substeps")) {
         None => 1,
         Some(toml::Value::Integer(n)) if *n >= 1 => *n as usize,
@@ -48,5 +53,5 @@ pub fn from_scene_table(
     config
         .validate()
         .map_err(|e| SceneError::field(source, e))?;
-    DemParticipant::new(&config, substeps, out_dir).map_err(|e| SceneError::field(source, e))
+    Ok((config, substeps))
 }

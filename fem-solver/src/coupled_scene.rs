@@ -5,7 +5,7 @@
 
 use std::path::PathBuf;
 
-use interface::scene::{FieldError, SceneError, SceneErrorKind};
+use interface::scene::{FieldError, SceneError};
 use serde::Deserialize;
 
 use crate::config::BeamConfig;
@@ -39,10 +39,7 @@ fn parse<T: serde::de::DeserializeOwned>(
             FieldError::new(key, format!("missing table [{key}]")),
         )
     })?;
-    value.try_into().map_err(|e: toml::de::Error| SceneError {
-        source: source.to_string(),
-        kind: SceneErrorKind::Parse(format!("[{key}]: {e}")),
-    })
+    interface::scene::from_value(source, key, value)
 }
 
 /// Build the beam participant from the scene `table` (`[beam]` and the beam's keys of
@@ -63,6 +60,14 @@ pub fn from_scene_table(
     beam.validate().map_err(|e| field(e.within("beam")))?;
     let scheme =
         TimeScheme::from_names(keys.beam_scheme.as_deref(), keys.beam_rho_inf).map_err(field)?;
+    // Found by the scene fuzz (coordinator/tests/bad_input.rs): a huge count overflowed the
+    // sample count instead of being refused.
+    if !(1..=1000).contains(&keys.samples_per_element) {
+        return Err(field(FieldError::new(
+            "coupling.samples_per_element",
+            format!("must lie in [1, 1000], got {}", keys.samples_per_element),
+        )));
+    }
     let coupling = BeamCoupling {
         samples_per_element: keys.samples_per_element,
         scheme,

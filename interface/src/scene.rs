@@ -138,3 +138,137 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(
         kind: SceneErrorKind::Parse(e.to_string()),
     })
 }
+
+/// Deserialize `value`, the table at dotted path `table` of a scene (`""` for the top level),
+/// into `T`; a type error, a missing or an unknown key is reported as a field error naming the
+/// full path of the offending field (`study.settle_time: invalid type: sequence, expected f64`).
+///
+/// On an error the value is written back to TOML text and parsed again, so the error carries a
+/// position, which is mapped to the key at that position.
+pub fn from_value<T: serde::de::DeserializeOwned>(
+    source: &str,
+    table: &str,
+    value: toml::Value,
+) -> Result<T, SceneError> {
+    let error = match value.clone().try_into::<T>() {
+        Ok(v) => return Ok(v),
+        Err(e) => e,
+    };
+    let reason = error.message().trim().to_string();
+    let located = match &value {
+        toml::Value::Table(t) => {
+            toml::to_string(t)
+                .ok()
+                .and_then(|text| match toml::from_str::<T>(&text) {
+                    Err(e) => e.span().map(|span| key_path_at(&text, span.start)),
+                    Ok(_) => None,
+                })
+        }
+        _ => None,
+    };
+    let mut path: Vec<String> = table
+        .split('.')
+        .filter(|p| !p.is_empty())
+        .map(str::to_string)
+        .collect();
+    let located = located.filter(|p| !p.is_empty()).or_else(|| {
+        // No position (serde buffers an internally tagged enum such as `[study]`): find the
+        // key whose removal turns the error into its absence.
+        let toml::Value::Table(t) = &value else {
+            return None;
+        };
+        // The kind of value the error found (`invalid type: sequence, expected f64`).
+        let found = reason
+            .strip_prefix("invalid type: ")
+            .and_then(|r| r.split([',', ' ']).next())
+            .unwrap_or("");
+        let matches = |v: &toml::Value| match found {
+            "sequence" => v.is_array(),
+            "string" => v.is_str(),
+            "integer" => v.is_integer(),
+            "floating" => v.is_float(),
+            "boolean" => v.is_bool(),
+            "map" => v.is_table(),
+            _ => true,
+        };
+        // A tag (`kind`) goes last: removing it also makes a field go missing.
+        let mut candidates: Vec<&String> = t
+            .iter()
+            .filter(|(_, v)| matches(v))
+            .map(|(k, _)| k)
+            .collect();
+        candidates.sort_by_key(|k| k.as_str() == "kind");
+        candidates
+            .into_iter()
+            .find(|k| {
+                let mut probe = t.clone();
+                probe.remove(k.as_str());
+                match toml::Value::Table(probe).try_into::<T>() {
+                    Ok(_) => true,
+                    Err(e) => e.message().trim() == format!("missing field `{k}`"),
+                }
+            })
+            .map(|k| vec![k.clone()])
+    });
+    path.extend(located.unwrap_or_default());
+    // A missing key is reported at its table: name it.
+    if let Some(rest) = reason.strip_prefix("missing field `")
+        && let Some((name, _)) = rest.split_once('`')
+    {
+        path.push(name.to_string());
+    }
+    let field = if path.is_empty() {
+        "(top level)".to_string()
+    } else {
+        path.join(".")
+    };
+    Err(SceneError::field(source, FieldError::new(field, reason)))
+}
+
+/// The dotted path of the key whose line holds byte `offset` of TOML `text` (as written by
+/// `toml::to_string`: one key per line, `[table]` and `[[array]]` headers).
+fn key_path_at(text: &str, offset: usize) -> Vec<String> {
+    let unquote = |k: &str| k.trim().trim_matches('"').to_string();
+    let mut header: Vec<String> = Vec::new();
+    let mut arrays: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
+    let mut key: Option<String> = None;
+    // The last `[[array]]` header and its indexed path: a `[array.sub]` below it is in it.
+    let mut last_array: Option<(String, Vec<String>)> = None;
+    let mut start = 0;
+    for line in text.split_inclusive('\n') {
+        if start > offset {
+            break;
+        }
+        let t = line.trim();
+        if let Some(name) = t.strip_prefix("[[").and_then(|r| r.split_once("]]")) {
+            let name = name.0.trim().to_string();
+            let n = *arrays
+                .entry(name.clone())
+                .and_modify(|n| *n += 1)
+                .or_insert(0);
+            let mut parts: Vec<String> = name.split('.').map(unquote).collect();
+            if let Some(last) = parts.last_mut() {
+                *last = format!("{last}[{n}]");
+            }
+            header = parts.clone();
+            last_array = Some((name, parts));
+            key = None;
+        } else if let Some(name) = t.strip_prefix('[').and_then(|r| r.split_once(']')) {
+            let name = name.0.trim();
+            header = match &last_array {
+                Some((array, indexed)) if name.starts_with(&format!("{array}.")) => indexed
+                    .iter()
+                    .cloned()
+                    .chain(name[array.len() + 1..].split('.').map(unquote))
+                    .collect(),
+                _ => name.split('.').map(unquote).collect(),
+            };
+            key = None;
+        } else if let Some((k, _)) = t.split_once('=') {
+            key = Some(unquote(k));
+        }
+        start += line.len();
+    }
+    header.extend(key);
+    header
+}

@@ -324,7 +324,15 @@ fn a_participant_built_from_other_sources_is_refused() {
             "--set",
             "duration=0.01",
         ])
-        .args(["--set", "coupling.beam_solver=\"fem-solver\"", "--out"])
+        .args(["--set", "coupling.beam_solver=\"fem-solver\""])
+        // What the coordinator validates for a fem-solver before it starts it (the fake
+        // ignores it).
+        .args([
+            "--set",
+            "beam={length=0.2,width=0.01,thickness=0.001,youngs_modulus=70e9,density=2700.0,\
+             elements=4,ends=[\"clamped\",\"clamped\"]}",
+            "--out",
+        ])
         .arg(&out)
         .env("GLEB_BIN_DIR", &bin)
         .output()
