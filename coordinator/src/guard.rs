@@ -95,6 +95,9 @@ pub struct Context {
     pub beam_frequency_hz: Option<f64>,
     /// Gravitational acceleration (magnitude), m/s^2, if the scene has gravity.
     pub gravity: Option<f64>,
+    /// Whether the built-in beam integrates without numerical dissipation (Newmark, or
+    /// generalized-alpha with rho_inf = 1); `None` for another beam.
+    pub beam_undamped: Option<bool>,
 }
 
 /// The first violation: when, which check, by how much, and why.
@@ -400,6 +403,14 @@ impl Guard {
                     cx.dt
                 ));
             }
+        }
+        if cx.beam_undamped == Some(true) {
+            s.push_str(
+                ". The beam's integrator has no numerical dissipation (coupling.beam_scheme = \
+                 \"newmark\", or generalized-alpha with beam_rho_inf = 1): energy the contacts \
+                 pump into its unresolved element modes stays there; use generalized-alpha with \
+                 beam_rho_inf = 0",
+            );
         }
         if ratio.is_none_or(|r| r < 1.0) {
             s.push_str(&format!(

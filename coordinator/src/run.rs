@@ -693,7 +693,17 @@ fn guard_context(scene: &Scene) -> guard::Context {
             (c.len() == 2).then(|| c[0].hypot(c[1]))
         })
         .or_else(|| dummy_value("gravity").map(f64::abs));
+    // The built-in beam's integrator: Newmark by default, generalized-alpha at rho_inf = 1 is
+    // Newmark too; the dummies and outside beams are not known.
+    let beam_undamped = (scene.coupling.beam_solver == "fem-solver").then(|| {
+        match scene.coupling.beam_scheme.as_deref() {
+            Some("generalized-alpha") => scene.coupling.beam_rho_inf.unwrap_or(0.8) >= 1.0,
+            Some("central-difference") => false,
+            _ => true,
+        }
+    });
     guard::Context {
+        beam_undamped,
         scheme: scene.coupling.scheme,
         dt: scene.coupling.dt,
         dem_substeps: scene.coupling.dem_substeps,
