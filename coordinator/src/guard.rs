@@ -24,9 +24,6 @@ use serde_json::{Value, json};
 use crate::scene::Scheme;
 use crate::scheme::InterfaceState;
 
-/// How much wider the energy limit is in the grace steps (see [`GuardConfig::grace_steps`]).
-pub const GRACE_FACTOR: f64 = 5.0;
-
 /// `[guard]`: the thresholds of the stability guard.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -39,12 +36,12 @@ pub struct GuardConfig {
     /// onto the beam; the added-mass instability of a layer 50 times the beam's mass passes 1
     /// in its first coupling steps and grows to 376.
     pub energy_tolerance: f64,
-    /// Coupling steps at the start (of the run or of a restart) in which the energy limit is
-    /// [`GRACE_FACTOR`] times wider: a layer placed on the beam hands over its weight in the
-    /// first few steps while the energy the system was given is itself tiny, so the ratio is
-    /// noisy there (the default scene: 1.3 and 1.5 at steps 2 and 3, below 0.1 from step 10
-    /// on; a heavy layer's instability: 2.5 at step 10, 92 at step 40, growing; an impact
-    /// lasting one coupling step: 8 at step 2).
+    /// Coupling steps at the start (of the run or of a restart) in which the energy checks only
+    /// watch: a layer placed on the beam hands over its weight in the first few steps while the
+    /// energy the system was given is itself tiny, so the ratio is noise there (the default
+    /// scene: 1.3 and 1.5 at steps 2 and 3, below 0.1 from step 10 on; other scenes that end
+    /// stable pass 5 at steps 2 and 3; a heavy layer's instability: 2.5 at step 10, 92 at step
+    /// 40, growing). A non-finite value or an overlap is stopped at once.
     pub grace_steps: u64,
     /// Largest disk overlap as a fraction of the smaller radius. Soft-contact DEM is accurate
     /// for overlaps of about 1 %; at 20 % the contact law no longer describes the grains.
@@ -302,10 +299,10 @@ impl Guard {
         let scale = self.scale;
         let ratio = |x: f64| if scale > 0.0 { x / scale } else { 0.0 };
         self.checked += 1;
-        // In the grace steps the limit is GRACE_FACTOR times wider and nothing is recorded.
+        // In the grace steps nothing exceeds an infinite limit, and nothing is recorded.
         let graced = self.checked <= self.config.grace_steps;
         let limit = if graced {
-            GRACE_FACTOR * self.config.energy_tolerance
+            f64::INFINITY
         } else {
             self.config.energy_tolerance
         };

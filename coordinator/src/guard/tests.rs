@@ -185,23 +185,8 @@ fn the_grace_steps_pass_the_start_only() {
     );
     let dem = [1e-3, 0.0, 0.0, 1e-3, -1e-4, 0.01];
     let bad = [1e-4, 1e-4, 5e-3, 0.0, 0.0];
-    // 4.1 times the scale: passed in the grace steps, stopped after them.
+    // 4.1 times the scale: watched in the grace steps, stopped after them.
     assert!(g.check(1, 1e-4, &bad, &dem, &carrying(0.1, 1e-4)).is_ok());
     assert!(g.check(2, 2e-4, &bad, &dem, &carrying(0.1, 2e-4)).is_ok());
     assert!(g.check(3, 3e-4, &bad, &dem, &carrying(0.1, 3e-4)).is_err());
-    // 5.9 times: stopped even in the grace steps.
-    let mut g = Guard::new(
-        GuardConfig {
-            grace_steps: 2,
-            ..GuardConfig::default()
-        },
-        context(1.0),
-        &names(&BEAM),
-        &names(&DEM),
-    );
-    let worse = [1e-4, 1e-4, 7e-3, 0.0, 0.0];
-    assert!(
-        g.check(1, 1e-4, &worse, &dem, &carrying(0.1, 1e-4))
-            .is_err()
-    );
 }
