@@ -58,7 +58,7 @@ pub const SCENES: &[Builtin] = &[
     },
     Builtin {
         name: "hard-thick-layer",
-        about: "hard case: 30 rows of sand, about 3 times the strip's mass",
+        about: "hard case: 30 rows of sand, about 39 times the strip's mass",
         base: Some(GLEB),
         toml: include_str!("../scenes/hard-thick-layer.toml"),
     },
