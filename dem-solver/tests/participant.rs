@@ -55,6 +55,7 @@ fn setup() -> (DemParticipant, f64) {
         "gravity_work",
         "boundary_work",
         "contacts",
+        "max_overlap_ratio",
     ];
     assert_eq!(d.observables, expected);
     p.initialize(5).unwrap();
@@ -81,9 +82,17 @@ fn a_resting_disk_weighs_on_the_boundary_and_a_rising_boundary_lifts_it() {
         "{sum} vs {}",
         MASS * G
     );
-    let mut obs = vec![0.0; 6];
+    let mut obs = vec![0.0; 7];
     p.observe(&mut obs);
     assert_eq!(obs[5], 1.0, "one contact");
+    // At rest on a linear spring the overlap is m g / k_n (6e-6 m, 0.6 % of the radius); the
+    // settled disk still rings a little, so 5 %.
+    let static_overlap = MASS * G / KN / R;
+    assert!(
+        (obs[6] / static_overlap - 1.0).abs() < 0.05,
+        "max_overlap_ratio {} vs {static_overlap}",
+        obs[6]
+    );
     // Lift the boundary at 5 mm/s for 0.1 s: the disk rides up with it.
     let v = 5e-3;
     let mut y = 0.0;

@@ -3,26 +3,22 @@
 //! (banded matrices, no fill). Run: `cargo bench -p fem-solver --bench beam`.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use fem_solver::config::{BeamConfig, MassKind, RayleighDamping, Support};
+use fem_solver::config::{BeamConfig, Strip, Support};
 use fem_solver::{Beam, Integrator, Scheme};
 use std::hint::black_box;
 
 fn strip(elements: usize) -> BeamConfig {
-    BeamConfig {
-        length: 0.5,
-        width: 0.05,
-        thickness: 0.003,
-        youngs_modulus: 70e9,
-        density: 2700.0,
+    BeamConfig::strip(
+        Strip {
+            length: 0.5,
+            width: 0.05,
+            thickness: 0.003,
+            youngs_modulus: 70e9,
+            density: 2700.0,
+        },
         elements,
-        ends: [Support::Clamped, Support::Clamped],
-        added_mass_per_length: 0.0,
-        origin: [0.0, 0.0],
-        mass: MassKind::Consistent,
-        damping: RayleighDamping::default(),
-        loads: Vec::new(),
-        prescribed: Vec::new(),
-    }
+        [Support::Clamped, Support::Clamped],
+    )
 }
 
 const SIZES: [usize; 4] = [10, 100, 1_000, 10_000];

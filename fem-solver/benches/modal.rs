@@ -4,26 +4,22 @@
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use fem_solver::Beam;
-use fem_solver::config::{BeamConfig, MassKind, RayleighDamping, Support};
+use fem_solver::config::{BeamConfig, Strip, Support};
 use fem_solver::modal::{self, Method};
 use std::hint::black_box;
 
 fn strip(elements: usize) -> Beam {
-    Beam::new(&BeamConfig {
-        length: 0.37,
-        width: 0.025,
-        thickness: 0.002,
-        youngs_modulus: 200e9,
-        density: 7850.0,
+    Beam::new(&BeamConfig::strip(
+        Strip {
+            length: 0.37,
+            width: 0.025,
+            thickness: 0.002,
+            youngs_modulus: 200e9,
+            density: 7850.0,
+        },
         elements,
-        ends: [Support::Clamped, Support::Clamped],
-        added_mass_per_length: 0.0,
-        origin: [0.0, 0.0],
-        mass: MassKind::Consistent,
-        damping: RayleighDamping::default(),
-        loads: Vec::new(),
-        prescribed: Vec::new(),
-    })
+        [Support::Clamped, Support::Clamped],
+    ))
     .expect("valid beam")
 }
 

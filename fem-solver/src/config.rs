@@ -273,7 +273,42 @@ fn finite(field: &str, v: f64) -> Result<(), FieldError> {
 /// for a coupled run and a typo (an extra zero) is the likelier cause.
 pub const MAX_ELEMENTS: usize = 1_000_000;
 
+/// A uniform rectangular strip's geometry and material: what [`BeamConfig::strip`] needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Strip {
+    /// Length, m.
+    pub length: f64,
+    /// Width (out of plane), m.
+    pub width: f64,
+    /// Thickness, m.
+    pub thickness: f64,
+    /// Young's modulus, Pa.
+    pub youngs_modulus: f64,
+    /// Density, kg/m^3.
+    pub density: f64,
+}
+
 impl BeamConfig {
+    /// A bare strip on `elements` elements with `ends`: no added mass, consistent mass, no
+    /// damping, loads or prescribed displacements, its left end at the origin.
+    pub fn strip(strip: Strip, elements: usize, ends: [Support; 2]) -> Self {
+        BeamConfig {
+            length: strip.length,
+            width: strip.width,
+            thickness: strip.thickness,
+            youngs_modulus: strip.youngs_modulus,
+            density: strip.density,
+            elements,
+            ends,
+            added_mass_per_length: 0.0,
+            origin: [0.0, 0.0],
+            mass: MassKind::Consistent,
+            damping: RayleighDamping::default(),
+            loads: Vec::new(),
+            prescribed: Vec::new(),
+        }
+    }
+
     /// Check what serde cannot: positivity, positions on the beam, nodes of prescribed DOFs.
     /// Field paths are relative to the `[beam]` table; [`FieldError::within`] adds `beam.`.
     pub fn validate(&self) -> Result<(), FieldError> {

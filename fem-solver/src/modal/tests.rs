@@ -1,22 +1,18 @@
 use super::*;
-use crate::config::{BeamConfig, MassKind, RayleighDamping, Support};
+use crate::config::{BeamConfig, Strip, Support};
 
 fn strip(ends: [Support; 2], elements: usize) -> Beam {
-    Beam::new(&BeamConfig {
-        length: 0.37,
-        width: 0.025,
-        thickness: 0.002,
-        youngs_modulus: 200e9,
-        density: 7850.0,
+    Beam::new(&BeamConfig::strip(
+        Strip {
+            length: 0.37,
+            width: 0.025,
+            thickness: 0.002,
+            youngs_modulus: 200e9,
+            density: 7850.0,
+        },
         elements,
         ends,
-        added_mass_per_length: 0.0,
-        origin: [0.0, 0.0],
-        mass: MassKind::Consistent,
-        damping: RayleighDamping::default(),
-        loads: Vec::new(),
-        prescribed: Vec::new(),
-    })
+    ))
     .unwrap()
 }
 

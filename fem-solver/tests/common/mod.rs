@@ -1,9 +1,7 @@
 //! Shared by the integration tests: the reference strip of `data/README.md` and CSV reading.
 #![allow(dead_code)]
 
-use fem_solver::config::{
-    BeamConfig, LoadConfig, MassKind, RayleighDamping, Support, TimeFunction,
-};
+use fem_solver::config::{BeamConfig, LoadConfig, Strip, Support, TimeFunction};
 
 /// L = 0.5 m, b = 0.05 m, h = 3 mm, E = 70 GPa, rho = 2700 kg/m^3: EI = 7.875 N m^2,
 /// rho A = 0.405 kg/m.
@@ -15,21 +13,17 @@ pub const RHO_A: f64 = 0.405;
 
 /// The reference strip with the given ends and mesh, no loads.
 pub fn strip(ends: [Support; 2], elements: usize) -> BeamConfig {
-    BeamConfig {
-        length: L,
-        width: 0.05,
-        thickness: 0.003,
-        youngs_modulus: 70e9,
-        density: 2700.0,
+    BeamConfig::strip(
+        Strip {
+            length: L,
+            width: 0.05,
+            thickness: 0.003,
+            youngs_modulus: 70e9,
+            density: 2700.0,
+        },
         elements,
         ends,
-        added_mass_per_length: 0.0,
-        origin: [0.0, 0.0],
-        mass: MassKind::Consistent,
-        damping: RayleighDamping::default(),
-        loads: Vec::new(),
-        prescribed: Vec::new(),
-    }
+    )
 }
 
 /// A constant transverse point load.
