@@ -658,7 +658,11 @@ fn a_case_past_its_time_is_stopped_and_the_sweep_goes_on() {
         case_timeout: Some(std::time::Duration::from_secs(3)),
     };
     let started = std::time::Instant::now();
-    let err = sweep_with(exe, "dummy-oscillator", &params, &[], &out, &opts).unwrap_err();
+    // Over 1000 s the staggered exchange drains the dummies' energy (at 10.9 s the interface has
+    // taken as much as the system was given) and the stability guard would stop the case
+    // itself; this test is about the time limit, so the guard only records.
+    let sets = ["guard.enabled=false".to_string()];
+    let err = sweep_with(exe, "dummy-oscillator", &params, &sets, &out, &opts).unwrap_err();
     let SweepError::CasesFailed { table, failed } = err else {
         panic!("expected a failed case, got {err:?}")
     };
