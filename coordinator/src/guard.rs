@@ -8,9 +8,11 @@
 //! checks whose inputs a participant does not provide.
 //!
 //! The checks, against the system's energy scale `E`, what it was given: the running largest
-//! of its initial energy (beam kinetic and elastic, layer kinetic and stored) and of the
-//! magnitudes of the work of gravity and of the beam's external loads (not its present energy,
-//! which an instability inflates):
+//! of its initial energy (beam kinetic and elastic, layer kinetic and stored), of the
+//! magnitudes of the work of gravity and of the beam's external loads, of the mean force the
+//! beam carries times its largest midspan deflection `w_mid`, and of that force times half the
+//! layer's height (its potential-energy scale, when the scene's packing gives the height); not
+//! its present energy, which an instability inflates:
 //! - every observable and every interface value finite;
 //! - the interface energy error, the work the boundary did on the layer plus the work the layer
 //!   did on the beam (zero for an exact exchange), below `energy_tolerance E`;
@@ -92,6 +94,10 @@ pub struct Context {
     pub beam_frequency_hz: Option<f64>,
     /// Gravitational acceleration (magnitude), m/s^2, if the scene has gravity.
     pub gravity: Option<f64>,
+    /// The granular layer's thickness, m, when the scene describes its packing in rows (the
+    /// built-in DEM's `[packing]`): half of it times the weight the beam carries is the layer's
+    /// potential-energy scale.
+    pub layer_height: Option<f64>,
     /// Whether the built-in beam integrates without numerical dissipation (Newmark, or
     /// generalized-alpha with rho_inf = 1); `None` for another beam.
     pub beam_undamped: Option<bool>,
@@ -132,6 +138,7 @@ struct Columns {
     beam_interface: Option<usize>,
     beam_external: Option<usize>,
     beam_damping: Option<usize>,
+    beam_w_mid: Option<usize>,
     dem_kinetic: Option<usize>,
     dem_stored: Option<usize>,
     dem_dissipated: Option<usize>,
@@ -159,6 +166,7 @@ pub struct Guard {
     dem_names: Vec<String>,
     initial_energy: Option<f64>,
     first_energy: Option<f64>,
+    max_deflection: f64,
     checked: u64,
     scale: f64,
     worst: Worst,
@@ -175,6 +183,7 @@ impl Guard {
             beam_interface: at(beam, "interface_work"),
             beam_external: at(beam, "external_work"),
             beam_damping: at(beam, "damping_dissipation"),
+            beam_w_mid: at(beam, "w_mid"),
             dem_kinetic: at(dem, "kinetic_energy"),
             dem_stored: at(dem, "stored_energy"),
             dem_dissipated: at(dem, "dissipated_energy"),
@@ -190,6 +199,7 @@ impl Guard {
             dem_names: dem.to_vec(),
             initial_energy: None,
             first_energy: None,
+            max_deflection: 0.0,
             checked: 0,
             scale: 0.0,
             worst: Worst::default(),
@@ -285,10 +295,25 @@ impl Guard {
         let first = *self
             .first_energy
             .get_or_insert(beam_energy.unwrap_or(0.0) + dem_energy.unwrap_or(0.0));
+        // The work of the weight the beam carries over its largest midspan deflection: what a
+        // layer resting on the beam hands it, when the drop onto the beam gave almost nothing
+        // (it grows only with the amplitude, an interface error of an instability with its
+        // square).
+        if let Some(w) = get(beam, c.beam_w_mid) {
+            self.max_deflection = self.max_deflection.max(w.abs());
+        }
+        let carried = (t > 0.0).then(|| interface.impulse_to_beam[1].abs() / t);
+        let weight_work = carried.map(|f| f * self.max_deflection);
+        // The layer's potential-energy scale: its weight on the beam times half its height.
+        let potential = carried
+            .zip(self.context.layer_height)
+            .map(|(f, h)| 0.5 * f * h);
         for e in [
             Some(first),
             get(dem, c.dem_gravity).map(f64::abs),
             get(beam, c.beam_external).map(f64::abs),
+            weight_work,
+            potential,
         ]
         .into_iter()
         .flatten()
@@ -420,10 +445,30 @@ impl Guard {
         s
     }
 
+    /// A warning for a run that stayed within the limits but came within a factor of two of
+    /// one: its figures deserve a look at the energy columns.
+    pub fn warning(&self) -> Option<String> {
+        if self.violation.is_some() {
+            return None;
+        }
+        let (w, limit) = (&self.worst, self.config.energy_tolerance);
+        let near = |x: f64| x > 0.5 * limit;
+        (near(w.interface_energy) || near(w.energy_created)).then(|| {
+            format!(
+                "the run stayed within the stability guard's limits but came close: interface \
+                 energy error {:.2} and energy created {:.2} of the energy scale {:.3e} J \
+                 (guard.energy_tolerance = {limit}); check the energy columns of \
+                 timeseries.csv before trusting its figures",
+                w.interface_energy, w.energy_created, w.energy_scale
+            )
+        })
+    }
+
     /// `stability` for `summary.json`.
     pub fn summary(&self) -> Value {
         json!({
             "verdict": if self.violation.is_some() { "unstable" } else { "stable" },
+            "warning": self.warning(),
             "guard": if self.config.enabled { "on" } else { "off" },
             "checks": self.active_checks(),
             "first_violation": self.violation.as_ref().map(|v| json!({

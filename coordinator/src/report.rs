@@ -470,6 +470,9 @@ fn stability_section(s: &serde_json::Value) -> String {
             v["diagnosis"].as_str().unwrap_or("")
         );
     } else {
+        if let Some(w) = s["warning"].as_str() {
+            let _ = writeln!(out, "**Warning:** {w}.\n");
+        }
         let _ = writeln!(
             out,
             "Verdict: **{verdict}** (guard {}, checks: {}).\n",

@@ -663,6 +663,9 @@ fn drive<B: Link, D: Link>(
     if let Some((_, v)) = unstable {
         return Err(RunError::Unstable(Box::new(v)));
     }
+    if let Some(w) = guard.warning() {
+        eprintln!("warning: {w}");
+    }
     Ok(RunReport {
         summary,
         out: opts.out.clone(),
@@ -702,8 +705,23 @@ fn guard_context(scene: &Scene) -> guard::Context {
             _ => true,
         }
     });
+    // The built-in DEM's packing in rows of disks: the layer's height, rows times the mean
+    // diameter.
+    let packing = scene.table.get("packing");
+    let packing_value = |k: &str| packing.and_then(|p| p.get(k));
+    let mean_radius = packing_value("radius")
+        .and_then(toml::Value::as_float)
+        .or_else(|| {
+            let r = packing_value("radius_range")?.as_array()?;
+            Some(0.5 * (r.first()?.as_float()? + r.get(1)?.as_float()?))
+        });
+    let layer_height = packing_value("layers")
+        .and_then(toml::Value::as_integer)
+        .zip(mean_radius)
+        .map(|(rows, r)| rows as f64 * 2.0 * r);
     guard::Context {
         beam_undamped,
+        layer_height,
         scheme: scene.coupling.scheme,
         dt: scene.coupling.dt,
         dem_substeps: scene.coupling.dem_substeps,

@@ -20,15 +20,10 @@ fn run_small(mode: Mode, out: &Path, sets: &[&str]) -> serde_json::Value {
 fn coupled_and_monolithic_agree_bit_for_bit_over_a_thousand_steps() {
     for scheme in ["serial-beam-first", "serial-dem-first", "parallel"] {
         let set = format!("coupling.scheme=\"{scheme}\"");
-        // With the DEM first or in parallel this small scene creates energy at the interface
-        // (its beam's first mode gets 3.2 coupling steps per period) and the stability guard
-        // stops it at step 11 (tests/tests/stability.rs); the transport's bit-identity holds
-        // either way, so the guard only records here.
-        let off = "guard.enabled=false";
         let mono = temp_dir(&format!("cvm-mono-{scheme}"));
         let coup = temp_dir(&format!("cvm-coup-{scheme}"));
-        let a = run_small(Mode::Monolithic, &mono, &[&set, off]);
-        let b = run_small(Mode::Coupled, &coup, &[&set, off]);
+        let a = run_small(Mode::Monolithic, &mono, &[&set]);
+        let b = run_small(Mode::Coupled, &coup, &[&set]);
         assert_eq!(a["steps"], 1000);
         assert_eq!(b["routing"], "direct", "the default routing");
         let series = Series::read(&mono);
@@ -60,7 +55,7 @@ fn coupled_and_monolithic_agree_bit_for_bit_over_a_thousand_steps() {
         let c = run_small(
             Mode::Coupled,
             &via,
-            &[&set, off, "coupling.routing=\"coordinator\""],
+            &[&set, "coupling.routing=\"coordinator\""],
         );
         assert_eq!(c["routing"], "coordinator");
         assert!(

@@ -29,6 +29,7 @@ fn context(beam_mass: f64) -> Context {
         beam_frequency_hz: Some(100.0),
         gravity: Some(9.81),
         beam_undamped: Some(false),
+        layer_height: None,
     }
 }
 
