@@ -33,17 +33,16 @@ pub struct GuardConfig {
     /// Whether the guard runs (it costs a few comparisons per step).
     pub enabled: bool,
     /// Largest interface energy error and largest energy created, as a fraction of the energy
-    /// scale. 1: an error as large as all the energy the system was given. The default scene
-    /// stays below 0.29 (interface) and 0.45 (created), both in the first steps of the drop
-    /// onto the beam; the added-mass instability of a layer 50 times the beam's mass passes 1
-    /// in its first coupling steps and grows to 376.
+    /// scale. 1: an error as large as all the energy the system was given or holds at rest.
+    /// The default scene stays below 0.007 (interface) and 0.004 (created); the added-mass
+    /// instability of a layer 50 times the beam's mass passes 1 within 12 ms and grows on
+    /// (docs/stability.md has the suite).
     pub energy_tolerance: f64,
     /// Coupling steps at the start (of the run or of a restart) in which the energy checks only
     /// watch: a layer placed on the beam hands over its weight in the first few steps while the
-    /// energy the system was given is itself tiny, so the ratio is noise there (the default
-    /// scene: 1.3 and 1.5 at steps 2 and 3, below 0.1 from step 10 on; other scenes that end
-    /// stable pass 5 at steps 2 and 3; a heavy layer's instability: 2.5 at step 10, 92 at step
-    /// 40, growing). A non-finite value or an overlap is stopped at once.
+    /// mean force it carries, and so the scale, is still building up (measured against the
+    /// energy given alone: 1.3 and 1.5 at steps 2 and 3 of the default scene, more than 5 in
+    /// scenes that end stable). A non-finite value or an overlap is stopped at once.
     pub grace_steps: u64,
     /// Largest disk overlap as a fraction of the smaller radius. Soft-contact DEM is accurate
     /// for overlaps of about 1 %; at 20 % the contact law no longer describes the grains.
