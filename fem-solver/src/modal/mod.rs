@@ -326,7 +326,7 @@ fn verify(p: &Problem, lambda: &[f64], x: &Mat<f64>, count: usize) -> Result<(),
 /// floating point. Rounding each entry of K by eps moves the eigenvalue of a smooth bending mode
 /// by about eps N^3.5 relative (N elements; entries N^4 times the eigenvalue's scale, summed
 /// with random signs over N rows; measured: the first frequency of a clamped strip drifts by
-/// 8e-5 at 2500 elements and 1e-3 at 5000, whatever the solver), an axial mode by eps N^1.5;
+/// 8e-5 at 2500 elements and 1e-3 at 5000, by subspace iteration), an axial mode by eps N^1.5;
 /// lower modes than a clamped-clamped first one (a cantilever's) carry more, as the square
 /// root of the ratio. A Sturm bracket cannot be narrower; the factor 10 covers the widest one
 /// measured (3.4e-5 needed at 1500 clamped-pinned elements, where eps N^3.5 is 3.2e-5).
