@@ -33,9 +33,10 @@ pub struct GuardConfig {
     /// Whether the guard runs (it costs a few comparisons per step).
     pub enabled: bool,
     /// Largest interface energy error and largest energy created, as a fraction of the energy
-    /// scale. 1: an error as large as all the energy the system was given or holds at rest.
-    /// The default scene stays below 0.007 (interface) and 0.004 (created); the added-mass
-    /// instability of a layer 50 times the beam's mass passes 1 within 12 ms and grows on
+    /// scale: 0.5, half of all the energy the system was given or holds at rest. The default
+    /// scene stays below 0.007 (interface) and 0.004 (created), the paper-scene tests below
+    /// 0.14; the added-mass instability of a layer 50 times the beam's mass passes 0.5 within
+    /// 10 ms and grows on. At 1, an undamped beam with the DEM first ended its run at 0.96
     /// (docs/stability.md has the suite).
     pub energy_tolerance: f64,
     /// Coupling steps at the start (of the run or of a restart) in which the energy checks only
@@ -53,7 +54,7 @@ impl Default for GuardConfig {
     fn default() -> Self {
         GuardConfig {
             enabled: true,
-            energy_tolerance: 1.0,
+            energy_tolerance: 0.5,
             grace_steps: 10,
             max_overlap_ratio: 0.2,
         }
