@@ -91,6 +91,25 @@ fn restart_from_a_checkpoint_continues_bit_identically() {
 }
 
 /// Start a long coupled run of `scene` and wait until both participants run and 20 rows exist.
+/// Start `coordinator run` of the small scene with a 100-row layer into `out`: its DEM spends
+/// many seconds building and settling the packing, the set-up phase the kill tests aim at.
+fn start_big_layer(out: &Path, stderr: std::process::Stdio) -> std::process::Child {
+    let exe = coordinator::launch::find_executable("coordinator").unwrap();
+    Command::new(&exe)
+        .args([
+            "run",
+            SCENE,
+            "--quiet",
+            "--set",
+            "packing.layers=100",
+            "--out",
+        ])
+        .arg(out)
+        .stderr(stderr)
+        .spawn()
+        .unwrap()
+}
+
 fn start_long_run(scene: &str, out: &Path) -> std::process::Child {
     let exe = coordinator::launch::find_executable("coordinator").unwrap();
     let child = Command::new(&exe)
@@ -147,20 +166,7 @@ fn a_participant_killed_while_its_partner_sets_up_is_reported_within_a_second() 
     // The DEM builds and settles 2000 disks (about 13 s unoptimized); the beam, set up long
     // ago, waits for its first command and is killed.
     let out = temp_dir("kill-in-set-up");
-    let exe = coordinator::launch::find_executable("coordinator").unwrap();
-    let child = Command::new(&exe)
-        .args([
-            "run",
-            SCENE,
-            "--quiet",
-            "--set",
-            "packing.layers=100",
-            "--out",
-        ])
-        .arg(&out)
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = start_big_layer(&out, std::process::Stdio::piped());
     let pid = child.id();
     assert!(eventually(Duration::from_secs(30), || children_of(pid)
         .len()
@@ -253,20 +259,7 @@ fn a_killed_coordinator_leaves_nothing_behind_in_set_up_and_in_the_loop() {
     // During set-up: the DEM builds and settles a packing of 2000 disks (about 13 s unoptimized),
     // the beam has connected and waits for its first command.
     let out = temp_dir("kill-coordinator-setup");
-    let exe = coordinator::launch::find_executable("coordinator").unwrap();
-    let child = Command::new(&exe)
-        .args([
-            "run",
-            SCENE,
-            "--quiet",
-            "--set",
-            "packing.layers=100",
-            "--out",
-        ])
-        .arg(&out)
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+    let child = start_big_layer(&out, std::process::Stdio::null());
     assert!(eventually(Duration::from_secs(30), || children_of(
         child.id()
     )
