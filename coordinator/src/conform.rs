@@ -650,9 +650,9 @@ youngs_modulus = 70e9
 density = 2700.0
 elements = 20
 ends = ["clamped", "clamped"]
+samples_per_element = 2
 [coupling]
 dt = 1e-4
-samples_per_element = 2
 "#;
 
 struct FakeDem(interface::ipc::FakePartner);
@@ -662,7 +662,7 @@ impl Partner for FakeDem {
         self.0.reply(header, data).map_err(|e| e.to_string())
     }
     fn name(&self) -> &str {
-        crate::participants::Role::Dem.name()
+        crate::registry::Role::Dem.name()
     }
 }
 
@@ -677,7 +677,7 @@ pub fn beam_process(
     case: &BeamCase,
 ) -> Result<Report, String> {
     use crate::launch::Fleet;
-    use crate::participants::Role;
+    use crate::registry::Role;
     use interface::ipc::{FakePartner, IpcLink, Wait};
     use std::time::Duration;
 

@@ -10,6 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use interface::{FieldError, SceneError};
 
+use crate::registry::Role;
 use crate::scene::Scene;
 
 /// The documented cap on the disks of a layer (`--allow-large` passes it).
@@ -42,7 +43,7 @@ pub struct Estimate {
     pub dem_steps: f64,
     /// Time of the time loop, s (settling the packing comes on top).
     pub seconds: f64,
-    /// The field that sets the size (`packing.layers`, `packing.height`, `particles`).
+    /// The field that sets the size (`dem.packing.layers`, `dem.packing.height`, `dem.particles`).
     pub field: &'static str,
 }
 
@@ -73,19 +74,9 @@ pub fn available_memory() -> Option<f64> {
 /// Estimate `scene` (its tables validated already).
 pub fn estimate(scene: &Scene) -> Result<Estimate, SceneError> {
     let steps = scene.steps();
-    let substeps = scene.coupling.dem_substeps.max(1) as f64;
-    let (disks, field) = if scene.coupling.dem_solver == "dem-solver" {
-        let (config, _) =
-            dem_solver::coupled_scene::validate_scene_table(&scene.source, &scene.table)?;
-        let field = match &config.packing {
-            Some(p) if p.height.is_some() => "packing.height",
-            Some(_) => "packing.layers",
-            None => "particles",
-        };
-        (config.estimated_disks(), field)
-    } else {
-        (0.0, "particles")
-    };
+    let facts = crate::registry::facts(Role::Dem, scene);
+    let substeps = facts.substeps.unwrap_or(1).max(1) as f64;
+    let (disks, field) = facts.disks.unwrap_or((0.0, "dem.particles"));
     let dem_steps = steps as f64 * substeps;
     Ok(Estimate {
         disks,

@@ -86,8 +86,8 @@ pub struct Context {
     pub scheme: Scheme,
     /// The coupling step, s.
     pub dt: f64,
-    /// DEM substeps per coupling step.
-    pub dem_substeps: usize,
+    /// DEM substeps per coupling step, when the granular solver says.
+    pub dem_substeps: Option<usize>,
     /// The beam's mass, kg, when the scene's beam is one the coordinator can read.
     pub beam_mass: Option<f64>,
     /// The beam's first bending frequency, Hz, likewise.
@@ -95,7 +95,7 @@ pub struct Context {
     /// Gravitational acceleration (magnitude), m/s^2, if the scene has gravity.
     pub gravity: Option<f64>,
     /// The granular layer's thickness, m, when the scene describes its packing in rows (the
-    /// built-in DEM's `[packing]`): half of it times the weight the beam carries is the layer's
+    /// built-in DEM's `[dem.packing]`): half of it times the weight the beam carries is the layer's
     /// potential-energy scale.
     pub layer_height: Option<f64>,
     /// Whether the built-in beam integrates without numerical dissipation (Newmark, or
@@ -375,14 +375,20 @@ impl Guard {
             self.worst.overlap = self.worst.overlap.max(o);
             let limit = self.config.max_overlap_ratio;
             if o > limit {
-                let sub = self.context.dt / self.context.dem_substeps as f64;
+                let step = match self.context.dem_substeps {
+                    Some(n) => format!(
+                        "the DEM step {:.3e} s too long for the impacts; raise \
+                         dem.contact.normal_stiffness, or dem.substeps (now {n})",
+                        self.context.dt / n as f64
+                    ),
+                    None => "the granular solver's step too long for the impacts; stiffen its \
+                             contacts or shorten its step"
+                        .to_string(),
+                };
                 let diagnosis = format!(
                     "a disk overlap reached {:.1} % of the smaller radius (guard.max_overlap_ratio \
-                     = {limit}): the contacts are too soft for the load, or the DEM step {sub:.3e} \
-                     s too long for the impacts; raise contact.normal_stiffness, or \
-                     coupling.dem_substeps (now {})",
+                     = {limit}): the contacts are too soft for the load, or {step}",
                     100.0 * o,
-                    self.context.dem_substeps
                 );
                 return Some(violation("overlap", o, limit, diagnosis));
             }
@@ -407,7 +413,7 @@ impl Guard {
                  sequentially staggered scheme ({staggered} here) becomes unstable above a mass \
                  ratio of order one; a shorter coupling step does not cure it. Change: a lighter \
                  layer or a heavier or stiffer beam, or coupling.scheme = \"serial-beam-first\" \
-                 with coupling.beam_scheme = \"generalized-alpha\" and beam_rho_inf = 0 (more \
+                 with beam.scheme = \"generalized-alpha\" and beam.rho_inf = 0 (more \
                  robust, not unconditionally stable); implicit coupling, which removes it, is not \
                  available yet",
                 carried.unwrap_or(0.0)
@@ -428,16 +434,16 @@ impl Guard {
         }
         if cx.beam_undamped == Some(true) {
             s.push_str(
-                ". The beam's integrator has no numerical dissipation (coupling.beam_scheme = \
-                 \"newmark\", or generalized-alpha with beam_rho_inf = 1): energy the contacts \
-                 pump into its unresolved element modes stays there; use generalized-alpha with \
-                 beam_rho_inf = 0",
+                ". The beam's integrator has no numerical dissipation (beam.scheme = \"newmark\", \
+                 or generalized-alpha with beam.rho_inf = 1): energy the contacts pump into its \
+                 unresolved element modes stays there; use generalized-alpha with \
+                 beam.rho_inf = 0",
             );
         }
         if ratio.is_none_or(|r| r < 1.0) {
             s.push_str(&format!(
                 " (layer/beam mass ratio {}); try a shorter coupling.dt (now {:.3e} s) or \
-                 more coupling.dem_substeps",
+                 more dem.substeps",
                 ratio.map_or("unknown".to_string(), |r| format!("{r:.2}")),
                 cx.dt
             ));

@@ -16,7 +16,7 @@ use std::time::Duration;
 use interface::LinkError;
 use interface::ipc::{CONNECT_TIMEOUT, Domain, IpcLink, Wait};
 
-use crate::participants::{Role, is_builtin};
+use crate::registry::{Launch, Role};
 
 /// Set by the Ctrl-C handler; every wait checks it.
 pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
@@ -67,21 +67,21 @@ pub fn find_executable(name: &str) -> Result<PathBuf, String> {
         })
 }
 
-/// The program and leading arguments that run `solver` as a participant.
+/// The program and leading arguments that run `solver` as a participant: a registered solver
+/// as its entry says, anything else as the executable it names.
 fn participant_command(solver: &str) -> Result<(PathBuf, Vec<String>), String> {
-    match solver {
-        "fem-solver" | "dem-solver" => Ok((find_executable(solver)?, vec!["participant".into()])),
-        "dummy-beam" | "dummy-layer" => Ok((
+    match crate::registry::find(solver).map(|e| e.launch) {
+        Some(Launch::Own(exe)) => Ok((find_executable(exe)?, vec!["participant".into()])),
+        Some(Launch::Coordinator) => Ok((
             find_executable("coordinator")?,
             vec!["participant".into(), "--kind".into(), solver.into()],
         )),
-        path => {
-            debug_assert!(!is_builtin(path));
-            let p = PathBuf::from(path);
+        None => {
+            let p = PathBuf::from(solver);
             if p.is_file() {
                 Ok((p, vec!["participant".into()]))
             } else {
-                Err(format!("participant executable `{path}` does not exist"))
+                Err(format!("participant executable `{solver}` does not exist"))
             }
         }
     }

@@ -1,25 +1,26 @@
 //! The gleb coordinator: it owns the co-simulation time loop of a DEM granular layer on a beam,
 //! enforces the common coupling step and the DEM subcycling, and runs the participants either as
 //! separate processes over iceoryx2 shared memory (coupled) or in this process (monolithic).
+//!
+//! The runtime is [`scene`] (the file and who owns which table), [`registry`] (the participants
+//! known by name), [`scheme`] (one coupling step), [`run`] (the time loop), [`guard`] (the
+//! stability guard), [`launch`] and [`placement`] (processes and CPUs), [`output`], [`check`],
+//! [`estimate`] and [`conform`] (the conformance suite). [`post`] reads finished runs: studies,
+//! signals, reports, plots, comparisons and sweeps; the runtime never calls it.
 
-pub mod analysis;
 pub mod builtin;
 pub mod check;
-pub mod compare;
 pub mod conform;
 pub mod estimate;
 pub mod guard;
 pub mod launch;
 pub mod output;
-pub mod participants;
 pub mod placement;
-pub mod plot;
-pub mod report;
+pub mod post;
+pub mod registry;
 pub mod run;
 pub mod scene;
 pub mod scheme;
-pub mod study;
-pub mod sweep;
 
 pub use run::{Mode, RunError, RunOptions, RunReport, run};
 pub use scene::{Scene, Scheme};

@@ -6,8 +6,9 @@ use std::sync::atomic::Ordering;
 use std::time::Duration;
 
 use clap::{Parser, Subcommand, ValueEnum};
-use coordinator::participants::{self, Role};
-use coordinator::{Mode, RunOptions, Scene, builtin, compare, launch};
+use coordinator::post::{self, compare};
+use coordinator::registry::{self, Launch};
+use coordinator::{Mode, RunOptions, Scene, builtin, launch};
 use interface::ipc::{self, Domain};
 
 #[derive(Parser)]
@@ -70,6 +71,14 @@ enum Command {
         /// Print this scene's TOML (base and own keys merged) instead of listing.
         #[arg(long)]
         print: Option<String>,
+    },
+    /// List the registered solvers (what `[beam] solver` and `[dem] solver` accept by name).
+    Solvers,
+    /// Print a scene file of the first layout (the DEM's tables at the top, the beam's knobs in
+    /// [coupling]) in the present one: every key moved to its owner's table. Comments are lost.
+    Migrate {
+        /// The scene file.
+        file: PathBuf,
     },
     /// Write `DIR/report.md` (with plots in `DIR/plots/`) from a run's output folder.
     Report {
@@ -194,15 +203,34 @@ fn stem(scene: &str) -> String {
         .map_or_else(|| scene.to_string(), |s| s.to_string_lossy().into_owned())
 }
 
+/// Load a scene and validate every table, the study's too; a bad one is exit status 2.
+fn load(scene: &str, set: &[String]) -> Result<Scene, ExitCode> {
+    let refuse = |e: interface::SceneError| {
+        eprintln!("error: {e}");
+        ExitCode::from(2)
+    };
+    let loaded = Scene::load(scene, set).map_err(refuse)?;
+    post::study_of(&loaded).map_err(refuse)?;
+    Ok(loaded)
+}
+
+/// The study's figures into the run's summary, then the one-page report; a failure here must
+/// not fail a finished run.
+fn post_process(loaded: &Scene, out: &std::path::Path) {
+    if let Err(e) = post::finish(loaded, out) {
+        eprintln!("warning: no study figures: {e}");
+    }
+    match post::report::write_report(out) {
+        Ok(path) => eprintln!("report: {}", path.display()),
+        Err(e) => eprintln!("warning: no report: {e}"),
+    }
+}
+
 /// Run a scene once, write its report and say where its results are.
 fn run_once(loaded: &Scene, opts: &RunOptions) -> ExitCode {
     match coordinator::run(loaded, opts) {
         Ok(report) => {
-            // The one-page report; a plotting failure must not fail a finished run.
-            match coordinator::report::write_report(&report.out) {
-                Ok(path) => eprintln!("report: {}", path.display()),
-                Err(e) => eprintln!("warning: no report: {e}"),
-            }
+            post_process(loaded, &report.out);
             let s = &report.summary;
             println!(
                 "{} run of {} finished: {} coupling steps in {:.2} s wall; results in {}",
@@ -218,10 +246,7 @@ fn run_once(loaded: &Scene, opts: &RunOptions) -> ExitCode {
             // Stopped by the stability guard: the output so far, its summary and the report
             // (stability first) are there; exit status 3 says the result is not physical.
             eprintln!("error: {v}");
-            match coordinator::report::write_report(&opts.out) {
-                Ok(path) => eprintln!("report: {}", path.display()),
-                Err(e) => eprintln!("warning: no report: {e}"),
-            }
+            post_process(loaded, &opts.out);
             ExitCode::from(3)
         }
         Err(e) => {
@@ -249,12 +274,9 @@ fn main() -> ExitCode {
             allow_large,
         } => {
             coordinator::estimate::ALLOW_LARGE.store(allow_large, Ordering::Relaxed);
-            let loaded = match Scene::load(&scene, &set) {
+            let loaded = match load(&scene, &set) {
                 Ok(s) => s,
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    return ExitCode::from(2);
-                }
+                Err(status) => return status,
             };
             launch::install_interrupt_handler();
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(stem(&scene)));
@@ -414,7 +436,47 @@ fn main() -> ExitCode {
                 ExitCode::from(2)
             }
         },
-        Command::Report { dir } => match coordinator::report::write_report(&dir) {
+        Command::Solvers => {
+            for e in registry::ENTRIES {
+                println!("{:<14} {:<5} {}", e.name, e.role.name(), e.about);
+            }
+            println!(
+                "(or the path of an executable that speaks the participant protocol, \
+                 docs/protocol.md)"
+            );
+            ExitCode::SUCCESS
+        }
+        Command::Migrate { file } => {
+            let refuse = |e: String| {
+                eprintln!("error: {}: {e}", file.display());
+                ExitCode::from(2)
+            };
+            let text = match std::fs::read_to_string(&file) {
+                Ok(t) => t,
+                Err(e) => return refuse(e.to_string()),
+            };
+            let table: toml::Table = match text.parse() {
+                Ok(t) => t,
+                Err(e) => return refuse(e.to_string()),
+            };
+            match coordinator::scene::layout::migrate(table) {
+                Ok((new, notes)) => {
+                    for n in &notes {
+                        eprintln!("moved: {n}");
+                    }
+                    if notes.is_empty() {
+                        eprintln!("nothing to move: the file is in the present layout");
+                    }
+                    print!(
+                        "{}",
+                        toml::to_string(&new).expect("a parsed TOML table serializes")
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(e) => refuse(e.to_string()),
+            }
+        }
+        Command::Report { dir } => match post::report::write_report(&dir) {
             Ok(path) => {
                 println!("report written to {}", path.display());
                 ExitCode::SUCCESS
@@ -442,7 +504,7 @@ fn main() -> ExitCode {
             };
             let mut parsed = Vec::new();
             for p in &params {
-                match coordinator::sweep::parse_param(p) {
+                match post::sweep::parse_param(p) {
                     Ok(param) => parsed.push(param),
                     Err(e) => {
                         eprintln!("error: {e}");
@@ -456,12 +518,12 @@ fn main() -> ExitCode {
                 ModeArg::Coupled => "coupled",
                 ModeArg::Monolithic => "monolithic",
             };
-            let opts = coordinator::sweep::SweepOptions {
+            let opts = post::sweep::SweepOptions {
                 jobs,
                 mode: mode.to_string(),
                 case_timeout,
             };
-            match coordinator::sweep::sweep(&scene, &parsed, &set, &out, &opts) {
+            match post::sweep::sweep(&scene, &parsed, &set, &out, &opts) {
                 Ok(table) => {
                     println!("sweep table written to {}", table.display());
                     ExitCode::SUCCESS
@@ -476,27 +538,20 @@ fn main() -> ExitCode {
             scene,
             set,
             allow_large,
-        } => match (
-            coordinator::estimate::ALLOW_LARGE.store(allow_large, Ordering::Relaxed),
-            Scene::load(&scene, &set),
-        )
-            .1
-        {
-            Ok(s) => match coordinator::check::report(&s) {
-                Ok(text) => {
+        } => {
+            coordinator::estimate::ALLOW_LARGE.store(allow_large, Ordering::Relaxed);
+            match load(&scene, &set).map(|s| coordinator::check::report(&s)) {
+                Ok(Ok(text)) => {
                     print!("{text}");
                     ExitCode::SUCCESS
                 }
-                Err(e) => {
+                Ok(Err(e)) => {
                     eprintln!("error: {e}");
                     ExitCode::from(2)
                 }
-            },
-            Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::from(2)
+                Err(status) => status,
             }
-        },
+        }
         Command::Participant {
             kind,
             scene,
@@ -526,19 +581,16 @@ fn main() -> ExitCode {
                     return ExitCode::from(2);
                 }
             };
-            let role = match kind.as_str() {
-                "dummy-beam" | "fem-solver" => Role::Beam,
-                "dummy-layer" | "dem-solver" => Role::Dem,
-                other => {
-                    eprintln!("error: unknown participant kind `{other}`");
-                    return ExitCode::from(2);
-                }
+            let Some(entry) = registry::find(&kind).filter(|e| e.launch == Launch::Coordinator)
+            else {
+                eprintln!(
+                    "error: `{kind}` is not a participant this program runs (those are the \
+                     solver dummies: dummy-beam, dummy-layer)"
+                );
+                return ExitCode::from(2);
             };
-            match role {
-                Role::Beam => loaded.coupling.beam_solver = kind.clone(),
-                Role::Dem => loaded.coupling.dem_solver = kind.clone(),
-            }
-            let p = match participants::build(role, &loaded, out.as_deref()) {
+            loaded.set_solver(entry.role, entry.name);
+            let p = match registry::build(entry.role, &loaded, out.as_deref()) {
                 Ok(p) => p,
                 Err(e) => {
                     eprintln!("error: {e}");

@@ -34,7 +34,7 @@ use interface::ipc::Wait;
 use rustix::thread::{CpuSet, Pid, sched_getaffinity, sched_setaffinity};
 use serde::Serialize;
 
-use crate::participants::Role;
+use crate::registry::Role;
 use crate::scene::{Routing, Scheme};
 
 /// How a participant waits for its commands under a plan.

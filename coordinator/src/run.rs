@@ -16,11 +16,10 @@ use serde_json::json;
 use crate::guard::{self, Guard, Violation};
 use crate::launch::{Death, Fleet, INTERRUPTED};
 use crate::output::{FrameIndex, TimeSeries, participant_figures};
-use crate::participants::{self, Role};
 use crate::placement::{self, Plan, ThreadPin};
+use crate::registry::{self, Role};
 use crate::scene::{Placement, Routing, Scene};
 use crate::scheme::{self, Coupler, InterfaceState};
-use crate::study;
 
 /// Where the participants run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -166,7 +165,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError> {
     // The whole scene, every participant's tables, before anything is written or started: a
     // bad scene is refused here in both modes (exit status 2), not by a participant process.
     for role in [Role::Beam, Role::Dem] {
-        participants::validate(role, scene).map_err(RunError::Scene)?;
+        registry::validate(role, scene).map_err(RunError::Scene)?;
     }
     let size = crate::estimate::check_size(scene).map_err(RunError::Scene)?;
     if opts.progress {
@@ -179,9 +178,9 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError> {
     match opts.mode {
         Mode::Monolithic => {
             let beam =
-                participants::build(Role::Beam, scene, Some(&opts.out)).map_err(RunError::Scene)?;
+                registry::build(Role::Beam, scene, Some(&opts.out)).map_err(RunError::Scene)?;
             let dem =
-                participants::build(Role::Dem, scene, Some(&opts.out)).map_err(RunError::Scene)?;
+                registry::build(Role::Dem, scene, Some(&opts.out)).map_err(RunError::Scene)?;
             let beam = Client::new(Role::Beam.name(), LocalLink::new(beam));
             let dem = Client::new(Role::Dem.name(), LocalLink::new(dem));
             drive(scene, opts, beam, dem, None, Routing::Coordinator)
@@ -210,7 +209,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError> {
             let beam_link = fleet
                 .launch(
                     Role::Beam,
-                    &scene.coupling.beam_solver,
+                    scene.solver(Role::Beam),
                     &scene_file,
                     &opts.out,
                     coordinator_wait,
@@ -220,7 +219,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError> {
             let dem_link = fleet
                 .launch(
                     Role::Dem,
-                    &scene.coupling.dem_solver,
+                    scene.solver(Role::Dem),
                     &scene_file,
                     &opts.out,
                     coordinator_wait,
@@ -296,19 +295,19 @@ fn place(plan: &Plan, fleet: &Fleet) -> Option<ThreadPin> {
 /// code this coordinator links: it would run old code (an executable that a partial build did
 /// not refresh) and nothing else would tell.
 fn check_sources(solver: &str, hs: &interface::client::Handshake) -> Result<(), RunError> {
-    let Some(expected) = participants::expected_source_id(solver) else {
+    let Some(entry) = registry::find(solver) else {
         return Ok(());
     };
+    let expected = entry.source_id;
     if hs.source_id == Some(expected) {
         return Ok(());
     }
     let found = hs
         .source_id
         .map_or_else(|| "none".to_string(), |id| format!("{id:016x}"));
-    let path = crate::launch::find_executable(if solver.starts_with("dummy-") {
-        "coordinator"
-    } else {
-        solver
+    let path = crate::launch::find_executable(match entry.launch {
+        registry::Launch::Own(exe) => exe,
+        registry::Launch::Coordinator => "coordinator",
     })
     .map_or_else(|_| solver.to_string(), |p| p.display().to_string());
     Err(RunError::Stale(format!(
@@ -406,8 +405,8 @@ fn drive<B: Link, D: Link>(
 
     let beam_hs = beam.handshake().map_err(|e| fail(e, 0))?;
     let dem_hs = dem.handshake().map_err(|e| fail(e, 0))?;
-    check_sources(&scene.coupling.beam_solver, &beam_hs)?;
-    check_sources(&scene.coupling.dem_solver, &dem_hs)?;
+    check_sources(scene.solver(Role::Beam), &beam_hs)?;
+    check_sources(scene.solver(Role::Dem), &dem_hs)?;
     let n = check_declarations(&beam_hs.declaration, &dem_hs.declaration)?;
     beam.initialize(n).map_err(|e| fail(e, 0))?;
     dem.initialize(n).map_err(|e| fail(e, 0))?;
@@ -460,8 +459,9 @@ fn drive<B: Link, D: Link>(
         ]
         .map(String::from),
     );
-    // The push-up of the studies, from the scene's own load table (the same for any solver).
-    if scene.beam.is_some() {
+    // The push-up of the studies, from the beam's load table in the documented form.
+    let point_loads = registry::facts(Role::Beam, scene).point_loads;
+    if point_loads.is_some() {
         columns.push("beam.load".into());
     }
     let mut series = TimeSeries::create(&opts.out.join("timeseries.csv"), &columns)
@@ -475,8 +475,8 @@ fn drive<B: Link, D: Link>(
         row.extend_from_slice(dem_obs);
         row.extend_from_slice(&s.impulse_to_beam);
         row.extend_from_slice(&s.impulse_from_dem);
-        if let Some(beam) = &scene.beam {
-            row.push(study::applied_point_load(beam, step as f64 * dt));
+        if let Some(loads) = &point_loads {
+            row.push(registry::applied_point_load(loads, step as f64 * dt));
         }
         series.row(&row).map_err(io("cannot write timeseries.csv"))
     };
@@ -622,18 +622,13 @@ fn drive<B: Link, D: Link>(
     };
     let beam_final = observables(&beam_hs, &last_beam_obs);
     let dem_final = observables(&dem_hs, &last_dem_obs);
-    let scene_figures = match &scene.study {
-        Some(s) => study::figures(s, &scene.table, &opts.out)
-            .unwrap_or_else(|e| json!({ "study": s.name(), "error": e })),
-        None => json!(null),
-    };
     let summary = json!({
         "mode": opts.mode.name(),
         "scheme": scene.coupling.scheme.name(),
         "scene": scene.source,
         "duration_s": scene.duration,
         "coupling_dt_s": dt,
-        "dem_substeps": scene.coupling.dem_substeps,
+        "dem_substeps": registry::facts(Role::Dem, scene).substeps,
         "steps": steps,
         "first_step": first_step,
         "interface_vertices": n,
@@ -655,7 +650,8 @@ fn drive<B: Link, D: Link>(
         "figures": {
             "beam": participant_figures(&opts.out, &beam_hs.name),
             "dem": participant_figures(&opts.out, &dem_hs.name),
-            "scene": scene_figures,
+            // The study's, filled in by the post processing (`crate::post::finish`).
+            "scene": null,
         },
     });
     let text = serde_json::to_string_pretty(&summary).expect("JSON values serialize");
@@ -672,62 +668,21 @@ fn drive<B: Link, D: Link>(
     })
 }
 
-/// What the guard knows of the run for its diagnoses: the scheme and steps, and the beam's mass,
-/// first frequency and the gravity when the scene states them in a form the coordinator reads
-/// (the built-in beam's `[beam]`, or the dummies' `[dummy]`).
+/// What the guard knows of the run for its diagnoses: the scheme and steps, and what the
+/// chosen solvers say of the beam (mass, first frequency, integrator) and of the layer (height,
+/// substeps, gravity).
 fn guard_context(scene: &Scene) -> guard::Context {
-    let dummy = scene.table.get("dummy");
-    let dummy_value = |k: &str| dummy.and_then(|d| d.get(k)).and_then(toml::Value::as_float);
-    let beam_mass = scene
-        .beam
-        .as_ref()
-        .map(|b| (b.density * b.width * b.thickness + b.added_mass_per_length) * b.length)
-        .or_else(|| dummy_value("plate_mass"));
-    let beam_frequency_hz = scene
-        .beam
-        .as_ref()
-        .and_then(|b| study::first_frequency(b, 0.0).ok());
-    let gravity = scene
-        .table
-        .get("gravity")
-        .and_then(toml::Value::as_array)
-        .and_then(|g| {
-            let c: Vec<f64> = g.iter().filter_map(toml::Value::as_float).collect();
-            (c.len() == 2).then(|| c[0].hypot(c[1]))
-        })
-        .or_else(|| dummy_value("gravity").map(f64::abs));
-    // The built-in beam's integrator: Newmark by default, generalized-alpha at rho_inf = 1 is
-    // Newmark too; the dummies and outside beams are not known.
-    let beam_undamped = (scene.coupling.beam_solver == "fem-solver").then(|| {
-        match scene.coupling.beam_scheme.as_deref() {
-            Some("generalized-alpha") => scene.coupling.beam_rho_inf.unwrap_or(0.8) >= 1.0,
-            Some("central-difference") => false,
-            _ => true,
-        }
-    });
-    // The built-in DEM's packing in rows of disks: the layer's height, rows times the mean
-    // diameter.
-    let packing = scene.table.get("packing");
-    let packing_value = |k: &str| packing.and_then(|p| p.get(k));
-    let mean_radius = packing_value("radius")
-        .and_then(toml::Value::as_float)
-        .or_else(|| {
-            let r = packing_value("radius_range")?.as_array()?;
-            Some(0.5 * (r.first()?.as_float()? + r.get(1)?.as_float()?))
-        });
-    let layer_height = packing_value("layers")
-        .and_then(toml::Value::as_integer)
-        .zip(mean_radius)
-        .map(|(rows, r)| rows as f64 * 2.0 * r);
+    let beam = registry::facts(Role::Beam, scene);
+    let dem = registry::facts(Role::Dem, scene);
     guard::Context {
-        beam_undamped,
-        layer_height,
+        beam_undamped: beam.undamped,
+        layer_height: dem.layer_height,
         scheme: scene.coupling.scheme,
         dt: scene.coupling.dt,
-        dem_substeps: scene.coupling.dem_substeps,
-        beam_mass,
-        beam_frequency_hz,
-        gravity,
+        dem_substeps: dem.substeps,
+        beam_mass: beam.mass,
+        beam_frequency_hz: beam.first_frequency_hz,
+        gravity: registry::gravity(scene).or(dem.gravity),
     }
 }
 

@@ -1,7 +1,12 @@
 //! Building the DEM participant from a coupled scene file (the coordinator's format).
 //!
-//! The coordinator and the `dem-solver participant` process both call [`from_scene_table`] on
-//! the same resolved scene, so the monolithic and the coupled mode build the very same layer.
+//! The DEM owns the scene's `[dem]` table: its [`SceneConfig`] keys (contact, packing, particles,
+//! walls, skin) and `substeps`, the DEM steps per coupling step. `solver` is the coordinator's
+//! choice of participant and is not read here. `depth` and `gravity` are stated once at the top
+//! of the scene, for both solvers. The DEM step is the coupling step over `substeps`, so a
+//! `[dem]` table has no `dt` or `duration`. The coordinator and the `dem-solver participant`
+//! process both call [`from_scene_table`] on the same resolved scene, so the monolithic and the
+//! coupled mode build the very same layer.
 
 use std::path::PathBuf;
 
@@ -10,19 +15,19 @@ use interface::scene::{FieldError, SceneError};
 use crate::config::SceneConfig;
 use crate::participant::DemParticipant;
 
-/// Tables of a coupled scene that belong to others (the coordinator, the beam, the dummies,
-/// the study).
-const FOREIGN: [&str; 6] = ["beam", "coupling", "output", "dummy", "study", "guard"];
+/// The shared values of the top of a coupled scene that the DEM reads.
+const SHARED: [&str; 2] = ["depth", "gravity"];
 
-/// Build the DEM participant from the scene `table` (its top-level DEM keys, and
-/// `coupling.dem_substeps`); `source` names the scene in errors.
+/// Build the DEM participant from the scene `table`'s `[dem]` and shared values; `source` names
+/// the scene in errors.
 pub fn from_scene_table(
     source: &str,
     table: &toml::Table,
     out_dir: Option<PathBuf>,
 ) -> Result<DemParticipant, SceneError> {
     let (config, substeps) = validate_scene_table(source, table)?;
-    DemParticipant::new(&config, substeps, out_dir).map_err(|e| SceneError::field(source, e))
+    DemParticipant::new(&config, substeps, out_dir)
+        .map_err(|e| SceneError::field(source, within_dem(e)))
 }
 
 /// Parse and validate the DEM's part of the scene `table` without building the layer (no
@@ -32,26 +37,66 @@ pub fn validate_scene_table(
     source: &str,
     table: &toml::Table,
 ) -> Result<(SceneConfig, usize), SceneError> {
-    let mut own = table.clone();
-    for key in FOREIGN {
-        own.remove(key);
+    let field = |e: FieldError| SceneError::field(source, e);
+    let mut own = match table.get("dem") {
+        Some(toml::Value::Table(t)) => t.clone(),
+        Some(_) => return Err(field(FieldError::new("dem", "must be a table"))),
+        None => return Err(field(FieldError::new("dem", "missing table [dem]"))),
+    };
+    own.remove("solver");
+    for key in SHARED {
+        if own.contains_key(key) {
+            return Err(field(FieldError::new(
+                format!("dem.{key}"),
+                format!("`{key}` is stated once, at the top of the scene, for both solvers"),
+            )));
+        }
+        if let Some(v) = table.get(key) {
+            own.insert(key.into(), v.clone());
+        }
     }
-    let config: SceneConfig = interface::scene::from_value(source, "", toml::Value::Table(own))?;
-    let substeps = match table.get("coupling").and_then(|c| c.get("dem_substeps")) {
+    for key in ["dt", "duration"] {
+        if own.contains_key(key) {
+            return Err(field(FieldError::new(
+                format!("dem.{key}"),
+                "a coupled DEM steps coupling.dt / dem.substeps over the scene's duration; \
+                 remove it",
+            )));
+        }
+    }
+    let substeps = match own.remove("substeps") {
         None => 1,
-        Some(toml::Value::Integer(n)) if *n >= 1 => *n as usize,
+        Some(toml::Value::Integer(n)) if n >= 1 => n as usize,
         Some(other) => {
-            return Err(SceneError::field(
-                source,
-                FieldError::new(
-                    "coupling.dem_substeps",
-                    format!("must be a whole number of at least 1, got {other}"),
-                ),
-            ));
+            return Err(field(FieldError::new(
+                "dem.substeps",
+                format!("must be a whole number of at least 1, got {other}"),
+            )));
         }
     };
-    config
-        .validate()
-        .map_err(|e| SceneError::field(source, e))?;
+    let config: SceneConfig =
+        interface::scene::from_value(source, "dem", toml::Value::Table(own)).map_err(shared)?;
+    config.validate().map_err(|e| field(within_dem(e)))?;
     Ok((config, substeps))
+}
+
+/// A field of the DEM's configuration as the scene names it: `dem.packing.layers`, but `depth`
+/// and `gravity[1]` at the top.
+fn within_dem(e: FieldError) -> FieldError {
+    if e.field.starts_with("dem.") || SHARED.iter().any(|k| e.field.starts_with(k)) {
+        e
+    } else {
+        e.within("dem")
+    }
+}
+
+/// [`within_dem`] for an error of the parse, which named every field under `dem`.
+fn shared(mut e: SceneError) -> SceneError {
+    if let interface::scene::SceneErrorKind::Field(f) = &mut e.kind
+        && let Some(rest) = f.field.strip_prefix("dem.")
+        && SHARED.iter().any(|k| rest.starts_with(k))
+    {
+        f.field = rest.to_string();
+    }
+    e
 }

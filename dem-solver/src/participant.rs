@@ -54,10 +54,7 @@ impl DemParticipant {
         out_dir: Option<PathBuf>,
     ) -> Result<Self, FieldError> {
         if substeps == 0 {
-            return Err(FieldError::new(
-                "coupling.dem_substeps",
-                "must be at least 1",
-            ));
+            return Err(FieldError::new("dem.substeps", "must be at least 1"));
         }
         let (sim, _) = scene.build(Path::new("."))?;
         Ok(Self {

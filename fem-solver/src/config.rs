@@ -4,7 +4,7 @@
 //! a misspelt key is an error instead of a silently ignored default; [`BeamConfig::validate`] then
 //! checks what parses but cannot be simulated, naming the field and the reason.
 
-use interface::scene::{FieldError, SceneError, SceneErrorKind, in_range, non_negative, positive};
+use interface::scene::{FieldError, in_range, non_negative, positive};
 use serde::{Deserialize, Serialize};
 
 /// How one end of the beam is supported.
@@ -377,25 +377,6 @@ impl BeamConfig {
             fixed.push(dof);
         }
         Ok(())
-    }
-
-    /// The validated `[beam]` table of a whole scene table (such as the coordinator's resolved
-    /// scene, whose other tables are not read here). Errors name `source` and `beam.<field>`.
-    pub fn from_scene_table(source: &str, scene: &toml::Table) -> Result<BeamConfig, SceneError> {
-        let table = scene.get("beam").cloned().ok_or_else(|| {
-            SceneError::field(
-                source,
-                FieldError::new("beam", "the beam needs a [beam] table"),
-            )
-        })?;
-        let config: BeamConfig = table.try_into().map_err(|e: toml::de::Error| SceneError {
-            source: source.to_string(),
-            kind: SceneErrorKind::Parse(format!("[beam]: {e}")),
-        })?;
-        config
-            .validate()
-            .map_err(|e| SceneError::field(source, e.within("beam")))?;
-        Ok(config)
     }
 
     /// Element length, m.

@@ -1,7 +1,10 @@
 //! Building the beam participant from a coupled scene file (the coordinator's format).
 //!
-//! The coordinator and the `fem-solver participant` process both call [`from_scene_table`] on
-//! the same resolved scene, so the monolithic and the coupled mode build the very same beam.
+//! The beam owns the scene's `[beam]` table: the strip and its mesh ([`BeamConfig`]), plus how it
+//! is coupled and integrated (`samples_per_element`, `scheme`, `rho_inf`, `probes`). `solver` is
+//! the coordinator's choice of participant and is not read here. The coordinator and the
+//! `fem-solver participant` process both call [`from_scene_table`] on the same resolved scene,
+//! so the monolithic and the coupled mode build the very same beam.
 
 use std::path::PathBuf;
 
@@ -11,39 +14,70 @@ use serde::Deserialize;
 use crate::config::BeamConfig;
 use crate::participant::{BeamCoupling, BeamParticipant, TimeScheme};
 
-/// The keys of `[coupling]` the beam reads; the others belong to the coordinator.
+/// The keys of `[beam]` that say how the beam is coupled and integrated, beside its
+/// [`BeamConfig`].
 #[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
 struct CouplingKeys {
     #[serde(default = "default_samples")]
     samples_per_element: usize,
     #[serde(default)]
-    beam_scheme: Option<String>,
+    scheme: Option<String>,
     #[serde(default)]
-    beam_rho_inf: Option<f64>,
+    rho_inf: Option<f64>,
     #[serde(default)]
-    beam_probes: Vec<f64>,
+    probes: Vec<f64>,
 }
+
+const COUPLING_KEYS: [&str; 4] = ["samples_per_element", "scheme", "rho_inf", "probes"];
 
 fn default_samples() -> usize {
     2
 }
 
-fn parse<T: serde::de::DeserializeOwned>(
+/// The scene's `[beam]` split into the strip ([`BeamConfig`], validated) and how it is coupled.
+pub fn beam_tables(
     source: &str,
     table: &toml::Table,
-    key: &str,
-) -> Result<T, SceneError> {
-    let value = table.get(key).cloned().ok_or_else(|| {
-        SceneError::field(
-            source,
-            FieldError::new(key, format!("missing table [{key}]")),
-        )
-    })?;
-    interface::scene::from_value(source, key, value)
+) -> Result<(BeamConfig, BeamCoupling), SceneError> {
+    let field = |e: FieldError| SceneError::field(source, e);
+    let mut strip = match table.get("beam") {
+        Some(toml::Value::Table(t)) => t.clone(),
+        Some(_) => return Err(field(FieldError::new("beam", "must be a table"))),
+        None => return Err(field(FieldError::new("beam", "missing table [beam]"))),
+    };
+    strip.remove("solver");
+    let mut coupling = toml::Table::new();
+    for key in COUPLING_KEYS {
+        if let Some(v) = strip.remove(key) {
+            coupling.insert(key.into(), v);
+        }
+    }
+    let beam: BeamConfig = interface::scene::from_value(source, "beam", toml::Value::Table(strip))?;
+    let keys: CouplingKeys =
+        interface::scene::from_value(source, "beam", toml::Value::Table(coupling))?;
+    // `validate`'s paths are relative to [beam]; `from_names` and `BeamParticipant::new` already
+    // give full ones (`beam.scheme`, `beam.thickness`).
+    beam.validate().map_err(|e| field(e.within("beam")))?;
+    let scheme = TimeScheme::from_names(keys.scheme.as_deref(), keys.rho_inf).map_err(field)?;
+    // Found by the scene fuzz (coordinator/tests/bad_input.rs): a huge count overflowed the
+    // sample count instead of being refused.
+    if !(1..=1000).contains(&keys.samples_per_element) {
+        return Err(field(FieldError::new(
+            "beam.samples_per_element",
+            format!("must lie in [1, 1000], got {}", keys.samples_per_element),
+        )));
+    }
+    let coupling = BeamCoupling {
+        samples_per_element: keys.samples_per_element,
+        scheme,
+        probes: keys.probes,
+    };
+    Ok((beam, coupling))
 }
 
-/// Build the beam participant from the scene `table` (`[beam]` and the beam's keys of
-/// `[coupling]`); `source` names the scene in errors.
+/// Build the beam participant from the scene `table`'s `[beam]`; `source` names the scene in
+/// errors.
 pub fn from_scene_table(
     source: &str,
     table: &toml::Table,
@@ -52,26 +86,6 @@ pub fn from_scene_table(
     // A coupled run gives each solver one core (the DEM needs the other): keep faer's
     // factorizations and solves on this thread, in both modes alike.
     faer::set_global_parallelism(faer::Par::Seq);
-    let beam: BeamConfig = parse(source, table, "beam")?;
-    let keys: CouplingKeys = parse(source, table, "coupling")?;
-    // `validate`'s paths are relative to [beam]; `from_names` and `BeamParticipant::new` already
-    // give full ones (`coupling.beam_scheme`, `beam.thickness`).
-    let field = |e: FieldError| SceneError::field(source, e);
-    beam.validate().map_err(|e| field(e.within("beam")))?;
-    let scheme =
-        TimeScheme::from_names(keys.beam_scheme.as_deref(), keys.beam_rho_inf).map_err(field)?;
-    // Found by the scene fuzz (coordinator/tests/bad_input.rs): a huge count overflowed the
-    // sample count instead of being refused.
-    if !(1..=1000).contains(&keys.samples_per_element) {
-        return Err(field(FieldError::new(
-            "coupling.samples_per_element",
-            format!("must lie in [1, 1000], got {}", keys.samples_per_element),
-        )));
-    }
-    let coupling = BeamCoupling {
-        samples_per_element: keys.samples_per_element,
-        scheme,
-        probes: keys.beam_probes,
-    };
-    BeamParticipant::new(&beam, &coupling, out_dir).map_err(field)
+    let (beam, coupling) = beam_tables(source, table)?;
+    BeamParticipant::new(&beam, &coupling, out_dir).map_err(|e| SceneError::field(source, e))
 }

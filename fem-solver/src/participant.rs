@@ -41,21 +41,21 @@ pub type TimeScheme = Scheme;
 pub const EXPLICIT_SAFETY: f64 = 0.95;
 
 impl Scheme {
-    /// The scheme named like the coordinator's `coupling.beam_scheme` (`newmark` by default),
-    /// with `coupling.beam_rho_inf` for generalized-alpha (default 0.8). Errors name
-    /// `coupling.beam_scheme` or `coupling.beam_rho_inf`.
+    /// The scheme named like a coupled scene's `beam.scheme` (`newmark` by default), with
+    /// `beam.rho_inf` for generalized-alpha (default 0.8). Errors name `beam.scheme` or
+    /// `beam.rho_inf`.
     pub fn from_names(scheme: Option<&str>, rho_inf: Option<f64>) -> Result<Scheme, FieldError> {
         let s = match scheme.unwrap_or("newmark") {
             "newmark" => Scheme::Newmark,
             "generalized-alpha" => {
                 let rho = rho_inf.unwrap_or(DEFAULT_RHO_INF);
-                in_range("coupling.beam_rho_inf", rho, 0.0, 1.0)?;
+                in_range("beam.rho_inf", rho, 0.0, 1.0)?;
                 Scheme::GeneralizedAlpha { rho_inf: rho }
             }
             "central-difference" => Scheme::CentralDifference,
             other => {
                 return Err(FieldError::new(
-                    "coupling.beam_scheme",
+                    "beam.scheme",
                     format!(
                         "unknown scheme `{other}`; use newmark, generalized-alpha or \
                          central-difference"
@@ -65,8 +65,8 @@ impl Scheme {
         };
         if rho_inf.is_some() && !matches!(s, Scheme::GeneralizedAlpha { .. }) {
             return Err(FieldError::new(
-                "coupling.beam_rho_inf",
-                "only applies to beam_scheme = \"generalized-alpha\"",
+                "beam.rho_inf",
+                "only applies to scheme = \"generalized-alpha\"",
             ));
         }
         Ok(s)
@@ -82,7 +82,7 @@ pub struct BeamCoupling {
     /// Time integrator.
     pub scheme: TimeScheme,
     /// Positions (m from the left end) whose deflection is observed as `w_at_<x>`; midspan is
-    /// always observed as `w_mid` (the scene's `coupling.beam_probes`).
+    /// always observed as `w_mid` (a coupled scene's `beam.probes`).
     pub probes: Vec<f64>,
 }
 
@@ -140,7 +140,7 @@ const ENERGY_OBSERVABLES: [&str; 5] = [
 impl BeamParticipant {
     /// Build from the scene's `[beam]` table and the coupling settings; at rest, undeformed
     /// (prescribed displacements applied). Errors carry full dotted paths: `beam.thickness`,
-    /// `coupling.samples_per_element`.
+    /// `beam.samples_per_element`.
     pub fn new(
         config: &BeamConfig,
         coupling: &BeamCoupling,
@@ -149,16 +149,16 @@ impl BeamParticipant {
         let beam = Beam::new(config).map_err(|e| e.within("beam"))?;
         if coupling.samples_per_element == 0 {
             return Err(FieldError::new(
-                "coupling.samples_per_element",
+                "beam.samples_per_element",
                 "must be at least 1",
             ));
         }
         if let Scheme::GeneralizedAlpha { rho_inf } = coupling.scheme {
-            in_range("coupling.beam_rho_inf", rho_inf, 0.0, 1.0)?;
+            in_range("beam.rho_inf", rho_inf, 0.0, 1.0)?;
         }
         let mut probes = vec![("w_mid".to_string(), 0.5 * config.length)];
         for (i, &x) in coupling.probes.iter().enumerate() {
-            in_range(&format!("coupling.beam_probes[{i}]"), x, 0.0, config.length)?;
+            in_range(&format!("beam.probes[{i}]"), x, 0.0, config.length)?;
             probes.push((format!("w_at_{x}"), x));
         }
         let loads = SceneLoads::new(&beam);

@@ -345,17 +345,18 @@ fn frames_and_figures_are_written() {
 }
 
 /// What the coordinator calls: the `[beam]` table of a whole scene (other tables ignored), the
-/// scheme from its `coupling.beam_scheme` / `beam_rho_inf` strings, and errors with full paths.
+/// scheme from its `beam.scheme` / `beam.rho_inf` strings, and errors with full paths.
 #[test]
 fn built_from_a_coordinator_scene() {
     let text = r#"
         duration = 0.1
         [coupling]
         dt = 1e-4
-        beam_scheme = "generalized-alpha"
-        [particles]
-        radius = 0.001
+        [dem.contact]
+        law = "linear"
         [beam]
+        solver = "fem-solver"
+        scheme = "generalized-alpha"
         length = 0.5
         width = 0.05
         thickness = 0.003
@@ -368,8 +369,9 @@ fn built_from_a_coordinator_scene() {
         fy = -1.0
     "#;
     let table: toml::Table = toml::from_str(text).unwrap();
-    let config = fem_solver::BeamConfig::from_scene_table("scene.toml", &table).unwrap();
+    let (config, coupling) = fem_solver::coupled_scene::beam_tables("scene.toml", &table).unwrap();
     assert_eq!(config.elements, 40);
+    assert_eq!(coupling.samples_per_element, 2);
     let scheme = TimeScheme::from_names(Some("generalized-alpha"), None).unwrap();
     assert_eq!(scheme, TimeScheme::GeneralizedAlpha { rho_inf: 0.8 });
     let p = BeamParticipant::new(&config, &BeamCoupling::new(3, scheme), None).unwrap();
@@ -378,11 +380,11 @@ fn built_from_a_coordinator_scene() {
     assert!(rel(p.critical_time_step(), 1.415016e-6) < 1e-6);
 
     let e = TimeScheme::from_names(Some("verlet"), None).unwrap_err();
-    assert_eq!(e.field, "coupling.beam_scheme");
+    assert_eq!(e.field, "beam.scheme");
     let e = TimeScheme::from_names(Some("newmark"), Some(0.5)).unwrap_err();
-    assert_eq!(e.field, "coupling.beam_rho_inf");
+    assert_eq!(e.field, "beam.rho_inf");
     let e = BeamParticipant::new(&config, &BeamCoupling::new(0, scheme), None).unwrap_err();
-    assert_eq!(e.field, "coupling.samples_per_element");
+    assert_eq!(e.field, "beam.samples_per_element");
     let mut bad = config.clone();
     bad.thickness = 0.0;
     let e = BeamParticipant::new(&bad, &BeamCoupling::new(2, scheme), None).unwrap_err();
@@ -392,20 +394,20 @@ fn built_from_a_coordinator_scene() {
     assert_eq!(built.vertex_count(), 81, "default: 2 samples per element");
     for (from, to, expected) in [
         (
-            "beam_scheme = \"generalized-alpha\"",
-            "beam_scheme = \"verlet\"",
-            "coupling.beam_scheme",
+            "scheme = \"generalized-alpha\"",
+            "scheme = \"verlet\"",
+            "beam.scheme",
         ),
         ("thickness = 0.003", "thickness = 0.0", "beam.thickness"),
         (
-            "beam_scheme = \"generalized-alpha\"",
+            "scheme = \"generalized-alpha\"",
             "samples_per_element = 0",
-            "coupling.samples_per_element",
+            "beam.samples_per_element",
         ),
         (
-            "beam_scheme = \"generalized-alpha\"",
-            "beam_probes = [0.7]",
-            "coupling.beam_probes[0]",
+            "scheme = \"generalized-alpha\"",
+            "probes = [0.7]",
+            "beam.probes[0]",
         ),
     ] {
         let t: toml::Table = toml::from_str(&text.replace(from, to)).unwrap();
@@ -421,8 +423,8 @@ fn built_from_a_coordinator_scene() {
         "thickness = 0.003\n        thicknes = 1.0",
     );
     let table: toml::Table = toml::from_str(&text).unwrap();
-    let e = fem_solver::BeamConfig::from_scene_table("scene.toml", &table).unwrap_err();
-    assert!(e.to_string().contains("thicknes"), "{e}");
+    let e = fem_solver::coupled_scene::beam_tables("scene.toml", &table).unwrap_err();
+    assert!(e.to_string().contains("beam.thicknes"), "{e}");
 }
 
 /// A step whose result is not finite (here a force of 1e308 N, whose response overflows) is an

@@ -272,3 +272,16 @@ fn key_path_at(text: &str, offset: usize) -> Vec<String> {
     header.extend(key);
     header
 }
+
+/// The table `key` of a scene's `table` as `T`, or `None` when the scene has no such key; errors
+/// name the full path of the offending field (through [`from_value`]).
+pub fn sub_table<T: serde::de::DeserializeOwned>(
+    source: &str,
+    table: &toml::Table,
+    key: &str,
+) -> Result<Option<T>, SceneError> {
+    match table.get(key) {
+        None => Ok(None),
+        Some(v) => from_value(source, key, v.clone()).map(Some),
+    }
+}

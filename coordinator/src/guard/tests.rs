@@ -24,7 +24,7 @@ fn context(beam_mass: f64) -> Context {
     Context {
         scheme: Scheme::SerialDemFirst,
         dt: 1e-4,
-        dem_substeps: 10,
+        dem_substeps: Some(10),
         beam_mass: Some(beam_mass),
         beam_frequency_hz: Some(100.0),
         gravity: Some(9.81),
@@ -107,11 +107,7 @@ fn non_finite_values_and_large_overlaps_are_stopped() {
         .check(1, 1e-4, &beam, &dem, &carrying(0.1, 1e-4))
         .unwrap_err();
     assert_eq!(v.metric, "overlap");
-    assert!(
-        v.diagnosis.contains("coupling.dem_substeps"),
-        "{}",
-        v.diagnosis
-    );
+    assert!(v.diagnosis.contains("dem.substeps"), "{}", v.diagnosis);
 }
 
 /// Energy appearing from nowhere (kinetic energy with no work to account for it) is stopped

@@ -12,7 +12,7 @@ use std::process::{Command, Stdio};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use crate::plot::{self, FrontPoint, SpeedErrorFront};
+use crate::post::plot::{self, FrontPoint, SpeedErrorFront};
 
 /// Why a sweep did not complete.
 #[derive(Debug)]

@@ -8,8 +8,8 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use crate::analysis::{self, DampedSine, LinearFit};
-use crate::plot::{self, Contact, ContactKind, Disk, ForceChains, LinePlot, Marker, Series};
+use crate::post::plot::{self, Contact, ContactKind, Disk, ForceChains, LinePlot, Marker, Series};
+use crate::post::signal::{self, DampedSine, LinearFit};
 
 /// Why no report could be written.
 #[derive(Debug)]
@@ -729,7 +729,7 @@ fn deflection_plots(
     let vibrates = study.vibrates(series);
     let start = if vibrates { study.free_start(t) } else { 0 };
     let (t, w) = (&t[start..], &w[start..]);
-    let n = analysis::uniform_prefix(t);
+    let n = signal::uniform_prefix(t);
     if n < 16 {
         let after = if start > 0 { " after the release" } else { "" };
         page.notes.push(format!(
@@ -738,11 +738,11 @@ fn deflection_plots(
         return Ok(());
     }
     let (t, w) = (&t[..n], &w[..n]);
-    let spectrum = analysis::spectrum(w, t[1] - t[0], 8);
-    let peak = analysis::peak(&spectrum, None);
+    let spectrum = signal::spectrum(w, t[1] - t[0], 8);
+    let peak = signal::peak(&spectrum, None);
     let predicted = scene_figure(summary, "mass_loaded_frequency_hz");
     let bare = scene_figure(summary, "bare_beam_frequency_hz");
-    let fit = vibrates.then(|| analysis::fit_damped_sine(t, w));
+    let fit = vibrates.then(|| signal::fit_damped_sine(t, w));
     let window = if start > 0 {
         format!("from t = {} s (after the release)", short(t[0]))
     } else {
@@ -798,8 +798,8 @@ fn vibration_figures(
 
 fn spectrum_plot(
     page: &mut Page,
-    spectrum: &analysis::Spectrum,
-    peak: Option<analysis::Peak>,
+    spectrum: &signal::Spectrum,
+    peak: Option<signal::Peak>,
     (predicted, bare): (Option<f64>, Option<f64>),
     fit: Option<&DampedSine>,
     window: &str,
@@ -856,7 +856,7 @@ fn spectrum_plot(
 /// The spectrum between `lo` and `hi` Hz, amplitude in mm.
 fn band_plot(
     page: &Page,
-    spectrum: &analysis::Spectrum,
+    spectrum: &signal::Spectrum,
     (lo, hi): (f64, f64),
     markers: &[Marker],
     name: &str,
@@ -931,7 +931,7 @@ fn force_deflection(
     }
     let mm: Vec<f64> = w.iter().map(|v| v * 1e3).collect();
     let mut curves = vec![Series::new("layer on beam", &mm, &load)];
-    let fit = analysis::fit_line(w, &load);
+    let fit = signal::fit_line(w, &load);
     let (lo, hi) = w
         .iter()
         .filter(|v| v.is_finite())
@@ -953,7 +953,7 @@ fn force_deflection(
             derived.push(("stiffness / bare beam".into(), number(fit.slope / k)));
         }
     }
-    if let Some(cycle) = analysis::load_cycle(w, &load) {
+    if let Some(cycle) = signal::load_cycle(w, &load) {
         derived.push((
             "loading secant stiffness (N/m)".into(),
             number(cycle.loading_secant),
@@ -1057,7 +1057,7 @@ pub fn wall_force_fraction(t: &[f64], series: &Table, weight: Option<f64>) -> Op
     if let Some(weight) = weight.filter(|w| *w > 0.0) {
         return Some((0..t.len()).map(|k| support(k) / weight).collect());
     }
-    let beam = analysis::rate(t, &series.numbers("impulse_to_beam_y")?);
+    let beam = signal::rate(t, &series.numbers("impulse_to_beam_y")?);
     Some(
         (0..t.len())
             .map(|k| {

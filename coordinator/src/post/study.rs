@@ -16,12 +16,13 @@
 use std::path::Path;
 
 use fem_solver::config::{BeamConfig, LoadConfig};
-use fem_solver::{Beam, loads, modal, static_analysis};
+use fem_solver::{Beam, loads, static_analysis};
 use serde::Deserialize;
 use serde_json::{Value, json};
 
-use crate::analysis;
 use crate::output::participant_figures;
+use crate::post::signal;
+use crate::registry::{applied_point_load, first_frequency};
 
 /// `[study]`: which experiment the scene is, and its phases.
 #[derive(Debug, Clone, Deserialize)]
@@ -64,18 +65,6 @@ impl Study {
             | Study::FreeVibration { settle_time, .. } => *settle_time,
         }
     }
-}
-
-/// The applied transverse load of the scene's `[[beam.loads]]` point loads at time `t`, N
-/// (positive up): what pushes the beam in the bending and free-vibration studies.
-pub fn applied_point_load(beam: &BeamConfig, t: f64) -> f64 {
-    beam.loads
-        .iter()
-        .map(|l| match l {
-            LoadConfig::Point { fy, time, .. } => fy * time.value(t),
-            LoadConfig::Distributed { .. } => 0.0,
-        })
-        .sum()
 }
 
 struct Columns {
@@ -158,24 +147,11 @@ fn point_load_stiffness(beam: &BeamConfig, x: f64) -> Result<f64, String> {
     Ok(1.0 / b.centreline(x, &d)[1])
 }
 
-/// First bending frequency of the scene's beam with `added` kg/m more non-structural mass, Hz:
-/// the bare beam (`added = 0`) and the mass-loaded prediction of the studies and of `check`.
-pub fn first_frequency(beam: &BeamConfig, added: f64) -> Result<f64, String> {
-    let mut cfg = beam.clone();
-    cfg.loads.clear();
-    cfg.added_mass_per_length += added;
-    let b = Beam::new(&cfg).map_err(|e| e.to_string())?;
-    modal::first_bending_frequency_hz(&b).map_err(|e| e.to_string())
-}
-
 /// Compute the study's figures from the run in `dir`; `table` is the resolved scene.
 pub fn figures(study: &Study, table: &toml::Table, dir: &Path) -> Result<Value, String> {
-    let beam: BeamConfig = table
-        .get("beam")
-        .cloned()
-        .ok_or("the study needs a [beam] table")?
-        .try_into()
-        .map_err(|e: toml::de::Error| format!("[beam]: {e}"))?;
+    // The beam closed forms come from the finite element model of `[beam]`, whichever beam ran.
+    let (beam, _) = fem_solver::coupled_scene::beam_tables("scene.toml", table)
+        .map_err(|e| format!("the study's beam closed forms: {e}"))?;
     let g = table
         .get("gravity")
         .and_then(|v| v.as_array())
@@ -241,14 +217,14 @@ pub fn figures(study: &Study, table: &toml::Table, dir: &Path) -> Result<Value, 
             for (ti, wi) in t.iter().zip(&w) {
                 if *ti > settle {
                     dw.push(wi - w_settled);
-                    p.push(applied_point_load(&beam, *ti));
+                    p.push(applied_point_load(&beam.loads, *ti));
                 }
             }
             out.insert("bare_beam_stiffness_n_per_m".into(), json!(bare));
-            if let Some(cycle) = analysis::load_cycle(&dw, &p) {
+            if let Some(cycle) = signal::load_cycle(&dw, &p) {
                 let turn = cycle.turning_point;
-                let loading = analysis::fit_line(&dw[..=turn], &p[..=turn]);
-                let unloading = analysis::fit_line(&dw[turn..], &p[turn..]);
+                let loading = signal::fit_line(&dw[..=turn], &p[..=turn]);
+                let unloading = signal::fit_line(&dw[turn..], &p[turn..]);
                 let k = loading.map(|f| f.slope);
                 out.insert("bending_stiffness_n_per_m".into(), json!(k));
                 out.insert(
@@ -282,13 +258,13 @@ pub fn figures(study: &Study, table: &toml::Table, dir: &Path) -> Result<Value, 
                 return Err("too few samples after the release to measure a frequency".into());
             }
             let dt = (tv[tv.len() - 1] - tv[0]) / (tv.len() - 1) as f64;
-            let spectrum = analysis::spectrum(&wv, dt, 8);
-            let peak = analysis::peak(&spectrum, Some((0.2 * loaded, 5.0 * bare)));
+            let spectrum = signal::spectrum(&wv, dt, 8);
+            let peak = signal::peak(&spectrum, Some((0.2 * loaded, 5.0 * bare)));
             out.insert(
                 "spectral_peak_hz".into(),
                 json!(peak.map(|p| p.frequency_hz)),
             );
-            match analysis::fit_damped_sine(&tv, &wv) {
+            match signal::fit_damped_sine(&tv, &wv) {
                 Ok(fit) => {
                     out.insert("first_frequency_hz".into(), json!(fit.frequency_hz));
                     out.insert("damping_ratio".into(), json!(fit.damping_ratio));

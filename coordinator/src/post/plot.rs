@@ -33,7 +33,7 @@ fn err<E: std::fmt::Display>(e: E) -> String {
 }
 
 static FONT: Once = Once::new();
-const DEJAVU_SANS: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+const DEJAVU_SANS: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
 /// Make the embedded DejaVu Sans the "sans-serif" family that plotters lays text out with.
 fn register_fonts() {

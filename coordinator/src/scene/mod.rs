@@ -1,159 +1,22 @@
-//! A coupled scene: the whole TOML table, plus the coordinator's own `[coupling]` and `[output]`.
+//! A coupled scene: the whole TOML table, plus the coordinator's own `[coupling]`, `[output]`
+//! and `[guard]`.
 //!
-//! The coordinator parses only what it owns; each participant parses its own tables from the same
-//! resolved file (the beam `[beam]`, the DEM the top-level keys), so a scene is one file and the
-//! coordinator never needs to know a solver's fields.
+//! The coordinator parses only what it owns; each participant parses its own table from the same
+//! resolved file (the DEM `[dem]`, the beam `[beam]`, both the shared `depth` and `gravity`), so a
+//! scene is one file and the coordinator never needs to know a solver's fields. Which table owns
+//! which key is [`layout`]'s.
+
+mod coupling;
+pub mod layout;
 
 use std::path::{Path, PathBuf};
 
-use interface::scene::{FieldError, SceneError, SceneErrorKind, non_negative, positive};
-use serde::Deserialize;
+use interface::scene::{FieldError, SceneError, SceneErrorKind, non_negative, positive, sub_table};
+
+pub use coupling::{CouplingConfig, OutputConfig, Placement, Routing, Scheme};
 
 use crate::builtin;
-use crate::study::Study;
-
-/// How the two participants take turns within a coupling step.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Scheme {
-    /// The DEM steps first against the beam's motion extrapolated from its last state
-    /// (position + velocity * dt); then the beam steps under the DEM's window-averaged force.
-    SerialDemFirst,
-    /// The beam steps first under the previous window's force; the DEM then sees the beam's new
-    /// motion, interpolated linearly in time over the window.
-    SerialBeamFirst,
-    /// Both step from the same state at once (the DEM on extrapolated motion, the beam on the
-    /// previous force); in coupled mode they compute concurrently.
-    Parallel,
-}
-
-impl Scheme {
-    /// The name used in scenes and summaries.
-    pub fn name(self) -> &'static str {
-        match self {
-            Scheme::SerialDemFirst => "serial-dem-first",
-            Scheme::SerialBeamFirst => "serial-beam-first",
-            Scheme::Parallel => "parallel",
-        }
-    }
-}
-
-/// Whether the coordinator places the processes of a coupled run on CPUs (see
-/// [`crate::placement`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Placement {
-    /// Pin each process to the CPUs the plan for the scheme and the machine gives it.
-    #[default]
-    Auto,
-    /// Leave the processes to the operating system's scheduler.
-    Off,
-}
-
-/// How the interface values of a coupled run travel between the participants (see
-/// [`crate::scheme`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Routing {
-    /// Each participant's transport receives its partner's replies and takes its inputs from
-    /// them; the coordinator sends commands ahead and keeps the accounts.
-    #[default]
-    Direct,
-    /// Every value goes through the coordinator, which sends it on in the next command.
-    Coordinator,
-}
-
-impl Routing {
-    /// The routing's name in scenes and summaries.
-    pub fn name(self) -> &'static str {
-        match self {
-            Routing::Direct => "direct",
-            Routing::Coordinator => "coordinator",
-        }
-    }
-}
-
-fn default_scheme() -> Scheme {
-    Scheme::SerialDemFirst
-}
-fn default_samples() -> usize {
-    2
-}
-fn default_substeps() -> usize {
-    1
-}
-fn default_beam() -> String {
-    "fem-solver".into()
-}
-fn default_dem() -> String {
-    "dem-solver".into()
-}
-/// Polling past the predicted end of a wait catches a step that runs long (a Verlet rebuild, an
-/// output step) without a wake-up. Measured with the solver dummies on 2 vCPUs (`cargo bench -p
-/// coordinator --bench exchange`): 23 us per round trip with no budget, 6.6 us at 30 us, 6.5 us at
-/// 1000 us. Waiters yield between polls, so a long budget costs a partner on the same core little.
-fn default_spin_us() -> f64 {
-    1000.0
-}
-
-/// `[coupling]`: the common time step and how the participants meet.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CouplingConfig {
-    /// Coupling step (the exchange window), s.
-    pub dt: f64,
-    /// DEM substeps per coupling step (the DEM step is `dt / dem_substeps`).
-    #[serde(default = "default_substeps")]
-    pub dem_substeps: usize,
-    /// Coupling scheme.
-    #[serde(default = "default_scheme")]
-    pub scheme: Scheme,
-    /// Interface sample points per beam element (the DEM's boundary polyline vertices).
-    #[serde(default = "default_samples")]
-    pub samples_per_element: usize,
-    /// Beam-side participant: `fem-solver`, `dummy-beam`, or the path of another executable that
-    /// speaks the participant protocol.
-    #[serde(default = "default_beam")]
-    pub beam_solver: String,
-    /// Granular-side participant: `dem-solver`, `dummy-layer`, or an executable path.
-    #[serde(default = "default_dem")]
-    pub dem_solver: String,
-    /// Beam time integration: `newmark` | `generalized-alpha` | `central-difference`
-    /// (read by the beam participant).
-    #[serde(default)]
-    pub beam_scheme: Option<String>,
-    /// Spectral radius at infinite frequency for `generalized-alpha` (read by the beam).
-    #[serde(default)]
-    pub beam_rho_inf: Option<f64>,
-    /// Beam positions (m from the left end) whose deflection is observed as `beam.w_at_<x>`
-    /// besides midspan (`beam.w_mid`), read by the beam participant.
-    #[serde(default)]
-    pub beam_probes: Vec<f64>,
-    /// How long a waiting process busy-polls before it blocks, microseconds (coupled mode).
-    #[serde(default = "default_spin_us")]
-    pub spin_us: f64,
-    /// CPU placement of the coupled run's processes: `auto` (default) or `off`.
-    #[serde(default)]
-    pub placement: Placement,
-    /// How a coupled run's interface values travel: `direct` (default) or `coordinator`.
-    #[serde(default)]
-    pub routing: Routing,
-}
-
-/// `[output]`: what lands in the output folder and how often.
-#[derive(Debug, Clone, Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-pub struct OutputConfig {
-    /// Interval between rows of `timeseries.csv`, s (0: every coupling step).
-    #[serde(default)]
-    pub interval: f64,
-    /// Interval between ParaView frames, s (0: none; one frame at the start and end otherwise).
-    #[serde(default)]
-    pub frame_interval: f64,
-    /// Interval between checkpoints, s (0: none).
-    #[serde(default)]
-    pub checkpoint_interval: f64,
-}
+use crate::registry::Role;
 
 /// A resolved scene: where it came from, its full table and the parts the coordinator owns.
 #[derive(Debug, Clone)]
@@ -169,11 +32,6 @@ pub struct Scene {
     pub coupling: CouplingConfig,
     /// `[output]`.
     pub output: OutputConfig,
-    /// `[study]`: the experiment whose figures are computed after the run, if any.
-    pub study: Option<Study>,
-    /// `[beam]` as the built-in beam solver reads it, if the scene has a beam it understands
-    /// (for the applied-load column and the studies' beam closed forms).
-    pub beam: Option<fem_solver::BeamConfig>,
     /// `[guard]`: the stability guard's thresholds (on by default).
     pub guard: crate::guard::GuardConfig,
 }
@@ -229,22 +87,19 @@ impl Scene {
             }
         };
         positive("duration", duration).map_err(field)?;
+        layout::check(&table).map_err(field)?;
         let coupling: CouplingConfig = sub_table(source, &table, "coupling")?
             .ok_or_else(|| field(FieldError::new("coupling", "missing table [coupling]")))?;
         let output: OutputConfig = sub_table(source, &table, "output")?.unwrap_or_default();
-        let study: Option<Study> = sub_table(source, &table, "study")?;
         let guard: crate::guard::GuardConfig =
             sub_table(source, &table, "guard")?.unwrap_or_default();
         guard.validate().map_err(field)?;
-        let beam = table.get("beam").and_then(|b| b.clone().try_into().ok());
         let scene = Scene {
             source: source.to_string(),
             table,
             duration,
             coupling,
             output,
-            study,
-            beam,
             guard,
         };
         scene.validate().map_err(field)?;
@@ -254,17 +109,25 @@ impl Scene {
     fn validate(&self) -> Result<(), FieldError> {
         let c = &self.coupling;
         positive("coupling.dt", c.dt)?;
-        if c.dem_substeps == 0 {
-            return Err(FieldError::new(
-                "coupling.dem_substeps",
-                "must be at least 1",
-            ));
-        }
-        if c.samples_per_element == 0 {
-            return Err(FieldError::new(
-                "coupling.samples_per_element",
-                "must be at least 1",
-            ));
+        for role in [Role::Beam, Role::Dem] {
+            match self.table.get(role.name()) {
+                None => {}
+                Some(toml::Value::Table(t)) => match t.get("solver") {
+                    None | Some(toml::Value::String(_)) => {}
+                    Some(other) => {
+                        return Err(FieldError::new(
+                            format!("{}.solver", role.name()),
+                            format!(
+                                "must be a solver's name or an executable's path (a string), \
+                                 got {other}"
+                            ),
+                        ));
+                    }
+                },
+                Some(_) => {
+                    return Err(FieldError::new(role.name(), "must be a table"));
+                }
+            }
         }
         if c.dt > self.duration {
             return Err(FieldError::new(
@@ -282,6 +145,27 @@ impl Scene {
         Ok(())
     }
 
+    /// The participant the scene chooses for `role` (`[beam] solver`, `[dem] solver`): a
+    /// registered solver's name or an executable's path; the built-in solver when unset.
+    pub fn solver(&self, role: Role) -> &str {
+        self.table
+            .get(role.name())
+            .and_then(|t| t.get("solver"))
+            .and_then(toml::Value::as_str)
+            .unwrap_or(role.default_solver())
+    }
+
+    /// Choose `solver` for `role` (what `[beam] solver = ...` says).
+    pub fn set_solver(&mut self, role: Role, solver: &str) {
+        let own = self
+            .table
+            .entry(role.name())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        if let Some(t) = own.as_table_mut() {
+            t.insert("solver".into(), toml::Value::String(solver.into()));
+        }
+    }
+
     /// Number of coupling steps to cover the duration.
     pub fn steps(&self) -> u64 {
         (self.duration / self.coupling.dt - 1e-9).ceil().max(1.0) as u64
@@ -297,18 +181,6 @@ impl Scene {
         let path = dir.join("scene.toml");
         std::fs::write(&path, self.to_toml())?;
         Ok(path)
-    }
-}
-
-fn sub_table<T: serde::de::DeserializeOwned>(
-    source: &str,
-    table: &toml::Table,
-    key: &str,
-) -> Result<Option<T>, SceneError> {
-    match table.get(key) {
-        None => Ok(None),
-        // Type errors name the field (`study.settle_time`), not only the table.
-        Some(v) => interface::scene::from_value(source, key, v.clone()).map(Some),
     }
 }
 

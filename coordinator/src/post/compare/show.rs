@@ -5,8 +5,8 @@ use std::path::PathBuf;
 
 use super::series::{Tube, value_at};
 use super::{Column, Comparison, MAX_PLOTS, Verdict};
-use crate::plot::{self, LinePlot, Series};
-use crate::report::Table;
+use crate::post::plot::{self, LinePlot, Series};
+use crate::post::report::Table;
 
 fn file_stem(name: &str) -> String {
     name.chars()

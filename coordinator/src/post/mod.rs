@@ -1,0 +1,49 @@
+//! Post processing: everything computed from a finished run's output folder, never during the
+//! run. The runtime (scene, schemes, run loop, processes, output) does not depend on it; it reads
+//! `scene.toml`, `timeseries.csv`, `summary.json` and the participants' figures (`dem.json`,
+//! `fem.json`), so it works on any folder a run left, also one from an outside participant.
+//!
+//! - [`study`]: the figures of a scene's `[study]` (the paper's experiments), added to
+//!   `summary.json` by [`finish`];
+//! - [`signal`]: spectra, damped-sine and line fits, load cycles;
+//! - [`report`]: `report.md` and its plots ([`plot`]);
+//! - [`compare`]: two runs against each other, series by series;
+//! - [`sweep`]: a scene run over a grid of settings, in parallel processes.
+
+pub mod compare;
+pub mod plot;
+pub mod report;
+pub mod signal;
+pub mod study;
+pub mod sweep;
+
+use std::path::Path;
+
+use interface::scene::SceneError;
+use serde_json::{Value, json};
+
+use crate::scene::Scene;
+use study::Study;
+
+/// The scene's `[study]`, validated (so a bad one is refused before anything runs), if any.
+pub fn study_of(scene: &Scene) -> Result<Option<Study>, SceneError> {
+    interface::scene::sub_table(&scene.source, &scene.table, "study")
+}
+
+/// Add the figures of the scene's study to the `summary.json` of the run in `out` (a study
+/// that cannot be evaluated gets its error there instead) and return the summary.
+pub fn finish(scene: &Scene, out: &Path) -> Result<Value, String> {
+    let path = out.join("summary.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut summary: Value =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let figures = match study_of(scene).map_err(|e| e.to_string())? {
+        Some(s) => study::figures(&s, &scene.table, out)
+            .unwrap_or_else(|e| json!({ "study": s.name(), "error": e })),
+        None => Value::Null,
+    };
+    summary["figures"]["scene"] = figures;
+    let text = serde_json::to_string_pretty(&summary).expect("JSON values serialize");
+    std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(summary)
+}

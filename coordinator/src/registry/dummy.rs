@@ -1,0 +1,228 @@
+//! The solver dummies' entries: a rigid plate on a spring (`dummy-beam`) and a lumped mass on a
+//! contact spring (`dummy-layer`), a two-mass oscillator with a closed form, both set by
+//! `[dummy]`. They run in this program (`coordinator participant --kind NAME`).
+
+use std::fmt::Write;
+use std::path::PathBuf;
+
+use interface::Participant;
+use interface::dummy::{DummyBeam, DummyLayer, Fault, FaultOutcome};
+use interface::scene::{FieldError, SceneError, positive};
+use serde::Deserialize;
+
+use super::{Entry, Facts, Launch, Role};
+use crate::scene::Scene;
+
+/// `[dummy]`: parameters of the solver dummies (a two-mass oscillator with a closed form).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DummyConfig {
+    /// Mass of the rigid plate standing in for the beam, kg.
+    pub plate_mass: f64,
+    /// Spring supporting the plate, N/m.
+    pub plate_stiffness: f64,
+    /// Width of the plate, m.
+    #[serde(default = "one")]
+    pub width: f64,
+    /// Interface vertices.
+    #[serde(default = "five")]
+    pub vertices: usize,
+    /// Mass of the lumped layer, kg.
+    pub layer_mass: f64,
+    /// Contact spring between layer and plate, N/m.
+    pub contact_stiffness: f64,
+    /// Gravity on the layer, m/s^2 (negative is down).
+    #[serde(default)]
+    pub gravity: f64,
+    /// Initial height of the layer relative to the plate at rest, m (negative: pressed in).
+    #[serde(default)]
+    pub height: f64,
+    /// A failure planted in one dummy (`[dummy.fault]`), for testing how a run stops.
+    #[serde(default)]
+    pub fault: Option<FaultConfig>,
+    /// Whether the dummies' processes take routed inputs (their handshake's routes
+    /// capability); `false` stands in for an outside participant that cannot route.
+    #[serde(default = "yes")]
+    pub routes: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// `[dummy.fault]`: from simulated time `at` on, the dummy `in` fails its steps with `outcome`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FaultConfig {
+    /// Which dummy fails: `"beam"` or `"layer"`.
+    #[serde(rename = "in")]
+    pub side: FaultySide,
+    /// Simulated time, s: the first step whose window reaches past it fails.
+    pub at: f64,
+    /// `"error"` or `"discard"`.
+    pub outcome: FaultOutcome,
+}
+
+/// The dummy a [`FaultConfig`] is planted in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FaultySide {
+    /// The plate (`dummy-beam`).
+    Beam,
+    /// The lumped layer (`dummy-layer`).
+    Layer,
+}
+
+fn one() -> f64 {
+    1.0
+}
+fn five() -> usize {
+    5
+}
+
+impl DummyConfig {
+    /// The scene's `[dummy]`, validated.
+    pub fn from_scene(scene: &Scene) -> Result<DummyConfig, SceneError> {
+        let table = scene.table.get("dummy").cloned().ok_or_else(|| {
+            SceneError::field(
+                &scene.source,
+                FieldError::new("dummy", "the dummy participants need a [dummy] table"),
+            )
+        })?;
+        let c: DummyConfig = interface::scene::from_value(&scene.source, "dummy", table)?;
+        let check = || -> Result<(), FieldError> {
+            positive("dummy.plate_mass", c.plate_mass)?;
+            positive("dummy.plate_stiffness", c.plate_stiffness)?;
+            positive("dummy.width", c.width)?;
+            positive("dummy.layer_mass", c.layer_mass)?;
+            positive("dummy.contact_stiffness", c.contact_stiffness)?;
+            if c.vertices < 2 {
+                return Err(FieldError::new("dummy.vertices", "must be at least 2"));
+            }
+            if let Some(f) = &c.fault
+                && !(f.at.is_finite() && f.at >= 0.0)
+            {
+                return Err(FieldError::new(
+                    "dummy.fault.at",
+                    format!("must be a time >= 0, got {}", f.at),
+                ));
+            }
+            Ok(())
+        };
+        check().map_err(|e| SceneError::field(&scene.source, e))?;
+        Ok(c)
+    }
+
+    /// The fault planted in the dummy of `side`, if any.
+    fn fault_in(&self, side: FaultySide) -> Option<Fault> {
+        let f = self.fault.as_ref().filter(|f| f.side == side)?;
+        Some(Fault {
+            at: f.at,
+            outcome: f.outcome,
+        })
+    }
+}
+
+/// `dummy-beam`: the plate.
+pub const BEAM: Entry = Entry {
+    name: "dummy-beam",
+    role: Role::Beam,
+    about: "a rigid plate on a spring, set by [dummy] (with dummy-layer: a two-mass oscillator)",
+    launch: Launch::Coordinator,
+    source_id: interface::SOURCE_ID,
+    build: build_beam,
+    validate: |scene| build_beam(scene, None).map(|_| ()),
+    facts: |scene| Facts {
+        mass: DummyConfig::from_scene(scene).ok().map(|c| c.plate_mass),
+        ..Facts::default()
+    },
+    describe: |scene| describe(scene, Role::Beam),
+    mass_loaded_hz: None,
+};
+
+/// `dummy-layer`: the lumped layer.
+pub const LAYER: Entry = Entry {
+    name: "dummy-layer",
+    role: Role::Dem,
+    about: "a lumped mass on a contact spring over the plate, set by [dummy]",
+    launch: Launch::Coordinator,
+    source_id: interface::SOURCE_ID,
+    build: build_layer,
+    validate: |scene| build_layer(scene, None).map(|_| ()),
+    facts: |scene| Facts {
+        gravity: DummyConfig::from_scene(scene).ok().map(|c| c.gravity.abs()),
+        substeps: substeps(scene).ok(),
+        ..Facts::default()
+    },
+    describe: |scene| describe(scene, Role::Dem),
+    mass_loaded_hz: None,
+};
+
+fn build_beam(scene: &Scene, _out: Option<PathBuf>) -> Result<Box<dyn Participant>, SceneError> {
+    let c = DummyConfig::from_scene(scene)?;
+    let mut beam = DummyBeam::new(c.plate_mass, c.plate_stiffness, c.width, c.vertices);
+    beam.fault = c.fault_in(FaultySide::Beam);
+    Ok(Box::new(beam))
+}
+
+fn build_layer(scene: &Scene, _out: Option<PathBuf>) -> Result<Box<dyn Participant>, SceneError> {
+    let c = DummyConfig::from_scene(scene)?;
+    let mut layer = DummyLayer::new(
+        c.layer_mass,
+        c.contact_stiffness,
+        c.gravity,
+        substeps(scene)?,
+        c.height,
+    );
+    layer.fault = c.fault_in(FaultySide::Layer);
+    Ok(Box::new(layer))
+}
+
+/// The layer's `[dem] substeps` (default 1).
+fn substeps(scene: &Scene) -> Result<usize, SceneError> {
+    match scene.table.get("dem").and_then(|d| d.get("substeps")) {
+        None => Ok(1),
+        Some(toml::Value::Integer(n)) if *n >= 1 => Ok(*n as usize),
+        Some(other) => Err(SceneError::field(
+            &scene.source,
+            FieldError::new(
+                "dem.substeps",
+                format!("must be a whole number of at least 1, got {other}"),
+            ),
+        )),
+    }
+}
+
+/// The oscillator's two frequencies, printed once: by the plate, or by the layer on another beam.
+fn describe(scene: &Scene, role: Role) -> Result<Facts, SceneError> {
+    let c = DummyConfig::from_scene(scene)?;
+    let mut facts = Facts::default();
+    if role == Role::Beam || scene.solver(Role::Beam) != BEAM.name {
+        let (f1, f2) = two_mass_frequencies(
+            c.plate_mass,
+            c.plate_stiffness,
+            c.layer_mass,
+            c.contact_stiffness,
+        );
+        let mut line = String::new();
+        let _ = write!(
+            line,
+            "dummy oscillator: frequencies {f1:.4} Hz and {f2:.4} Hz"
+        );
+        facts.lines.push(line);
+    }
+    Ok(facts)
+}
+
+/// Undamped frequencies (Hz) of a mass `m` on a contact spring `kc` on a mass `big_m` on a
+/// spring `k`: the roots of `(k + kc - M w^2)(kc - m w^2) = kc^2`.
+pub fn two_mass_frequencies(big_m: f64, k: f64, m: f64, kc: f64) -> (f64, f64) {
+    // M m w^4 - (M kc + m (k + kc)) w^2 + k kc = 0
+    let a = big_m * m;
+    let b = -(big_m * kc + m * (k + kc));
+    let c = k * kc;
+    let disc = (b * b - 4.0 * a * c).sqrt();
+    let w2 = [(-b - disc) / (2.0 * a), (-b + disc) / (2.0 * a)];
+    let f = |w2: f64| w2.sqrt() / (2.0 * std::f64::consts::PI);
+    (f(w2[0]), f(w2[1]))
+}
