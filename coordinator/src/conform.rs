@@ -640,20 +640,11 @@ fn routed_equals_unrouted<L: Link>(
 
 /// The scene `coordinator conform` gives a beam unless told otherwise: the 0.5 m clamped
 /// aluminium strip of the CalculiX reference data, 20 elements, steps of 0.1 ms.
-pub const DEFAULT_BEAM_SCENE: &str = r#"
-duration = 0.01
-[beam]
-length = 0.5
-width = 0.05
-thickness = 0.003
-youngs_modulus = 70e9
-density = 2700.0
-elements = 20
-ends = ["clamped", "clamped"]
-samples_per_element = 2
-[coupling]
-dt = 1e-4
-"#;
+pub const DEFAULT_BEAM_SCENE: &str = concat!(
+    "duration = 0.01\n",
+    fem_solver::reference_strip!(),
+    "elements = 20\nsamples_per_element = 2\n[coupling]\ndt = 1e-4\n"
+);
 
 struct FakeDem(interface::ipc::FakePartner);
 

@@ -6,7 +6,7 @@
 
 use std::f64::consts::PI;
 
-use coordinator::analysis::{
+use coordinator::post::signal::{
     FitError, fit_damped_sine, fit_line, fit_line_in, load_cycle, peak, rate, spectrum,
     uniform_prefix,
 };

@@ -8,7 +8,7 @@ use std::process::Command;
 use std::time::{Duration, Instant};
 
 use coordinator::Scene;
-use coordinator::participants::{self, Role};
+use coordinator::registry::{self, Role};
 
 const SCENE: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
@@ -49,7 +49,7 @@ fn a_bad_scene_is_exit_2_before_anything_starts_in_both_modes() {
             "invalid type: sequence, expected f64",
         ),
         (
-            "contact.friction=-1",
+            "dem.contact.friction=-1",
             "field `contact.friction`",
             "non-negative",
         ),
@@ -83,7 +83,7 @@ fn a_scene_too_large_is_refused_at_once_naming_the_field() {
             "gleb-free-vibration",
             "--quiet",
             "--set",
-            "packing.layers=100000",
+            "dem.packing.layers=100000",
         ];
         args.extend(extra);
         let (code, err, took) = coordinator(&args, &out);
@@ -97,7 +97,7 @@ fn a_scene_too_large_is_refused_at_once_naming_the_field() {
         );
     }
     // 332000 disks fit the memory but pass the cap of 200000: refused unless --allow-large.
-    let scene = Scene::load("gleb-free-vibration", &["packing.layers=4000".into()]).unwrap();
+    let scene = Scene::load("gleb-free-vibration", &["dem.packing.layers=4000".into()]).unwrap();
     let e = coordinator::estimate::check_size(&scene);
     if coordinator::estimate::available_memory().is_some_and(|m| m > 2e9) {
         let e = e.unwrap_err().to_string();
@@ -229,7 +229,7 @@ fn fuzz_the_scene_validation_with_mutated_default_scenes() {
         let verdict = std::panic::catch_unwind(|| {
             let scene = Scene::from_table("fuzz.toml", table)?;
             for role in [Role::Beam, Role::Dem] {
-                participants::validate(role, &scene)?;
+                registry::validate(role, &scene)?;
             }
             coordinator::estimate::check_size(&scene).map(|_| ())
         });

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use coordinator::compare::{self, Comparison, Options, Tolerance, Unmatched, Verdict};
+use coordinator::post::compare::{self, Comparison, Options, Tolerance, Unmatched, Verdict};
 use coordinator::{Mode, RunOptions, Scene};
 
 fn out_dir(name: &str) -> PathBuf {
@@ -117,11 +117,11 @@ fn halving_the_layer_substep_agrees_to_a_loose_tolerance_not_a_tight_one() {
     // move by about 1e-5 of their range) and passes at 3e-5; hence 1e-4 passes and 1e-6 fails.
     let (a, b) = (out_dir("substeps-a"), out_dir("substeps-b"));
     run_dummy(&a, &["duration=0.5"]).unwrap();
-    run_dummy(&b, &["duration=0.5", "coupling.dem_substeps=20"]).unwrap();
+    run_dummy(&b, &["duration=0.5", "dem.substeps=20"]).unwrap();
     let c = exact(&a, &b);
     assert!(!c.passes());
     assert_eq!(c.scene.len(), 1);
-    assert_eq!(c.scene[0].key, "coupling.dem_substeps");
+    assert_eq!(c.scene[0].key, "dem.substeps");
     assert_eq!(
         (c.scene[0].a.as_deref(), c.scene[0].b.as_deref()),
         (Some("10"), Some("20"))
@@ -140,7 +140,7 @@ fn halving_the_layer_substep_agrees_to_a_loose_tolerance_not_a_tight_one() {
 #[test]
 fn a_beam_swapped_by_path_for_the_same_code_is_identical() {
     use std::os::unix::fs::PermissionsExt;
-    // An outside beam executable (`coupling.beam_solver` = a path) that is the beam dummy under
+    // An outside beam executable (`beam.solver` = a path) that is the beam dummy under
     // another name, coupled, against the built-in dummy run monolithic: the same bits.
     let bin = out_dir("swap-bin");
     let beam = bin.join("my-beam");
@@ -164,7 +164,7 @@ fn a_beam_swapped_by_path_for_the_same_code_is_identical() {
             "duration=0.05",
         ])
         .arg("--set")
-        .arg(format!("coupling.beam_solver=\"{}\"", beam.display()))
+        .arg(format!("beam.solver=\"{}\"", beam.display()))
         .arg("--out")
         .arg(&b)
         .output()
@@ -173,7 +173,7 @@ fn a_beam_swapped_by_path_for_the_same_code_is_identical() {
     let c = exact(&a, &b);
     assert!(c.identical(), "{}", compare::render(&c));
     assert_eq!(c.scene.len(), 1, "only the beam differs: {:?}", c.scene);
-    assert_eq!(c.scene[0].key, "coupling.beam_solver");
+    assert_eq!(c.scene[0].key, "beam.solver");
 }
 
 #[test]
@@ -276,7 +276,7 @@ fn missing_extra_and_renamed_columns_and_other_times_are_named() {
 fn the_command_line_exits_0_1_or_2_and_speaks_json() {
     let (a, b, broken) = (out_dir("cli-a"), out_dir("cli-b"), out_dir("cli-broken"));
     run_dummy(&a, &[]).unwrap();
-    run_dummy(&b, &["coupling.dem_substeps=20"]).unwrap();
+    run_dummy(&b, &["dem.substeps=20"]).unwrap();
     let status = |args: &[&Path], extra: &[&str]| {
         let out = coordinator_cli()
             .arg("compare")
@@ -302,7 +302,7 @@ fn the_command_line_exits_0_1_or_2_and_speaks_json() {
     assert_eq!(code, Some(0), "{text}");
     let json: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert_eq!(json["problems"], serde_json::json!([]));
-    assert_eq!(json["scene"][0]["key"], "coupling.dem_substeps");
+    assert_eq!(json["scene"][0]["key"], "dem.substeps");
     let (code, text, _) = status(&[&a, &b], &["--series", "beam.w_mid,t", "--no-plots"]);
     assert_eq!(code, Some(1));
     assert!(text.contains("2 column(s) in both"), "{text}");

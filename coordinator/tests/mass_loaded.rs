@@ -2,7 +2,8 @@
 //! mesh of the gleb scenes' beam: the closed form of the strip with the layer's mass spread on
 //! it, within the Hermite elements' error.
 
-use coordinator::{Scene, check, study};
+use coordinator::registry::first_frequency;
+use coordinator::{Scene, check};
 use fem_solver::config::Support;
 use std::f64::consts::PI;
 
@@ -25,7 +26,8 @@ fn first_root(ends: [Support; 2]) -> f64 {
 fn the_prediction_is_the_closed_form_on_every_mesh() {
     for name in ["gleb-free-vibration", "gleb-settle", "gleb-bending"] {
         let scene = Scene::load(name, &[]).expect("scene");
-        let beam = scene.beam.clone().expect("a fem-solver beam");
+        let (beam, _) = fem_solver::coupled_scene::beam_tables(&scene.source, &scene.table)
+            .expect("a fem-solver beam");
         let mu = beam.density * beam.width * beam.thickness + beam.added_mass_per_length;
         let ei = beam.youngs_modulus * beam.width * beam.thickness.powi(3) / 12.0;
         let bl = first_root(beam.ends);
@@ -34,7 +36,7 @@ fn the_prediction_is_the_closed_form_on_every_mesh() {
             b.elements = n;
             for ratio in [0.0, 1.0, 5.0] {
                 let added = ratio * mu;
-                let f = study::first_frequency(&b, added).expect("frequency");
+                let f = first_frequency(&b, added).expect("frequency");
                 let exact = bl * bl / (2.0 * PI * b.length.powi(2)) * (ei / (mu + added)).sqrt();
                 let e = f / exact - 1.0;
                 let bound = (bl / n as f64).powi(4) / 720.0 + 1e-7;
@@ -70,8 +72,9 @@ fn check_prints_the_study_prediction() {
             .and_then(|r| r.split_whitespace().nth(2))
             .and_then(|v| v.parse().ok())
             .unwrap_or_else(|| panic!("no layer mass in {line}"));
-        let beam = scene.beam.clone().expect("beam");
-        let f = study::first_frequency(&beam, per_length).expect("frequency");
+        let (beam, _) =
+            fem_solver::coupled_scene::beam_tables(&scene.source, &scene.table).expect("beam");
+        let f = first_frequency(&beam, per_length).expect("frequency");
         // check prints three decimals of a mass per length printed to five digits.
         assert!((printed - f).abs() < 2e-3 + 1e-4 * f, "{n}: {line} vs {f}");
     }

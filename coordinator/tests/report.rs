@@ -5,7 +5,7 @@ use std::f64::consts::PI;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use coordinator::report::{ReportError, write_report};
+use coordinator::post::report::{ReportError, write_report};
 
 fn out_dir(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("gleb-report-{}-{name}", std::process::id()));
@@ -309,8 +309,8 @@ fn a_folder_without_run_output_is_refused() {
     ));
 }
 
-fn options(jobs: usize, mode: &str) -> coordinator::sweep::SweepOptions {
-    coordinator::sweep::SweepOptions {
+fn options(jobs: usize, mode: &str) -> coordinator::post::sweep::SweepOptions {
+    coordinator::post::sweep::SweepOptions {
         jobs,
         mode: mode.into(),
         case_timeout: None,
@@ -329,7 +329,7 @@ fn sweep_params() -> Vec<(String, Vec<String>)> {
 
 #[test]
 fn a_sweep_runs_every_case_and_tabulates_them() {
-    use coordinator::sweep::sweep_with;
+    use coordinator::post::sweep::sweep_with;
     let out = out_dir("sweep");
     let exe = Path::new(env!("CARGO_BIN_EXE_coordinator"));
     let base = vec!["duration=0.1".to_string()];
@@ -385,7 +385,7 @@ fn a_sweep_runs_every_case_and_tabulates_them() {
 
 #[test]
 fn a_failing_case_is_listed_and_the_others_still_run() {
-    use coordinator::sweep::{SweepError, sweep_with};
+    use coordinator::post::sweep::{SweepError, sweep_with};
     let out = out_dir("sweep-fail");
     let exe = Path::new(env!("CARGO_BIN_EXE_coordinator"));
     let params = vec![(
@@ -423,7 +423,7 @@ fn a_failing_case_is_listed_and_the_others_still_run() {
 
 #[test]
 fn the_speed_error_front_labels_every_drawable_point() {
-    use coordinator::plot::{FrontPoint, SpeedErrorFront, speed_error_front};
+    use coordinator::post::plot::{FrontPoint, SpeedErrorFront, speed_error_front};
     let dir = out_dir("front");
     let point = |label: &str, error: f64, throughput: f64| FrontPoint {
         label: label.into(),
@@ -616,9 +616,15 @@ fn a_sweep_runs_at_most_jobs_cases_at_once() {
         "coupling.dt".to_string(),
         (1..=5).map(|i| format!("{i}e-4")).collect(),
     )];
-    let table =
-        coordinator::sweep::sweep_with(&exe, "any", &params, &[], &out, &options(2, "coupled"))
-            .unwrap();
+    let table = coordinator::post::sweep::sweep_with(
+        &exe,
+        "any",
+        &params,
+        &[],
+        &out,
+        &options(2, "coupled"),
+    )
+    .unwrap();
     let mut events: Vec<(u128, i32)> = std::fs::read_to_string(&log)
         .unwrap()
         .lines()
@@ -646,7 +652,7 @@ fn a_sweep_runs_at_most_jobs_cases_at_once() {
 
 #[test]
 fn a_case_past_its_time_is_stopped_and_the_sweep_goes_on() {
-    use coordinator::sweep::{SweepError, SweepOptions, sweep_with};
+    use coordinator::post::sweep::{SweepError, SweepOptions, sweep_with};
     // Real coupled runs of the dummies: the long case is interrupted as by Ctrl-C, so it must
     // stop its participants and leave nothing behind; the short one completes.
     let out = out_dir("sweep-timeout");

@@ -15,6 +15,17 @@ use interface::scene::{FieldError, SceneError};
 use crate::config::SceneConfig;
 use crate::participant::DemParticipant;
 
+/// The keys of `[dem]`.
+const KEYS: [&str; 7] = [
+    "solver",
+    "substeps",
+    "skin",
+    "contact",
+    "packing",
+    "particles",
+    "walls",
+];
+
 /// The shared values of the top of a coupled scene that the DEM reads.
 const SHARED: [&str; 2] = ["depth", "gravity"];
 
@@ -74,8 +85,8 @@ pub fn validate_scene_table(
             )));
         }
     };
-    let config: SceneConfig =
-        interface::scene::from_value(source, "dem", toml::Value::Table(own)).map_err(shared)?;
+    let config: SceneConfig = interface::scene::from_value(source, "dem", toml::Value::Table(own))
+        .map_err(|e| interface::scene::accepting(shared(e), &KEYS))?;
     config.validate().map_err(|e| field(within_dem(e)))?;
     Ok((config, substeps))
 }

@@ -5,9 +5,10 @@ The beam is a pinned-pinned Euler-Bernoulli strip described by its first few mod
 (phi_k(x) = sin(k pi x / L)), each integrated exactly over a step with the modal force held
 constant, so the energy it stores changes by exactly the work of the interface forces.
 
-Scene keys read: [beam] length, width, thickness, youngs_modulus, density (SI units);
-optional [python_beam] modes (default 8) and vertices (default 21). The end conditions of the
-scene are not modelled (always pinned-pinned).
+Scene keys read, all from the beam's own table [beam]: length, width, thickness, youngs_modulus,
+density (SI units); optional modes (default 8) and vertices (default 21). Other [beam] keys (a
+finite element solver's mesh and integrator) are not used; the end conditions of the scene are
+not modelled (always pinned-pinned).
 
 Run by the coordinator as
     beam.py participant --scene FILE --domain PREFIX --name ROLE --out DIR --spin-us US --wait W
@@ -128,11 +129,10 @@ class ModalBeam:
                         ("youngs_modulus", e), ("density", rho)]:
             if not (v > 0 and math.isfinite(v)):
                 raise SceneError(f"beam.{name}: must be positive, got {v}")
-        own = scene.get("python_beam", {})
-        self.modes = int(own.get("modes", 8))
-        self.vertices = int(own.get("vertices", 21))
+        self.modes = int(beam.get("modes", 8))
+        self.vertices = int(beam.get("vertices", 21))
         if self.modes < 1 or self.vertices < 3:
-            raise SceneError("python_beam.modes must be >= 1 and python_beam.vertices >= 3")
+            raise SceneError("beam.modes must be >= 1 and beam.vertices >= 3")
         self.length = length
         area = width * thickness
         inertia = width * thickness**3 / 12.0

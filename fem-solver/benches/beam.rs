@@ -9,13 +9,7 @@ use std::hint::black_box;
 
 fn strip(elements: usize) -> BeamConfig {
     BeamConfig::strip(
-        Strip {
-            length: 0.5,
-            width: 0.05,
-            thickness: 0.003,
-            youngs_modulus: 70e9,
-            density: 2700.0,
-        },
+        Strip::REFERENCE,
         elements,
         [Support::Clamped, Support::Clamped],
     )

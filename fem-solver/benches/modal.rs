@@ -10,13 +10,7 @@ use std::hint::black_box;
 
 fn strip(elements: usize) -> Beam {
     Beam::new(&BeamConfig::strip(
-        Strip {
-            length: 0.37,
-            width: 0.025,
-            thickness: 0.002,
-            youngs_modulus: 200e9,
-            density: 7850.0,
-        },
+        Strip::STEEL,
         elements,
         [Support::Clamped, Support::Clamped],
     ))

@@ -288,6 +288,28 @@ pub struct Strip {
     pub density: f64,
 }
 
+impl Strip {
+    /// The aluminium strip of the CalculiX reference data (`tests/data/README.md`, and
+    /// [`crate::scenes::REFERENCE_STRIP`]): 0.5 m x 50 mm x 3 mm, E = 70 GPa, 2700 kg/m^3.
+    pub const REFERENCE: Strip = Strip {
+        length: 0.5,
+        width: 0.05,
+        thickness: 0.003,
+        youngs_modulus: 70e9,
+        density: 2700.0,
+    };
+
+    /// The steel strip of the modal analysis's mesh sweeps: 0.37 m x 25 mm x 2 mm, E = 200 GPa,
+    /// 7850 kg/m^3.
+    pub const STEEL: Strip = Strip {
+        length: 0.37,
+        width: 0.025,
+        thickness: 0.002,
+        youngs_modulus: 200e9,
+        density: 7850.0,
+    };
+}
+
 impl BeamConfig {
     /// A bare strip on `elements` elements with `ends`: no added mass, consistent mass, no
     /// damping, loads or prescribed displacements, its left end at the origin.

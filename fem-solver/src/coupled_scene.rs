@@ -31,6 +31,24 @@ struct CouplingKeys {
 
 const COUPLING_KEYS: [&str; 4] = ["samples_per_element", "scheme", "rho_inf", "probes"];
 
+/// The keys of [`BeamConfig`], and the coordinator's `solver`.
+const BEAM_KEYS: [&str; 14] = [
+    "solver",
+    "length",
+    "width",
+    "thickness",
+    "youngs_modulus",
+    "density",
+    "elements",
+    "ends",
+    "added_mass_per_length",
+    "origin",
+    "mass",
+    "damping",
+    "loads",
+    "prescribed",
+];
+
 fn default_samples() -> usize {
     2
 }
@@ -53,7 +71,13 @@ pub fn beam_tables(
             coupling.insert(key.into(), v);
         }
     }
-    let beam: BeamConfig = interface::scene::from_value(source, "beam", toml::Value::Table(strip))?;
+    let accepting = |e| {
+        let mut keys = BEAM_KEYS.to_vec();
+        keys.extend(COUPLING_KEYS);
+        interface::scene::accepting(e, &keys)
+    };
+    let beam: BeamConfig = interface::scene::from_value(source, "beam", toml::Value::Table(strip))
+        .map_err(accepting)?;
     let keys: CouplingKeys =
         interface::scene::from_value(source, "beam", toml::Value::Table(coupling))?;
     // `validate`'s paths are relative to [beam]; `from_names` and `BeamParticipant::new` already

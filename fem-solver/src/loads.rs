@@ -127,24 +127,20 @@ impl SceneLoads {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::{BeamConfig, MassKind, RayleighDamping, Support};
+    use crate::config::{BeamConfig, Strip, Support};
 
     fn beam() -> Beam {
-        Beam::new(&BeamConfig {
-            length: 1.3,
-            width: 0.1,
-            thickness: 0.01,
-            youngs_modulus: 1e9,
-            density: 1000.0,
-            elements: 5,
-            ends: [Support::Free, Support::Free],
-            added_mass_per_length: 0.0,
-            origin: [0.0, 0.0],
-            mass: MassKind::Consistent,
-            damping: RayleighDamping::default(),
-            loads: Vec::new(),
-            prescribed: Vec::new(),
-        })
+        Beam::new(&BeamConfig::strip(
+            Strip {
+                length: 1.3,
+                width: 0.1,
+                thickness: 0.01,
+                youngs_modulus: 1e9,
+                density: 1000.0,
+            },
+            5,
+            [Support::Free, Support::Free],
+        ))
         .unwrap()
     }
 

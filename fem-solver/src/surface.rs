@@ -82,7 +82,7 @@ pub fn samples(beam: &Beam, per_element: usize) -> Vec<SurfacePoint> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::{BeamConfig, MassKind, RayleighDamping, Support};
+    use crate::config::{BeamConfig, Strip, Support};
 
     /// Consistent kinematics: for any surface forces F_i and any nodal displacement d, the work
     /// of the mapped nodal loads on d equals the work of F_i on the surface displacements S_i d
@@ -90,19 +90,18 @@ mod tests {
     #[test]
     fn force_mapping_is_the_transpose_of_sampling() {
         let beam = Beam::new(&BeamConfig {
-            length: 0.7,
-            width: 0.02,
-            thickness: 0.01,
-            youngs_modulus: 1e9,
-            density: 1000.0,
-            elements: 7,
-            ends: [Support::Free, Support::Free],
-            added_mass_per_length: 0.0,
             origin: [0.3, 0.1],
-            mass: MassKind::Consistent,
-            damping: RayleighDamping::default(),
-            loads: Vec::new(),
-            prescribed: Vec::new(),
+            ..BeamConfig::strip(
+                Strip {
+                    length: 0.7,
+                    width: 0.02,
+                    thickness: 0.01,
+                    youngs_modulus: 1e9,
+                    density: 1000.0,
+                },
+                7,
+                [Support::Free, Support::Free],
+            )
         })
         .unwrap();
         let mut state: u64 = 12345;
@@ -135,21 +134,17 @@ mod tests {
     /// by (-a h/2, a x): the offset-point rows see the section rotate.
     #[test]
     fn surface_follows_a_rigid_rotation() {
-        let beam = Beam::new(&BeamConfig {
-            length: 1.0,
-            width: 0.1,
-            thickness: 0.2,
-            youngs_modulus: 1e9,
-            density: 1000.0,
-            elements: 4,
-            ends: [Support::Free, Support::Free],
-            added_mass_per_length: 0.0,
-            origin: [0.0, 0.0],
-            mass: MassKind::Consistent,
-            damping: RayleighDamping::default(),
-            loads: Vec::new(),
-            prescribed: Vec::new(),
-        })
+        let beam = Beam::new(&BeamConfig::strip(
+            Strip {
+                length: 1.0,
+                width: 0.1,
+                thickness: 0.2,
+                youngs_modulus: 1e9,
+                density: 1000.0,
+            },
+            4,
+            [Support::Free, Support::Free],
+        ))
         .unwrap();
         let a = 1e-3;
         let mut d = vec![0.0; beam.dof_count()];

@@ -18,16 +18,7 @@ fn json(out: &Output) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).expect("one JSON object on stdout")
 }
 
-const STRIP: &str = r#"
-[beam]
-length = 0.5
-width = 0.05
-thickness = 0.003
-youngs_modulus = 70e9
-density = 2700.0
-elements = 40
-ends = ["clamped", "clamped"]
-"#;
+const STRIP: &str = fem_solver::scenes::REFERENCE_STRIP;
 
 /// Write `text` to a fresh file and run `solve` on it.
 fn solve_text(name: &str, text: &str) -> Output {

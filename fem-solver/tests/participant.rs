@@ -348,26 +348,12 @@ fn frames_and_figures_are_written() {
 /// scheme from its `beam.scheme` / `beam.rho_inf` strings, and errors with full paths.
 #[test]
 fn built_from_a_coordinator_scene() {
-    let text = r#"
-        duration = 0.1
-        [coupling]
-        dt = 1e-4
-        [dem.contact]
-        law = "linear"
-        [beam]
-        solver = "fem-solver"
-        scheme = "generalized-alpha"
-        length = 0.5
-        width = 0.05
-        thickness = 0.003
-        youngs_modulus = 70e9
-        density = 2700.0
-        elements = 40
-        ends = ["clamped", "clamped"]
-        [[beam.loads]]
-        kind = "distributed"
-        fy = -1.0
-    "#;
+    let text = concat!(
+        "duration = 0.1\n[coupling]\ndt = 1e-4\n[dem.contact]\nlaw = \"linear\"\n",
+        fem_solver::reference_strip!(),
+        "elements = 40\nsolver = \"fem-solver\"\nscheme = \"generalized-alpha\"\n",
+        "[[beam.loads]]\nkind = \"distributed\"\nfy = -1.0\n",
+    );
     let table: toml::Table = toml::from_str(text).unwrap();
     let (config, coupling) = fem_solver::coupled_scene::beam_tables("scene.toml", &table).unwrap();
     assert_eq!(config.elements, 40);

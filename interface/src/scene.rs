@@ -285,3 +285,19 @@ pub fn sub_table<T: serde::de::DeserializeOwned>(
         Some(v) => from_value(source, key, v.clone()).map(Some),
     }
 }
+
+/// Rewrite an "unknown field" error of a table whose keys a participant gathers from several
+/// structs (or takes some of elsewhere) so that it lists the keys the table really accepts.
+pub fn accepting(mut e: SceneError, keys: &[&str]) -> SceneError {
+    if let SceneErrorKind::Field(f) = &mut e.kind
+        && let Some(rest) = f.reason.strip_prefix("unknown field `")
+        && let Some((name, _)) = rest.split_once('`')
+    {
+        let list: Vec<String> = keys.iter().map(|k| format!("`{k}`")).collect();
+        f.reason = format!(
+            "unknown field `{name}`, expected one of {}",
+            list.join(", ")
+        );
+    }
+    e
+}

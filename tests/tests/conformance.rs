@@ -4,7 +4,7 @@
 
 use coordinator::Scene;
 use coordinator::conform::{self, BeamCase, Report, Status};
-use coordinator::participants::{self, Role};
+use coordinator::registry::{self, Role};
 use gleb_tests::conformance::beam_side;
 use gleb_tests::temp_dir;
 use interface::dummy::DummyBeam;
@@ -36,7 +36,7 @@ fn passes_over_iceoryx2(solver: &str, scene: &Scene, name: &str, case: &BeamCase
 #[test]
 fn dummy_beam_in_process() {
     let scene = Scene::load("dummy-oscillator", &[]).unwrap();
-    let p = participants::build(Role::Beam, &scene, None).unwrap();
+    let p = registry::build(Role::Beam, &scene, None).unwrap();
     let mut c = Client::new("beam", LocalLink::new(p));
     beam_side(&mut c, &temp_dir("conf-dummy-local"), &dummy_case());
 }
@@ -53,7 +53,7 @@ fn fem_scene(sets: &[String]) -> Scene {
 
 #[test]
 fn fem_solver_in_process() {
-    let p = participants::build(Role::Beam, &fem_scene(&[]), None).unwrap();
+    let p = registry::build(Role::Beam, &fem_scene(&[]), None).unwrap();
     let mut c = Client::new("beam", LocalLink::new(p));
     let r = beam_side(&mut c, &temp_dir("conf-fem-local"), &BeamCase::new(1e-4));
     assert_eq!(
@@ -78,10 +78,10 @@ fn fem_solver_with_generalized_alpha_conforms() {
     // Numerical dissipation only removes energy: measured 1.29 % of the interface work over the
     // suite's run with rho_inf = 0 (the most dissipative setting), so 2 % is allowed here.
     let scene = fem_scene(&[
-        "coupling.beam_scheme=\"generalized-alpha\"".into(),
-        "coupling.beam_rho_inf=0.0".into(),
+        "beam.scheme=\"generalized-alpha\"".into(),
+        "beam.rho_inf=0.0".into(),
     ]);
-    let p = participants::build(Role::Beam, &scene, None).unwrap();
+    let p = registry::build(Role::Beam, &scene, None).unwrap();
     let mut c = Client::new("beam", LocalLink::new(p));
     let case = BeamCase {
         energy_tolerance: 0.02,

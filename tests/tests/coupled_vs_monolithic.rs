@@ -101,7 +101,7 @@ fn start_big_layer(out: &Path, stderr: std::process::Stdio) -> std::process::Chi
             SCENE,
             "--quiet",
             "--set",
-            "packing.layers=100",
+            "dem.packing.layers=100",
             "--out",
         ])
         .arg(out)
@@ -313,12 +313,10 @@ fn check_refuses_a_dem_step_above_the_stable_one_naming_the_field() {
         "{text}"
     );
     // 150 us / 2 = 75 us, above the DEM's limit (a fraction of its 73 us critical step).
-    let bad = Scene::load(SCENE, &["coupling.dem_substeps=2".into()]).unwrap();
+    let bad = Scene::load(SCENE, &["dem.substeps=2".into()]).unwrap();
     let e = coordinator::check::report(&bad).unwrap_err().to_string();
     assert!(
-        e.contains("small-layer.toml")
-            && e.contains("coupling.dem_substeps")
-            && e.contains("exceeds"),
+        e.contains("small-layer.toml") && e.contains("dem.substeps") && e.contains("exceeds"),
         "{e}"
     );
 }

@@ -136,7 +136,7 @@ fn each_scheme_converges_to_the_closed_form() {
                 &[
                     &format!("coupling.scheme=\"{scheme}\""),
                     &format!("coupling.dt={dt:e}"),
-                    "coupling.dem_substeps=1",
+                    "dem.substeps=1",
                     &format!("duration={t_end}"),
                     "output.interval=0.0",
                 ],
@@ -285,7 +285,7 @@ fn a_bad_scene_is_refused_with_file_field_and_reason() {
     let file = dir.join("bad.toml");
     std::fs::write(
         &file,
-        "duration = 0.1\n[coupling]\ndt = 1e-4\nbeam_solver = \"dummy-beam\"\ndem_solver = \"dummy-layer\"\n[dummy]\nplate_mass = -1.0\nplate_stiffness = 1.0\nlayer_mass = 1.0\ncontact_stiffness = 1.0\n",
+        "duration = 0.1\n[coupling]\ndt = 1e-4\n[beam]\nsolver = \"dummy-beam\"\n[dem]\nsolver = \"dummy-layer\"\n[dummy]\nplate_mass = -1.0\nplate_stiffness = 1.0\nlayer_mass = 1.0\ncontact_stiffness = 1.0\n",
     )
     .unwrap();
     let out = coordinator().arg("check").arg(&file).output().unwrap();
@@ -324,7 +324,7 @@ fn a_participant_built_from_other_sources_is_refused() {
             "--set",
             "duration=0.01",
         ])
-        .args(["--set", "coupling.beam_solver=\"fem-solver\""])
+        .args(["--set", "beam.solver=\"fem-solver\""])
         // What the coordinator validates for a fem-solver before it starts it (the fake
         // ignores it).
         .args([

@@ -20,9 +20,9 @@ fn balance(dt: f64, substeps: u32) -> Balance {
     let sets: Vec<String> = vec![
         "duration=0.06".into(),
         format!("coupling.dt={dt:e}"),
-        format!("coupling.dem_substeps={substeps}"),
+        format!("dem.substeps={substeps}"),
         "output.frame_interval=0.0".into(),
-        "contact.rolling_friction=0.0".into(),
+        "dem.contact.rolling_friction=0.0".into(),
     ];
     run_scene(SCENE, Mode::Monolithic, &out, &sets, None);
     let s = Series::read(&out);

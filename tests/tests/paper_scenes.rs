@@ -25,8 +25,8 @@ fn free_vibration(layers: u32, rolling: f64) -> serde_json::Value {
         "duration=0.35".to_string(),
         "beam.thickness=0.0005".into(),
         "beam.origin=[0.0, -0.00025]".into(),
-        format!("packing.layers={layers}"),
-        format!("contact.rolling_friction={rolling}"),
+        format!("dem.packing.layers={layers}"),
+        format!("dem.contact.rolling_friction={rolling}"),
         "beam.loads=[{kind=\"point\", x=0.05, fy=0.1, time={kind=\"table\", points=[[0.15, 0.0], [0.2, 1.0], [0.21, 1.0], [0.21015, 0.0]]}}]".into(),
         "study={kind=\"free-vibration\", settle_time=0.15, release_time=0.21}".into(),
     ];
@@ -103,7 +103,7 @@ fn bending_stiffness_is_measured_against_the_bare_beam_over_seeds() {
             &format!("bend-{seed}"),
             &[
                 "duration=0.24".into(),
-                format!("packing.seed={seed}"),
+                format!("dem.packing.seed={seed}"),
                 "beam.loads=[{kind=\"point\", x=0.05, fy=0.5, time={kind=\"table\", points=[[0.1, 0.0], [0.17, 1.0], [0.24, 0.0]]}}]".into(),
                 "study={kind=\"bending\", settle_time=0.1}".into(),
             ],

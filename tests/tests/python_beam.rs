@@ -120,9 +120,9 @@ fn the_python_beam_conforms_and_couples() {
     std::fs::write(&file, format!("{}{dummy}", conform::DEFAULT_BEAM_SCENE)).unwrap();
     let out = dir.join("run");
     let sets = [
-        format!("coupling.beam_solver=\"{exe}\""),
-        "coupling.dem_solver=\"dummy-layer\"".to_string(),
-        "coupling.dem_substeps=10".to_string(),
+        format!("beam.solver=\"{exe}\""),
+        "dem.solver=\"dummy-layer\"".to_string(),
+        "dem.substeps=10".to_string(),
     ];
     let s = run_scene(file.to_str().unwrap(), Mode::Coupled, &out, &sets, None);
     assert_eq!(s["steps"], 100);

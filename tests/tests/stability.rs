@@ -77,8 +77,8 @@ fn the_heavy_layer_is_stopped_with_the_added_mass_diagnosis() {
         &out,
         &[
             "coupling.scheme=\"serial-beam-first\"",
-            "coupling.beam_scheme=\"generalized-alpha\"",
-            "coupling.beam_rho_inf=0.0",
+            "beam.scheme=\"generalized-alpha\"",
+            "beam.rho_inf=0.0",
         ],
     )
     .expect_err("the guard stops it");

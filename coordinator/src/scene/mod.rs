@@ -75,6 +75,9 @@ impl Scene {
     /// Validate and wrap a table.
     pub fn from_table(source: &str, table: toml::Table) -> Result<Scene, SceneError> {
         let field = |e: FieldError| SceneError::field(source, e);
+        // The layout first: a file of the first layout hears where its keys went before
+        // anything else.
+        layout::check(&table).map_err(field)?;
         let duration = match table.get("duration") {
             Some(toml::Value::Float(d)) => *d,
             Some(toml::Value::Integer(d)) => *d as f64,
@@ -87,7 +90,6 @@ impl Scene {
             }
         };
         positive("duration", duration).map_err(field)?;
-        layout::check(&table).map_err(field)?;
         let coupling: CouplingConfig = sub_table(source, &table, "coupling")?
             .ok_or_else(|| field(FieldError::new("coupling", "missing table [coupling]")))?;
         let output: OutputConfig = sub_table(source, &table, "output")?.unwrap_or_default();

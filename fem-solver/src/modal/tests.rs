@@ -2,18 +2,7 @@ use super::*;
 use crate::config::{BeamConfig, Strip, Support};
 
 fn strip(ends: [Support; 2], elements: usize) -> Beam {
-    Beam::new(&BeamConfig::strip(
-        Strip {
-            length: 0.37,
-            width: 0.025,
-            thickness: 0.002,
-            youngs_modulus: 200e9,
-            density: 7850.0,
-        },
-        elements,
-        ends,
-    ))
-    .unwrap()
+    Beam::new(&BeamConfig::strip(Strip::STEEL, elements, ends)).unwrap()
 }
 
 /// The meshes of the report that found faer's divide-and-conquer defect (46, 48 and 100

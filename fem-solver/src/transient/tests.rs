@@ -2,24 +2,14 @@
 //! without the check makes the highest mode grow.
 
 use super::*;
-use crate::config::{BeamConfig, MassKind, RayleighDamping, Support};
+use crate::config::{BeamConfig, MassKind, RayleighDamping, Strip, Support};
 use crate::modal;
 
 fn strip(elements: usize, damping: RayleighDamping, mass: MassKind) -> Beam {
     Beam::new(&BeamConfig {
-        length: 0.5,
-        width: 0.05,
-        thickness: 0.003,
-        youngs_modulus: 70e9,
-        density: 2700.0,
-        elements,
-        ends: [Support::Clamped, Support::Clamped],
-        added_mass_per_length: 0.0,
-        origin: [0.0, 0.0],
         mass,
         damping,
-        loads: Vec::new(),
-        prescribed: Vec::new(),
+        ..BeamConfig::strip(Strip::REFERENCE, elements, [Support::Clamped; 2])
     })
     .unwrap()
 }

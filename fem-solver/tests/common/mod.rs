@@ -13,17 +13,7 @@ pub const RHO_A: f64 = 0.405;
 
 /// The reference strip with the given ends and mesh, no loads.
 pub fn strip(ends: [Support; 2], elements: usize) -> BeamConfig {
-    BeamConfig::strip(
-        Strip {
-            length: L,
-            width: 0.05,
-            thickness: 0.003,
-            youngs_modulus: 70e9,
-            density: 2700.0,
-        },
-        elements,
-        ends,
-    )
+    BeamConfig::strip(Strip::REFERENCE, elements, ends)
 }
 
 /// A constant transverse point load.

@@ -80,7 +80,7 @@ impl std::error::Error for CompareError {}
 /// A resolved scene key whose value differs (`None`: absent on that side).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct KeyDiff {
-    /// Dotted key, e.g. `coupling.dem_substeps`.
+    /// Dotted key, e.g. `dem.substeps`.
     pub key: String,
     /// A's value as TOML text.
     pub a: Option<String>,
