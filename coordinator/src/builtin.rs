@@ -125,6 +125,6 @@ mod tests {
         let fv: toml::Table = find("gleb-free-vibration").unwrap().parse().unwrap();
         assert_eq!(fv["beam"]["loads"].as_array().unwrap().len(), 1);
         assert_eq!(fv["beam"]["length"].as_float(), Some(0.2));
-        assert_eq!(fv["coupling"]["dem_substeps"].as_integer(), Some(50));
+        assert_eq!(fv["dem"]["substeps"].as_integer(), Some(50));
     }
 }

@@ -50,7 +50,7 @@ fn a_bad_scene_is_exit_2_before_anything_starts_in_both_modes() {
         ),
         (
             "dem.contact.friction=-1",
-            "field `contact.friction`",
+            "field `dem.contact.friction`",
             "non-negative",
         ),
         ("coupling.dt=nan", "field `coupling.dt`", "positive"),
@@ -90,7 +90,7 @@ fn a_scene_too_large_is_refused_at_once_naming_the_field() {
         assert_eq!(code, Some(2), "{err}");
         assert!(took < Duration::from_secs(1), "refused after {took:?}");
         assert!(
-            err.contains("field `packing.layers`")
+            err.contains("field `dem.packing.layers`")
                 && err.contains("8300000 disks")
                 && err.contains("MB"),
             "{err}"
@@ -102,7 +102,7 @@ fn a_scene_too_large_is_refused_at_once_naming_the_field() {
     if coordinator::estimate::available_memory().is_some_and(|m| m > 2e9) {
         let e = e.unwrap_err().to_string();
         assert!(
-            e.contains("field `packing.layers`") && e.contains("exceed the cap"),
+            e.contains("field `dem.packing.layers`") && e.contains("exceed the cap"),
             "{e}"
         );
     }

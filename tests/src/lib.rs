@@ -70,7 +70,9 @@ pub fn run_scene(
         progress: false,
         restart,
     };
-    coordinator::run(&scene, &opts).expect("run").summary
+    coordinator::run(&scene, &opts).expect("run");
+    // The study's figures, as `coordinator run` adds them.
+    coordinator::post::finish(&scene, out).expect("post processing")
 }
 
 /// Check that a restart continues bit for bit: `duration` of `scene` in one monolithic run

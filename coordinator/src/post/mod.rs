@@ -8,7 +8,8 @@
 //! - [`signal`]: spectra, damped-sine and line fits, load cycles;
 //! - [`report`]: `report.md` and its plots ([`plot`]);
 //! - [`compare`]: two runs against each other, series by series;
-//! - [`sweep`]: a scene run over a grid of settings, in parallel processes.
+//! - [`sweep`]: a scene run over a grid of settings, in parallel processes;
+//! - [`table`]: the CSV reader all of them use.
 
 pub mod compare;
 pub mod plot;
@@ -16,6 +17,7 @@ pub mod report;
 pub mod signal;
 pub mod study;
 pub mod sweep;
+pub mod table;
 
 use std::path::Path;
 

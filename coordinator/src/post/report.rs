@@ -10,6 +10,8 @@ use std::path::{Path, PathBuf};
 
 use crate::post::plot::{self, Contact, ContactKind, Disk, ForceChains, LinePlot, Marker, Series};
 use crate::post::signal::{self, DampedSine, LinearFit};
+use crate::post::study::Study;
+use crate::post::table::Table;
 
 /// Why no report could be written.
 #[derive(Debug)]
@@ -46,68 +48,6 @@ impl From<plot::PlotError> for ReportError {
 
 /// At most this many force-chain pictures, evenly spaced over the frames.
 pub const MAX_PICTURES: usize = 6;
-
-/// A CSV file with a header: cells as text, looked up by column name.
-#[derive(Debug, Clone, Default)]
-pub struct Table {
-    /// Column names.
-    pub columns: Vec<String>,
-    /// Rows with as many cells as there are columns.
-    pub rows: Vec<Vec<String>>,
-    /// Rows left out because their cell count did not match the header (a row cut short by a
-    /// run that stopped while writing).
-    pub malformed: usize,
-}
-
-impl Table {
-    /// Parse CSV text without quoting (every file of a run is numbers and bare words).
-    pub fn parse(text: &str) -> Table {
-        let mut lines = text.lines().filter(|l| !l.trim().is_empty());
-        let Some(header) = lines.next() else {
-            return Table::default();
-        };
-        let columns: Vec<String> = header.split(',').map(|c| c.trim().to_string()).collect();
-        let mut table = Table {
-            columns,
-            ..Table::default()
-        };
-        for line in lines {
-            let cells: Vec<String> = line.split(',').map(|c| c.trim().to_string()).collect();
-            if cells.len() == table.columns.len() {
-                table.rows.push(cells);
-            } else {
-                table.malformed += 1;
-            }
-        }
-        table
-    }
-
-    /// Read and parse `path`.
-    pub fn read(path: &Path) -> std::io::Result<Table> {
-        Ok(Table::parse(&std::fs::read_to_string(path)?))
-    }
-
-    fn index(&self, name: &str) -> Option<usize> {
-        self.columns.iter().position(|c| c == name)
-    }
-
-    /// The column `name` as numbers (`NaN` where a cell is not a number), if present.
-    pub fn numbers(&self, name: &str) -> Option<Vec<f64>> {
-        let i = self.index(name)?;
-        Some(
-            self.rows
-                .iter()
-                .map(|r| r[i].parse().unwrap_or(f64::NAN))
-                .collect(),
-        )
-    }
-
-    /// The column `name` as text, if present.
-    pub fn words(&self, name: &str) -> Option<Vec<&str>> {
-        let i = self.index(name)?;
-        Some(self.rows.iter().map(|r| r[i].as_str()).collect())
-    }
-}
 
 /// One frame of the layer: disks, contacts and the beam surface.
 #[derive(Debug, Clone, Default)]
@@ -596,7 +536,7 @@ fn series_sections(
     let mut derived = Vec::new();
     match series.numbers("beam.w_mid") {
         Some(w) => {
-            let study = Study::read(&page.dir);
+            let study = Phases::read(&page.dir);
             deflection_plots(page, &t, &w, &study, series, summary, &mut derived)?;
             if study.bends(series) {
                 force_deflection(page, &t, &w, &study, series, summary, &mut derived)?;
@@ -627,46 +567,42 @@ fn is_loaded(series: &Table) -> bool {
     })
 }
 
-/// The scene's `[study]`: which of the paper's experiments the run is, and its phases. It decides
-/// which rows each analysis uses: a free vibration is fitted only after the release, a bending
-/// record is measured from the settled state.
+/// The phases of the run's `[study]` (the one [`Study`] of `scene.toml`), which decide which
+/// rows each analysis uses: a free vibration is fitted only after the release, a bending record is
+/// measured from the settled state. Without a study the record's load decides.
 #[derive(Debug, Clone, Default)]
-struct Study {
-    kind: Option<String>,
+struct Phases {
+    kind: Option<&'static str>,
     settle_time: Option<f64>,
     release_time: Option<f64>,
 }
 
-impl Study {
-    fn read(dir: &Path) -> Study {
-        let table = std::fs::read_to_string(dir.join("scene.toml"))
+impl Phases {
+    fn read(dir: &Path) -> Phases {
+        let study: Option<Study> = std::fs::read_to_string(dir.join("scene.toml"))
             .ok()
-            .and_then(|t| t.parse::<toml::Table>().ok());
-        let study = table.as_ref().and_then(|t| t.get("study"));
-        let float = |k: &str| {
-            study
-                .and_then(|s| s.get(k))
-                .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
-        };
-        Study {
-            kind: study
-                .and_then(|s| s.get("kind"))
-                .and_then(|v| v.as_str())
-                .map(String::from),
-            settle_time: float("settle_time"),
-            release_time: float("release_time"),
+            .and_then(|t| t.parse::<toml::Table>().ok())
+            .and_then(|t| interface::scene::sub_table("scene.toml", &t, "study").ok())
+            .flatten();
+        Phases {
+            kind: study.as_ref().map(Study::name),
+            settle_time: study.as_ref().map(Study::settle_time),
+            release_time: match study {
+                Some(Study::FreeVibration { release_time, .. }) => Some(release_time),
+                _ => None,
+            },
         }
     }
 
     fn vibrates(&self, series: &Table) -> bool {
-        match self.kind.as_deref() {
+        match self.kind {
             Some(kind) => kind == "free-vibration",
             None => !is_loaded(series),
         }
     }
 
     fn bends(&self, series: &Table) -> bool {
-        match self.kind.as_deref() {
+        match self.kind {
             Some(kind) => kind == "bending",
             None => is_loaded(series),
         }
@@ -706,7 +642,7 @@ fn deflection_plots(
     page: &mut Page,
     t: &[f64],
     w: &[f64],
-    study: &Study,
+    study: &Phases,
     series: &Table,
     summary: Option<&serde_json::Value>,
     derived: &mut Vec<(String, String)>,
@@ -723,7 +659,7 @@ fn deflection_plots(
     let files = plot::line_plot(&history, &page.plot_stem("w_mid"))?;
     page.image("Midspan deflection against time", &files);
 
-    if study.kind.as_deref() == Some("bending") {
+    if study.kind == Some("bending") {
         return Ok(()); // a quasi-static push has no spectrum worth showing
     }
     let vibrates = study.vibrates(series);
@@ -881,7 +817,7 @@ fn band_plot(
 /// The push-up record: rows after the settling, deflection gained since the settled state (the
 /// mean over the last fifth of the settling), so the stiffness is the layer-on-beam response to
 /// the push alone.
-fn push_up(t: &[f64], w: &[f64], load: &[f64], study: &Study) -> (Vec<f64>, Vec<f64>, f64) {
+fn push_up(t: &[f64], w: &[f64], load: &[f64], study: &Phases) -> (Vec<f64>, Vec<f64>, f64) {
     let Some(settle) = study.settle_time else {
         return (w.to_vec(), load.to_vec(), 0.0);
     };
@@ -909,7 +845,7 @@ fn force_deflection(
     page: &mut Page,
     t: &[f64],
     w_mid: &[f64],
-    study: &Study,
+    study: &Phases,
     series: &Table,
     summary: Option<&serde_json::Value>,
     derived: &mut Vec<(String, String)>,

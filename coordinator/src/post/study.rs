@@ -20,6 +20,7 @@ use fem_solver::{Beam, loads, static_analysis};
 use serde::Deserialize;
 use serde_json::{Value, json};
 
+use super::table::Table;
 use crate::output::participant_figures;
 use crate::post::signal;
 use crate::registry::{applied_point_load, first_frequency};
@@ -67,49 +68,6 @@ impl Study {
     }
 }
 
-struct Columns {
-    names: Vec<String>,
-    rows: Vec<Vec<f64>>,
-}
-
-impl Columns {
-    fn read(dir: &Path) -> Result<Columns, String> {
-        let text = std::fs::read_to_string(dir.join("timeseries.csv"))
-            .map_err(|e| format!("timeseries.csv: {e}"))?;
-        let mut lines = text.lines();
-        let names = lines
-            .next()
-            .ok_or("timeseries.csv is empty")?
-            .split(',')
-            .map(String::from)
-            .collect();
-        let rows = lines
-            .map(|l| {
-                l.split(',')
-                    .map(|v| v.parse().unwrap_or(f64::NAN))
-                    .collect()
-            })
-            .collect();
-        Ok(Columns { names, rows })
-    }
-
-    fn col(&self, name: &str) -> Option<Vec<f64>> {
-        let i = self.names.iter().position(|n| n == name)?;
-        Some(self.rows.iter().map(|r| r[i]).collect())
-    }
-
-    /// The sum of the columns whose names match `pred`.
-    fn sum_of(&self, pred: impl Fn(&str) -> bool) -> Vec<f64> {
-        let idx: Vec<usize> = (0..self.names.len())
-            .filter(|&i| pred(&self.names[i]))
-            .collect();
-        self.rows
-            .iter()
-            .map(|r| idx.iter().map(|&i| r[i]).sum())
-            .collect()
-    }
-}
-
 fn mean_over(t: &[f64], y: &[f64], lo: f64, hi: f64) -> Option<f64> {
     let v: Vec<f64> = t
         .iter()
@@ -147,11 +105,52 @@ fn point_load_stiffness(beam: &BeamConfig, x: f64) -> Result<f64, String> {
     Ok(1.0 / b.centreline(x, &d)[1])
 }
 
+/// The keys of `[beam]` that describe the strip itself, which another beam solver shares with
+/// fem-solver's (the documented strip of docs/protocol.md).
+const STRIP_KEYS: [&str; 9] = [
+    "length",
+    "width",
+    "thickness",
+    "youngs_modulus",
+    "density",
+    "ends",
+    "origin",
+    "added_mass_per_length",
+    "loads",
+];
+
+/// The finite element model of the scene's strip, for the beam closed forms whichever beam ran:
+/// `[beam]` as fem-solver reads it, or, when another solver's keys are in it, the strip keys on
+/// a 100-element mesh (then with a note saying so, the second value).
+fn reference_beam(table: &toml::Table) -> Result<(BeamConfig, Option<String>), String> {
+    if let Ok((beam, _)) = fem_solver::coupled_scene::beam_tables("scene.toml", table) {
+        return Ok((beam, None));
+    }
+    let own = table
+        .get("beam")
+        .and_then(toml::Value::as_table)
+        .ok_or("the study needs the strip in [beam]")?;
+    let mut strip: toml::Table = own
+        .iter()
+        .filter(|(k, _)| STRIP_KEYS.contains(&k.as_str()))
+        .map(|(k, v)| (k.clone(), v.clone()))
+        .collect();
+    strip.insert("elements".into(), toml::Value::Integer(100));
+    let mut scene = toml::Table::new();
+    scene.insert("beam".into(), toml::Value::Table(strip));
+    let (beam, _) = fem_solver::coupled_scene::beam_tables("scene.toml", &scene)
+        .map_err(|e| format!("the study's beam closed forms need the strip in [beam]: {e}"))?;
+    Ok((
+        beam,
+        Some(
+            "fem-solver's model of the strip in [beam] (its documented keys), 100 elements".into(),
+        ),
+    ))
+}
+
 /// Compute the study's figures from the run in `dir`; `table` is the resolved scene.
 pub fn figures(study: &Study, table: &toml::Table, dir: &Path) -> Result<Value, String> {
-    // The beam closed forms come from the finite element model of `[beam]`, whichever beam ran.
-    let (beam, _) = fem_solver::coupled_scene::beam_tables("scene.toml", table)
-        .map_err(|e| format!("the study's beam closed forms: {e}"))?;
+    let (beam, reference) = reference_beam(table)?;
     let g = table
         .get("gravity")
         .and_then(|v| v.as_array())
@@ -164,14 +163,17 @@ pub fn figures(study: &Study, table: &toml::Table, dir: &Path) -> Result<Value, 
         .ok_or("dem.json lacks total_mass")?;
     let weight = layer_mass * g.abs();
     let length = beam.length;
-    let s = Columns::read(dir)?;
-    let t = s.col("t").ok_or("no column t")?;
-    let w = s.col("beam.w_mid").ok_or("no column beam.w_mid")?;
+    let s = Table::read(&dir.join("timeseries.csv")).map_err(|e| format!("timeseries.csv: {e}"))?;
+    let t = s.numbers("t").ok_or("no column t")?;
+    let w = s.numbers("beam.w_mid").ok_or("no column beam.w_mid")?;
     let walls_fy = s.sum_of(|n| n.starts_with("dem.wall") && n.ends_with("_fy"));
     let settle = study.settle_time();
     let (lo, hi) = (0.8 * settle, settle);
     let mut out = serde_json::Map::new();
     out.insert("study".into(), json!(study.name()));
+    if let Some(r) = reference {
+        out.insert("beam_reference".into(), json!(r));
+    }
     out.insert("layer_mass_kg".into(), json!(layer_mass));
     out.insert(
         "layer_mass_per_length_kg_per_m".into(),
@@ -186,7 +188,7 @@ pub fn figures(study: &Study, table: &toml::Table, dir: &Path) -> Result<Value, 
     let w_settled = mean_over(&t, &w, lo, hi).ok_or("the run ended before the settling did")?;
     let wall_fy = mean_over(&t, &walls_fy, lo, hi).unwrap_or(0.0);
     let wall_fraction = -wall_fy / weight;
-    let impulse = s.col("impulse_to_beam_y");
+    let impulse = s.numbers("impulse_to_beam_y");
     let beam_fraction = impulse.and_then(|i| {
         let (a, b) = (value_at(&t, &i, lo)?, value_at(&t, &i, hi)?);
         Some(-(b - a) / (hi - lo) / weight)

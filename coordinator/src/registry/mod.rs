@@ -83,6 +83,13 @@ pub struct Facts {
     pub disks: Option<(f64, &'static str)>,
 }
 
+/// Builds a participant in this process from the resolved scene; frames and figures go to the
+/// folder.
+pub type Builder = fn(&Scene, Option<PathBuf>) -> Result<Box<dyn Participant>, SceneError>;
+
+/// A beam's first bending frequency with `kg_per_m` of mass spread along it, Hz.
+pub type MassLoaded = fn(&Scene, f64) -> Result<f64, String>;
+
 /// One in-tree solver.
 pub struct Entry {
     /// The name a scene chooses it by.
@@ -96,7 +103,7 @@ pub struct Entry {
     /// The source hash its handshake must report: that of the code this program links.
     pub source_id: u64,
     /// Build it in this process from the resolved scene; frames and figures go to the folder.
-    pub build: fn(&Scene, Option<PathBuf>) -> Result<Box<dyn Participant>, SceneError>,
+    pub build: Builder,
     /// Validate its table without the heavy work (a DEM packing is not generated).
     pub validate: fn(&Scene) -> Result<(), SceneError>,
     /// What it knows from its table alone, cheaply (for the stability guard and the column of
@@ -106,7 +113,7 @@ pub struct Entry {
     pub describe: fn(&Scene) -> Result<Facts, SceneError>,
     /// A beam's first bending frequency with `kg_per_m` of non-structural mass spread along it,
     /// Hz (the mass-loaded prediction of the free-vibration study), if its model can say.
-    pub mass_loaded_hz: Option<fn(&Scene, f64) -> Result<f64, String>>,
+    pub mass_loaded_hz: Option<MassLoaded>,
 }
 
 /// Every registered solver.

@@ -6,7 +6,7 @@ use super::show::time;
 use super::{
     Column, CompareError, Options, Point, Rows, Tolerance, Unmatched, Verdict, unreadable,
 };
-use crate::post::report::Table;
+use crate::post::table::Table;
 
 pub(super) fn read_series(dir: &Path) -> Result<Table, CompareError> {
     let path = dir.join("timeseries.csv");

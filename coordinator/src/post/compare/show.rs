@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use super::series::{Tube, value_at};
 use super::{Column, Comparison, MAX_PLOTS, Verdict};
 use crate::post::plot::{self, LinePlot, Series};
-use crate::post::report::Table;
+use crate::post::table::Table;
 
 fn file_stem(name: &str) -> String {
     name.chars()
