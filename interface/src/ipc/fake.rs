@@ -12,7 +12,7 @@ use crate::wire::{Header, wall_clock_ns};
 
 /// A stand-in for a participant's partner that publishes replies the coordinator writes itself,
 /// so a conformance suite can route inputs to a lone participant: it opens the reply services of
-/// participant `name` (created with [`IpcLink::create`], whose process is never started) as
+/// participant `name` (created with [`IpcLink::create`](super::IpcLink::create), whose process is never started) as
 /// their publisher.
 pub struct FakePartner {
     pub(super) publisher: Pub,

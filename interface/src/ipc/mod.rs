@@ -1,6 +1,6 @@
 //! The iceoryx2 transport between the coordinator and a participant process.
 //!
-//! Per participant there are two publish-subscribe services carrying `[f64]` with a [`Header`]
+//! Per participant there are two publish-subscribe services carrying `[f64]` with a [`Header`](crate::wire::Header)
 //! as user header (`<name>/command`, `<name>/reply`) and two event services that wake a blocked
 //! receiver. All services of one run live under a unique file prefix (a [`Domain`]), so
 //! concurrent runs and parallel tests never see each other.
@@ -12,7 +12,7 @@
 //! message carries the time it was published, so the coordinator can report how long delivery
 //! took.
 //!
-//! A participant told to [`Kind::Connect`] also subscribes to its partner's replies (each reply
+//! A participant told to [`Kind::Connect`](crate::wire::Kind::Connect) also subscribes to its partner's replies (each reply
 //! service has two subscribers, the coordinator and the partner) and completes the commands that
 //! route inputs from them ([`crate::route`]) before its solver sees them.
 //!
