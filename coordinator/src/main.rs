@@ -203,6 +203,21 @@ fn stem(scene: &str) -> String {
         .map_or_else(|| scene.to_string(), |s| s.to_string_lossy().into_owned())
 }
 
+/// Exit status 0 for a check that passed, 1 for one that did not.
+fn verdict(passed: bool) -> ExitCode {
+    if passed {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    }
+}
+
+/// Exit status 2, for input that cannot be used: the caller's to fix.
+fn bad_input(e: impl std::fmt::Display) -> ExitCode {
+    eprintln!("error: {e}");
+    ExitCode::from(2)
+}
+
 /// Load a scene and validate every table, the study's too; a bad one is exit status 2.
 fn load(scene: &str, set: &[String]) -> Result<Scene, ExitCode> {
     let refuse = |e: interface::SceneError| {
@@ -351,16 +366,9 @@ fn main() -> ExitCode {
                     } else {
                         print!("{}", compare::render(&c));
                     }
-                    if c.passes() {
-                        ExitCode::SUCCESS
-                    } else {
-                        ExitCode::FAILURE
-                    }
+                    verdict(c.passes())
                 }
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    ExitCode::from(2)
-                }
+                Err(e) => bad_input(e),
             }
         }
         Command::Conform {
@@ -408,16 +416,9 @@ fn main() -> ExitCode {
             match coordinator::conform::beam_process(&beam, &loaded, &dir, &case) {
                 Ok(report) => {
                     println!("{report}");
-                    if report.passed() {
-                        ExitCode::SUCCESS
-                    } else {
-                        ExitCode::FAILURE
-                    }
+                    verdict(report.passed())
                 }
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    ExitCode::from(2)
-                }
+                Err(e) => bad_input(e),
             }
         }
         Command::Scenes { print: None } => {

@@ -12,6 +12,13 @@ macro_rules! reference_strip {
     };
 }
 
+/// The reference data's load: 10 N up at midspan.
+macro_rules! MIDSPAN_LOAD {
+    () => {
+        "\n[[beam.loads]]\nkind = \"point\"\nx = 0.25\nfy = 10.0\n"
+    };
+}
+
 /// [`reference_strip!`] on its 40 elements.
 pub const REFERENCE_STRIP: &str = concat!(reference_strip!(), "elements = 40\n");
 
@@ -34,13 +41,9 @@ pub const SCENES: [BuiltinScene; 3] = [
                       midspan w(t) over 0.08 s (compare transient_EB_modal_cc.csv)",
         toml: concat!(
             reference_strip!(),
-            r#"elements = 40
-
-[[beam.loads]]
-kind = "point"
-x = 0.25
-fy = 10.0
-
+            "elements = 40\n",
+            MIDSPAN_LOAD!(),
+            r#"
 [analysis]
 kind = "transient"
 probes = [0.25]
@@ -57,13 +60,9 @@ start = "static"
         description: "clamped-clamped strip, 10 N up at midspan: w = PL^3/192EI = 0.8267 mm",
         toml: concat!(
             reference_strip!(),
-            r#"elements = 40
-
-[[beam.loads]]
-kind = "point"
-x = 0.25
-fy = 10.0
-
+            "elements = 40\n",
+            MIDSPAN_LOAD!(),
+            r#"
 [analysis]
 kind = "static"
 probes = [0.125, 0.25]
