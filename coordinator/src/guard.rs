@@ -23,7 +23,7 @@
 use serde::Deserialize;
 use serde_json::{Value, json};
 
-use crate::scene::Scheme;
+use crate::scene::CouplingScheme;
 use crate::scheme::InterfaceState;
 
 /// `[guard]`: the thresholds of the stability guard.
@@ -83,7 +83,7 @@ impl GuardConfig {
 #[derive(Debug, Clone)]
 pub struct Context {
     /// The coupling scheme.
-    pub scheme: Scheme,
+    pub scheme: CouplingScheme,
     /// The coupling step, s.
     pub dt: f64,
     /// DEM substeps per coupling step, when the granular solver says.

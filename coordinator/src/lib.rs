@@ -23,4 +23,4 @@ pub mod scene;
 pub mod scheme;
 
 pub use run::{Mode, RunError, RunOptions, RunReport, run};
-pub use scene::{Scene, Scheme};
+pub use scene::{CouplingScheme, Scene};

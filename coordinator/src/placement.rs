@@ -35,7 +35,7 @@ use rustix::thread::{CpuSet, Pid, sched_getaffinity, sched_setaffinity};
 use serde::Serialize;
 
 use crate::registry::Role;
-use crate::scene::{Routing, Scheme};
+use crate::scene::{CouplingScheme, Routing};
 
 /// How a participant waits for its commands under a plan.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -98,10 +98,10 @@ impl Waiting {
 
 /// The plan for `scheme` on the CPUs `available` (in increasing order), or `None` when there
 /// is nothing to place (a single CPU).
-pub fn plan(available: &[usize], scheme: Scheme, routing: Routing) -> Option<Plan> {
+pub fn plan(available: &[usize], scheme: CouplingScheme, routing: Routing) -> Option<Plan> {
     match (available, scheme) {
         ([], _) | ([_], _) => None,
-        ([a, b], Scheme::SerialBeamFirst | Scheme::SerialDemFirst)
+        ([a, b], CouplingScheme::SerialBeamFirst | CouplingScheme::SerialDemFirst)
             if routing == Routing::Direct =>
         {
             Some(Plan {
@@ -113,7 +113,7 @@ pub fn plan(available: &[usize], scheme: Scheme, routing: Routing) -> Option<Pla
                 dem_waits: Waiting::Spin,
             })
         }
-        ([a, b], Scheme::Parallel) => Some(Plan {
+        ([a, b], CouplingScheme::Parallel) => Some(Plan {
             coordinator: vec![*a],
             beam: vec![*a],
             dem: vec![*b],
@@ -205,18 +205,28 @@ mod tests {
     fn plans_follow_the_cpu_count_and_scheme() {
         use Waiting::{Poll, Spin};
         assert_eq!(
-            plan(&[3], Scheme::SerialBeamFirst, Routing::Coordinator),
+            plan(&[3], CouplingScheme::SerialBeamFirst, Routing::Coordinator),
             None
         );
-        let serial = plan(&[0, 1], Scheme::SerialBeamFirst, Routing::Coordinator).unwrap();
+        let serial = plan(
+            &[0, 1],
+            CouplingScheme::SerialBeamFirst,
+            Routing::Coordinator,
+        )
+        .unwrap();
         assert_eq!(shape(&serial), ([&[0][..], &[1], &[1]], [Spin, Poll, Poll]));
         // Routed directly, the coordinator is off the critical path and joins the beam; the
         // DEM, whose waits are the beam's short steps, polls alone.
-        let direct = plan(&[0, 1], Scheme::SerialDemFirst, Routing::Direct).unwrap();
+        let direct = plan(&[0, 1], CouplingScheme::SerialDemFirst, Routing::Direct).unwrap();
         assert_eq!(shape(&direct), ([&[0][..], &[0], &[1]], [Poll, Poll, Spin]));
-        let parallel = plan(&[0, 1], Scheme::Parallel, Routing::Direct).unwrap();
+        let parallel = plan(&[0, 1], CouplingScheme::Parallel, Routing::Direct).unwrap();
         assert_eq!(shape(&parallel).0, [&[0][..], &[0], &[1]]);
-        let many = plan(&[2, 5, 7, 9], Scheme::SerialDemFirst, Routing::Direct).unwrap();
+        let many = plan(
+            &[2, 5, 7, 9],
+            CouplingScheme::SerialDemFirst,
+            Routing::Direct,
+        )
+        .unwrap();
         assert_eq!(shape(&many).0, [&[2][..], &[5], &[7]]);
     }
 

@@ -1,6 +1,10 @@
 //! The time loop the coordinator owns: coupled (participants in processes over iceoryx2) or
 //! monolithic (the same participants called in this process). Everything but the transport is
 //! shared, so the two modes produce the same bits.
+//!
+//! One file on purpose: the loop, its set-up (launch, handshake, restart), its stops (frames,
+//! checkpoints, the guard) and the summary it ends with read in the order they happen, and
+//! every branch of one mode is next to the other's.
 
 use std::fmt;
 use std::io::IsTerminal;

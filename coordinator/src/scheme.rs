@@ -21,7 +21,7 @@ use interface::wire::Route;
 use interface::{CallError, Client, Field, FieldSet, Link};
 use serde::{Deserialize, Serialize};
 
-use crate::scene::{Routing, Scheme};
+use crate::scene::{CouplingScheme, Routing};
 
 /// The interface state the coordinator carries from one coupling step to the next.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -128,7 +128,7 @@ impl Sent {
 /// directly) which commands have been sent ahead.
 #[derive(Debug)]
 pub struct Coupler {
-    scheme: Scheme,
+    scheme: CouplingScheme,
     routing: Routing,
     /// The run's first step: its inputs come from the coordinator's state (the beam's initial
     /// sample or a checkpoint), not from a reply of this run.
@@ -143,7 +143,7 @@ impl Coupler {
     /// A coupler for steps of `dt` with `scheme` from step `first`. `routing` is
     /// [`Routing::Direct`] only for transports whose participants reach each other (connected
     /// with [`Client::connect`]).
-    pub fn new(scheme: Scheme, routing: Routing, first: u64, dt: f64) -> Coupler {
+    pub fn new(scheme: CouplingScheme, routing: Routing, first: u64, dt: f64) -> Coupler {
         Coupler {
             scheme,
             routing,
@@ -182,11 +182,11 @@ impl Coupler {
         let until = n + sent_ahead(n, stops_after);
         for k in n..=until {
             match self.scheme {
-                Scheme::SerialBeamFirst => {
+                CouplingScheme::SerialBeamFirst => {
                     self.send_beam(beam, state, k)?;
                     self.send_dem(dem, state, k)?;
                 }
-                Scheme::SerialDemFirst | Scheme::Parallel => {
+                CouplingScheme::SerialDemFirst | CouplingScheme::Parallel => {
                     self.send_dem(dem, state, k)?;
                     self.send_beam(beam, state, k)?;
                 }
@@ -197,21 +197,21 @@ impl Coupler {
         // input (the beam, on the coordinator's core) gets it without competition.
         let late = until > n;
         match self.scheme {
-            Scheme::SerialBeamFirst => {
+            CouplingScheme::SerialBeamFirst => {
                 collect(beam, late)?;
                 hand_over(state, dt);
                 take_kinematics(beam, state)?;
                 collect(dem, late)?;
                 take_force(dem, state, dt)?;
             }
-            Scheme::SerialDemFirst => {
+            CouplingScheme::SerialDemFirst => {
                 collect(dem, late)?;
                 take_force(dem, state, dt)?;
                 collect(beam, late)?;
                 hand_over(state, dt);
                 take_kinematics(beam, state)?;
             }
-            Scheme::Parallel => {
+            CouplingScheme::Parallel => {
                 // The beam's reply first: its impulse is that of the force it was sent, the
                 // DEM's reply of the step before.
                 collect(beam, late)?;
@@ -251,7 +251,7 @@ impl Coupler {
             return Ok(());
         }
         let kinematics = FieldSet::of(&[Field::Position, Field::Velocity]);
-        let source = if self.scheme == Scheme::SerialDemFirst {
+        let source = if self.scheme == CouplingScheme::SerialDemFirst {
             Some(n)
         } else {
             n.checked_sub(1)
@@ -299,7 +299,7 @@ impl Coupler {
             Some(seq) => routes.push(Route::copy(Field::WindowStart, Field::Position, seq)),
             None => carried.push((Field::WindowStart, &state.position)),
         }
-        if self.scheme == Scheme::SerialBeamFirst {
+        if self.scheme == CouplingScheme::SerialBeamFirst {
             let seq = self.routed(&self.beam, Some(n), dem.label())?;
             routes.push(Route::copy(
                 Field::WindowEnd,
@@ -338,7 +338,7 @@ fn collect<L: Link>(client: &mut Client<L>, late: bool) -> Result<(), CallError>
 /// Advance both participants from `t` by `dt` with `scheme`, every value through the
 /// coordinator, updating `state`.
 fn step_via_coordinator<B: Link, D: Link>(
-    scheme: Scheme,
+    scheme: CouplingScheme,
     beam: &mut Client<B>,
     dem: &mut Client<D>,
     state: &mut InterfaceState,
@@ -349,7 +349,7 @@ fn step_via_coordinator<B: Link, D: Link>(
     let kinematics = FieldSet::of(&[Field::Position, Field::Velocity]);
     let force = FieldSet::of(&[Field::Force]);
     match scheme {
-        Scheme::SerialDemFirst => {
+        CouplingScheme::SerialDemFirst => {
             scratch.window_start.clone_from(&state.position);
             extrapolate(
                 &state.position,
@@ -365,7 +365,7 @@ fn step_via_coordinator<B: Link, D: Link>(
             hand_over(state, dt);
             take_kinematics(beam, state)?;
         }
-        Scheme::SerialBeamFirst => {
+        CouplingScheme::SerialBeamFirst => {
             scratch.window_start.clone_from(&state.position);
             beam.start(true, t, dt, &[(Field::Force, &state.force)], kinematics)?;
             beam.finish()?;
@@ -376,7 +376,7 @@ fn step_via_coordinator<B: Link, D: Link>(
             dem.finish()?;
             take_force(dem, state, dt)?;
         }
-        Scheme::Parallel => {
+        CouplingScheme::Parallel => {
             scratch.window_start.clone_from(&state.position);
             extrapolate(
                 &state.position,

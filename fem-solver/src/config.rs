@@ -1,4 +1,6 @@
 //! The scene file's `[beam]` and `[analysis]` tables, as serde structs, and their validation.
+//! One file on purpose: it is the schema of the beam's scene keys, each struct beside the checks
+//! of its fields, the way docs/fem-solver.md lists them.
 //!
 //! Parsing (types, missing keys, typos) is serde's job, with `deny_unknown_fields` everywhere so
 //! a misspelt key is an error instead of a silently ignored default; [`BeamConfig::validate`] then

@@ -22,7 +22,7 @@ const DEM: [&str; 6] = [
 
 fn context(beam_mass: f64) -> Context {
     Context {
-        scheme: Scheme::SerialDemFirst,
+        scheme: CouplingScheme::SerialDemFirst,
         dt: 1e-4,
         dem_substeps: Some(10),
         beam_mass: Some(beam_mass),

@@ -5,7 +5,7 @@ use serde::Deserialize;
 /// How the two participants take turns within a coupling step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "kebab-case")]
-pub enum Scheme {
+pub enum CouplingScheme {
     /// The DEM steps first against the beam's motion extrapolated from its last state
     /// (position + velocity * dt); then the beam steps under the DEM's window-averaged force.
     SerialDemFirst,
@@ -17,13 +17,13 @@ pub enum Scheme {
     Parallel,
 }
 
-impl Scheme {
+impl CouplingScheme {
     /// The name used in scenes and summaries.
     pub fn name(self) -> &'static str {
         match self {
-            Scheme::SerialDemFirst => "serial-dem-first",
-            Scheme::SerialBeamFirst => "serial-beam-first",
-            Scheme::Parallel => "parallel",
+            CouplingScheme::SerialDemFirst => "serial-dem-first",
+            CouplingScheme::SerialBeamFirst => "serial-beam-first",
+            CouplingScheme::Parallel => "parallel",
         }
     }
 }
@@ -63,8 +63,8 @@ impl Routing {
     }
 }
 
-fn default_scheme() -> Scheme {
-    Scheme::SerialDemFirst
+fn default_scheme() -> CouplingScheme {
+    CouplingScheme::SerialDemFirst
 }
 /// Polling past the predicted end of a wait catches a step that runs long (a Verlet rebuild, an
 /// output step) without a wake-up. Measured with the solver dummies on 2 vCPUs (`cargo bench -p
@@ -83,7 +83,7 @@ pub struct CouplingConfig {
     pub dt: f64,
     /// Coupling scheme.
     #[serde(default = "default_scheme")]
-    pub scheme: Scheme,
+    pub scheme: CouplingScheme,
     /// How long a waiting process busy-polls before it blocks, microseconds (coupled mode).
     #[serde(default = "default_spin_us")]
     pub spin_us: f64,

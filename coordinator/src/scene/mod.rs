@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 
 use interface::scene::{FieldError, SceneError, SceneErrorKind, non_negative, positive, sub_table};
 
-pub use coupling::{CouplingConfig, OutputConfig, Placement, Routing, Scheme};
+pub use coupling::{CouplingConfig, CouplingScheme, OutputConfig, Placement, Routing};
 
 use crate::builtin;
 use crate::registry::Role;
@@ -230,7 +230,7 @@ mod tests {
             ],
         )
         .unwrap();
-        assert_eq!(s.coupling.scheme, Scheme::Parallel);
+        assert_eq!(s.coupling.scheme, CouplingScheme::Parallel);
         assert_eq!(s.table["beam"]["length"].as_float(), Some(0.3));
     }
 
