@@ -2,7 +2,7 @@
 //! checked through the wire protocol alone (`docs/protocol.md`), so it runs the same on an
 //! in-process solver, on a solver process behind iceoryx2, and on an outside executable
 //! (`coordinator conform --beam EXE`). One file on purpose: it is one suite, its checks in the
-//! order they run, each beside the broken beam of the tests that trips it.
+//! order they run.
 //!
 //! Protocol checks: the declaration, the vertex count enforced, commands of another protocol
 //! version or of an unknown kind refused, a bit-identical continuation after save/restore,
