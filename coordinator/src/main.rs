@@ -109,6 +109,34 @@ enum Command {
         #[arg(long, value_name = "SECONDS")]
         case_timeout: Option<f64>,
     },
+    /// A work-precision study: each knob refined against a reference run, errors against wall
+    /// time, the Pareto front and the cheapest settings within the tolerance (accuracy.md).
+    Accuracy {
+        /// Scene file or built-in scene name.
+        scene: String,
+        /// Relative error allowed on the study's figures.
+        #[arg(long, default_value_t = 0.01)]
+        tolerance: f64,
+        /// A knob and its values, coarse to fine, e.g. --param coupling.dt=6e-4,3e-4,1.5e-4
+        /// (repeatable; default: the coupling step and the DEM substeps).
+        #[arg(long = "param", value_name = "KEY=V1,V2,...")]
+        params: Vec<String>,
+        /// Override a scene value in every case (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Output folder (one subfolder per case; a second run reuses finished cases).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Cases at once.
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
+        /// Where each case's participants run.
+        #[arg(long, value_enum, default_value = "monolithic")]
+        mode: ModeArg,
+        /// Stop a case still running after this many seconds (recorded as failed).
+        #[arg(long, value_name = "SECONDS")]
+        case_timeout: Option<f64>,
+    },
     /// Compare two runs' output folders: scenes, time series and summary figures (exit status 0
     /// when within the tolerance, identical when none is given; 1 otherwise; 2 if unreadable).
     Compare {
@@ -487,6 +515,62 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         },
+        Command::Accuracy {
+            scene,
+            tolerance,
+            params,
+            set,
+            out,
+            jobs,
+            mode,
+            case_timeout,
+        } => {
+            let loaded = match load(&scene, &set) {
+                Ok(s) => s,
+                Err(status) => return status,
+            };
+            let case_timeout = match case_timeout {
+                Some(s) if !(s.is_finite() && s > 0.0) => {
+                    return bad_input(format!(
+                        "--case-timeout takes a positive number of seconds, got {s}"
+                    ));
+                }
+                s => s.map(Duration::from_secs_f64),
+            };
+            let mut knobs = Vec::new();
+            for p in &params {
+                match post::sweep::parse_param(p) {
+                    Ok((key, values)) => knobs.push(post::accuracy::Knob::new(&key, values)),
+                    Err(e) => return bad_input(e),
+                }
+            }
+            let out = out
+                .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-accuracy", stem(&scene))));
+            let opts = post::accuracy::AccuracyOptions {
+                tolerance,
+                knobs,
+                sets: set,
+                run: post::sweep::SweepOptions {
+                    jobs,
+                    mode: match mode {
+                        ModeArg::Coupled => "coupled",
+                        ModeArg::Monolithic => "monolithic",
+                    }
+                    .to_string(),
+                    case_timeout,
+                },
+            };
+            match post::accuracy::accuracy(&scene, &loaded, &opts, &out) {
+                Ok(md) => {
+                    println!("accuracy study written to {}", md.display());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
         Command::Sweep {
             scene,
             params,

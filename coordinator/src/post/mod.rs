@@ -9,8 +9,10 @@
 //! - [`report`]: `report.md` and its plots ([`plot`]);
 //! - [`compare`]: two runs against each other, series by series;
 //! - [`sweep`]: a scene run over a grid of settings, in parallel processes;
+//! - [`accuracy`]: the work-precision study of a scene, through the sweep's runner;
 //! - [`table`]: the CSV reader all of them use.
 
+pub mod accuracy;
 pub mod compare;
 pub mod plot;
 pub mod report;

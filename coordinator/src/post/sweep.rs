@@ -159,15 +159,16 @@ pub fn cases(params: &[(String, Vec<String>)]) -> Vec<Case> {
 
 /// How a case ended.
 #[derive(Debug, Clone)]
-struct Outcome {
-    case: Case,
+pub(crate) struct Outcome {
+    pub(crate) case: Case,
     /// `None` on success, else what went wrong.
-    error: Option<String>,
-    summary: Option<serde_json::Value>,
+    pub(crate) error: Option<String>,
+    /// Its `summary.json`, if it wrote one (a run the guard stopped has one too).
+    pub(crate) summary: Option<serde_json::Value>,
 }
 
 /// The `coordinator` executable: this program if it is the coordinator, else the one beside it.
-fn coordinator_executable() -> Result<PathBuf, SweepError> {
+pub(crate) fn coordinator_executable() -> Result<PathBuf, SweepError> {
     if let Ok(exe) = std::env::current_exe()
         && exe.file_stem().is_some_and(|s| s == "coordinator")
     {
@@ -237,26 +238,7 @@ pub fn sweep_with(
         )));
     }
     std::fs::create_dir_all(out).map_err(io(out))?;
-    let all = cases(params);
-    let queue = Mutex::new(all.iter().cloned().enumerate());
-    let results = Mutex::new(Vec::with_capacity(all.len()));
-    std::thread::scope(|s| {
-        for _ in 0..jobs.min(all.len()) {
-            s.spawn(|| {
-                loop {
-                    let next = queue.lock().map(|mut q| q.next()).ok().flatten();
-                    let Some((i, case)) = next else { break };
-                    let outcome = run_case(exe, scene, base_sets, out, opts, case);
-                    if let Ok(mut r) = results.lock() {
-                        r.push((i, outcome));
-                    }
-                }
-            });
-        }
-    });
-    let mut results = results.into_inner().unwrap_or_default();
-    results.sort_by_key(|(i, _)| *i);
-    let outcomes: Vec<Outcome> = results.into_iter().map(|(_, o)| o).collect();
+    let outcomes = run_cases(exe, scene, base_sets, out, opts, cases(params), |_, _| {});
     let table = write_tables(out, params, &outcomes)?;
     let failed: Vec<String> = outcomes
         .iter()
@@ -268,6 +250,41 @@ pub fn sweep_with(
     } else {
         Err(SweepError::CasesFailed { table, failed })
     }
+}
+
+/// Run `all` cases of `scene` (each with `base_sets` first), `opts.jobs` at once, each into
+/// `out/<case>`; `done(finished, total)` is called after each. Returns the outcomes in the
+/// order of `all`.
+pub(crate) fn run_cases(
+    exe: &Path,
+    scene: &str,
+    base_sets: &[String],
+    out: &Path,
+    opts: &SweepOptions,
+    all: Vec<Case>,
+    done: impl Fn(usize, usize) + Sync,
+) -> Vec<Outcome> {
+    let total = all.len();
+    let queue = Mutex::new(all.into_iter().enumerate());
+    let results = Mutex::new(Vec::with_capacity(total));
+    std::thread::scope(|s| {
+        for _ in 0..opts.jobs.min(total) {
+            s.spawn(|| {
+                loop {
+                    let next = queue.lock().map(|mut q| q.next()).ok().flatten();
+                    let Some((i, case)) = next else { break };
+                    let outcome = run_case(exe, scene, base_sets, out, opts, case);
+                    if let Ok(mut r) = results.lock() {
+                        r.push((i, outcome));
+                        done(r.len(), total);
+                    }
+                }
+            });
+        }
+    });
+    let mut results = results.into_inner().unwrap_or_default();
+    results.sort_by_key(|(i, _)| *i);
+    results.into_iter().map(|(_, o)| o).collect()
 }
 
 fn run_case(
@@ -314,7 +331,11 @@ fn run_case(
 
 /// The overrides every case gets: `base_sets`, preceded by `coupling.placement = "off"` when
 /// cases run side by side and neither the overrides nor the parameters say otherwise.
-fn shared_sets(base_sets: &[String], params: &[(String, Vec<String>)], jobs: usize) -> Vec<String> {
+pub(crate) fn shared_sets(
+    base_sets: &[String],
+    params: &[(String, Vec<String>)],
+    jobs: usize,
+) -> Vec<String> {
     let names_placement = |key: &str| key.trim() == "coupling.placement";
     let placed = base_sets
         .iter()
