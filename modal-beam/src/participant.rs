@@ -272,32 +272,34 @@ impl ModalBeam {
         f
     }
 
-    fn coefficients(&mut self, dt: f64) -> Result<&[StepCoefficients], ParticipantError> {
+    /// Compute the exact step coefficients for `dt` unless they are cached.
+    fn prepare(&mut self, dt: f64) -> Result<(), ParticipantError> {
         if self
             .cache
             .as_ref()
-            .is_none_or(|(bits, _)| *bits != dt.to_bits())
+            .is_some_and(|(bits, _)| *bits == dt.to_bits())
         {
-            let c = self
-                .modes
-                .iter()
-                .zip(&self.damping)
-                .enumerate()
-                .map(|(n, (m, &c))| {
-                    StepCoefficients::new(m.omega, c, dt).map_err(|o| {
-                        error(format!(
-                            "mode {} (omega dt = {:.3e}) is damped too heavily for a step of {dt} s \
-                             (c dt = {:.3e} > 1 with omega dt < 0.3): lower beam.damping",
-                            n + 1,
-                            o.omega_h,
-                            o.c_h
-                        ))
-                    })
-                })
-                .collect::<Result<Vec<_>, _>>()?;
-            self.cache = Some((dt.to_bits(), c));
+            return Ok(());
         }
-        Ok(&self.cache.as_ref().expect("filled above").1)
+        let c = self
+            .modes
+            .iter()
+            .zip(&self.damping)
+            .enumerate()
+            .map(|(n, (m, &c))| {
+                StepCoefficients::new(m.omega, c, dt).map_err(|o| {
+                    error(format!(
+                        "mode {} (omega dt = {:.3e}) is damped too heavily for a step of {dt} s \
+                         (c dt = {:.3e} > 1 with omega dt < 0.3): lower beam.damping",
+                        n + 1,
+                        o.omega_h,
+                        o.c_h
+                    ))
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        self.cache = Some((dt.to_bits(), c));
+        Ok(())
     }
 
     /// Advance from the current time by `dt`, exactly per mode.
@@ -308,9 +310,8 @@ impl ModalBeam {
         let (mut g0, mut g1) = (vec![0.0; m], vec![0.0; m]);
         self.loads.add_at(t, &mut g0);
         self.loads.add_at(t + dt, &mut g1);
-        let omegas: Vec<f64> = self.modes.iter().map(|m| m.omega).collect();
-        let damping = self.damping.clone();
-        let coefficients = self.coefficients(dt)?.to_vec();
+        self.prepare(dt)?;
+        let coefficients = &self.cache.as_ref().expect("prepared above").1;
         let s = &mut self.state;
         let (mut w_if, mut w_ext, mut dissipated) = (0.0, 0.0, 0.0);
         for n in 0..m {
@@ -328,8 +329,9 @@ impl ModalBeam {
                     0.0
                 };
             w_ext += w_ext_n;
-            if damping[n] != 0.0 {
-                let de = 0.5 * (v1 * v1 - v0 * v0) + 0.5 * omegas[n].powi(2) * (q1 * q1 - q0 * q0);
+            if self.damping[n] != 0.0 {
+                let de = 0.5 * (v1 * v1 - v0 * v0)
+                    + 0.5 * self.modes[n].omega.powi(2) * (q1 * q1 - q0 * q0);
                 dissipated += f_if[n] * dq + w_ext_n - de;
             }
             s.q[n] = q1;
