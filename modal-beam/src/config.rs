@@ -101,6 +101,16 @@ impl ModalBeamConfig {
         let beam = scene.get("beam").cloned().ok_or_else(|| {
             SceneError::field(source, FieldError::new("beam", "missing table [beam]"))
         })?;
+        if beam.get("prescribed").is_some() {
+            return Err(SceneError::field(
+                source,
+                FieldError::new(
+                    "beam.prescribed",
+                    "modal-beam supports the strip at its ends only (its modes are those of \
+                     `ends`); displacements held along the span need fem-solver",
+                ),
+            ));
+        }
         let config: ModalBeamConfig = interface::scene::from_value(source, "beam", beam)?;
         config
             .validate()

@@ -23,7 +23,7 @@
 //! "#.parse().unwrap();
 //! let beam = modal_beam::from_scene_table("example", &scene, None).unwrap();
 //! let f1 = beam.natural_frequencies_hz(1)[0];
-//! assert!((f1 - 131.3).abs() < 0.1, "{f1}");
+//! assert!((f1 - 130.85).abs() < 0.01, "{f1}");
 //! ```
 
 use std::path::PathBuf;
