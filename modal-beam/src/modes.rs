@@ -93,10 +93,11 @@ fn det4(mut m: [[f64; 4]; 4]) -> f64 {
             det = -det;
         }
         det *= m[k][k];
-        for i in k + 1..4 {
-            let f = m[i][k] / m[k][k];
-            for j in k..4 {
-                m[i][j] -= f * m[k][j];
+        let pivot = m[k];
+        for row in m.iter_mut().skip(k + 1) {
+            let f = row[k] / pivot[k];
+            for (r, p) in row.iter_mut().zip(pivot).skip(k) {
+                *r -= f * p;
             }
         }
     }

@@ -13,8 +13,11 @@ use common::*;
 use modal_beam::End;
 use modal_beam::modes::characteristic_roots;
 
+/// A characteristic function and the asymptotic value of its root n (1-based).
+type Equation = (fn(f64) -> f64, fn(usize) -> f64);
+
 /// The classical characteristic function (bounded form) and the asymptotic root n (1-based).
-fn classical(ends: [End; 2]) -> (fn(f64) -> f64, fn(usize) -> f64) {
+fn classical(ends: [End; 2]) -> Equation {
     use End::*;
     use std::f64::consts::PI;
     let mut pair = [ends[0], ends[1]];
@@ -99,7 +102,7 @@ fn tabulated_roots() {
         ),
         (
             [Clamped, Sliding],
-            [2.365020372431352, 5.497803919000836, 8.639379828699740],
+            [2.365020372431352, 5.497803919000836, 8.63937982869974],
         ),
         (
             [Free, Free],

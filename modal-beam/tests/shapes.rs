@@ -6,15 +6,17 @@ mod common;
 use common::*;
 use modal_beam::End;
 
-/// Composite Simpson on `n` (even) intervals: independent of the crate's Gauss rule. With
-/// 40,000 intervals its error on the product of two modes of `beta L` up to 160 is below 1e-10.
-fn simpson(f: impl Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
-    let h = (b - a) / n as f64;
-    let mut s = f(a) + f(b);
-    for i in 1..n {
-        s += if i % 2 == 1 { 4.0 } else { 2.0 } * f(a + i as f64 * h);
-    }
-    s * h / 3.0
+/// Composite Simpson on equally spaced samples (an odd count) `h` apart: independent of the
+/// crate's Gauss rule. With 40,000 intervals its error on the product of two modes of `beta L`
+/// up to 160 is below 1e-10.
+fn simpson(y: &[f64], h: f64) -> f64 {
+    let n = y.len() - 1;
+    let inner: f64 = y[1..n]
+        .iter()
+        .enumerate()
+        .map(|(i, v)| if i % 2 == 0 { 4.0 * v } else { 2.0 * v })
+        .sum();
+    (y[0] + y[n] + inner) * h / 3.0
 }
 
 #[test]
@@ -33,12 +35,12 @@ fn shapes_are_mass_orthonormal_for_every_end_pair() {
             .collect();
         for i in 0..n_modes {
             for j in i..n_modes {
-                let h = LENGTH / n as f64;
-                let mut s = values[i][0] * values[j][0] + values[i][n] * values[j][n];
-                for k in 1..n {
-                    s += if k % 2 == 1 { 4.0 } else { 2.0 } * values[i][k] * values[j][k];
-                }
-                let m_ij = mu() * s * h / 3.0;
+                let product: Vec<f64> = values[i]
+                    .iter()
+                    .zip(&values[j])
+                    .map(|(a, b)| a * b)
+                    .collect();
+                let m_ij = mu() * simpson(&product, LENGTH / n as f64);
                 let want = if i == j { 1.0 } else { 0.0 };
                 worst = worst.max((m_ij - want).abs());
                 assert!(
@@ -53,9 +55,10 @@ fn shapes_are_mass_orthonormal_for_every_end_pair() {
     eprintln!("largest |phi_i^T M phi_j - delta_ij| over 16 end pairs, 50 modes: {worst:.1e}");
     // The helper agrees with a closed form, so a broken Simpson cannot pass the test above.
     let exact = 2.0 / std::f64::consts::PI;
-    assert!(
-        (simpson(|x: f64| (std::f64::consts::PI * x).sin(), 0.0, 1.0, 1000) - exact).abs() < 1e-12
-    );
+    let sine: Vec<f64> = (0..=1000)
+        .map(|i| (std::f64::consts::PI * i as f64 / 1000.0).sin())
+        .collect();
+    assert!((simpson(&sine, 1e-3) - exact).abs() < 1e-12);
 }
 
 #[test]
