@@ -13,6 +13,10 @@ use crate::loads::LoadConfig;
 /// Default number of modes: enough for the gleb scenes' first frequencies to converge (the
 /// 20th clamped-clamped mode of the reference strip is above 100 kHz).
 pub const DEFAULT_MODES: usize = 20;
+/// Largest number of modes.
+pub const MAX_MODES: usize = 500;
+/// Largest `vertices x modes` (each of the two sampled tables: 160 MB).
+pub const MAX_SAMPLED_VALUES: usize = 20_000_000;
 /// Default interface samples per element, as fem-solver's.
 pub const DEFAULT_SAMPLES_PER_ELEMENT: usize = 2;
 
@@ -175,10 +179,25 @@ impl ModalBeamConfig {
                 ),
             ));
         }
-        if !(1..=2000).contains(&self.modes) {
+        // Building normalizes each mode by quadrature, O(modes^2) work: 500 modes take about a
+        // second.
+        if !(1..=MAX_MODES).contains(&self.modes) {
             return Err(FieldError::new(
                 "modes",
-                format!("must lie in [1, 2000], got {}", self.modes),
+                format!("must lie in [1, {MAX_MODES}], got {}", self.modes),
+            ));
+        }
+        // The sampled shapes and slopes are two tables of vertices x modes doubles.
+        let vertices = self.elements * self.samples_per_element + 1;
+        if vertices.saturating_mul(self.modes) > MAX_SAMPLED_VALUES {
+            return Err(FieldError::new(
+                "modes",
+                format!(
+                    "{} modes sampled at {vertices} interface vertices is more than \
+                     {MAX_SAMPLED_VALUES} values per table; use fewer modes or a coarser \
+                     sampling (elements, samples_per_element)",
+                    self.modes
+                ),
             ));
         }
         for (i, v) in self.origin.iter().enumerate() {
