@@ -302,9 +302,9 @@ impl ModalBeam {
         Ok(())
     }
 
-    /// Advance from the current time by `dt`, exactly per mode.
-    fn advance(&mut self, dt: f64) -> Result<(), ParticipantError> {
-        let t = self.state.t;
+    /// Advance from `t` (the coordinator's time, within round-off of the beam's) to `t + dt`,
+    /// exactly per mode; the scene loads are evaluated at the coordinator's instants.
+    fn advance(&mut self, t: f64, dt: f64) -> Result<(), ParticipantError> {
         let f_if = self.interface_forces();
         let m = self.modes.len();
         let (mut g0, mut g1) = (vec![0.0; m], vec![0.0; m]);
@@ -455,7 +455,7 @@ impl Participant for ModalBeam {
             )));
         }
         let saved = self.state.clone();
-        match self.advance(dt) {
+        match self.advance(t, dt) {
             Ok(()) => Ok(StepOutcome::Ok),
             Err(e) => {
                 self.state = saved;
