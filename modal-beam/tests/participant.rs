@@ -212,3 +212,19 @@ fn frames_and_figures_are_written() {
     assert!(json["ignored_keys"]["beam.scheme"].is_string());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_step_the_closed_forms_cannot_take_is_an_error_naming_the_damping() {
+    // Free-free: the rigid modes get c = alpha; alpha dt = 2 with omega = 0 is the refused case.
+    let mut b = beam([End::Free, End::Free], 4, "damping = { alpha = 2e4 }");
+    b.initialize(b.vertex_count()).unwrap();
+    let before = b.save_state();
+    let e = b.do_step(0.0, 1e-4).unwrap_err();
+    assert!(
+        e.message.contains("mode 1") && e.message.contains("beam.damping"),
+        "{e}"
+    );
+    assert_eq!(b.save_state(), before);
+    // A step short enough is taken.
+    assert_eq!(b.do_step(0.0, 1e-5).unwrap(), StepOutcome::Ok);
+}
