@@ -33,6 +33,23 @@ pub struct Rayleigh {
     pub beta: f64,
 }
 
+/// How each mode is advanced over a step.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Integration {
+    /// The exact solution for the held interface force and linear scene loads.
+    #[default]
+    Exact,
+    /// Generalized-alpha (Chung-Hulbert) per mode, spectral radius `rho_inf` at infinite
+    /// frequency: second order, no longer exact, but it damps the response to the one-step-lagged
+    /// force of a staggered exchange with a heavy layer, which the exact step does not
+    /// (docs/modal-beam.md, "Coupled stability").
+    GeneralizedAlpha {
+        /// Spectral radius at infinite frequency, in [0, 1] (1: the trapezoidal rule).
+        rho_inf: f64,
+    },
+}
+
 /// Every key of `[beam]` the modal beam accepts.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -78,14 +95,17 @@ pub struct ModalBeamConfig {
     /// Modal damping ratio of every elastic mode, added to the Rayleigh damping.
     #[serde(default)]
     pub damping_ratio: f64,
+    /// How each mode is stepped (default exact).
+    #[serde(default)]
+    pub integration: Integration,
     /// fem-solver's mass matrix (`"consistent"`/`"lumped"`): ignored, the modes use the
     /// continuous mass.
     #[serde(default)]
     pub mass: Option<String>,
-    /// fem-solver's time scheme: ignored, each mode is integrated exactly.
+    /// fem-solver's time scheme: ignored (see `integration`).
     #[serde(default)]
     pub scheme: Option<String>,
-    /// fem-solver's generalized-alpha spectral radius: ignored, each mode is integrated exactly.
+    /// fem-solver's generalized-alpha spectral radius: ignored (see `integration`).
     #[serde(default)]
     pub rho_inf: Option<f64>,
 }
@@ -136,12 +156,15 @@ impl ModalBeamConfig {
     pub fn ignored_keys(&self) -> Vec<(&'static str, &'static str)> {
         let mut out = Vec::new();
         if self.scheme.is_some() {
-            out.push(("scheme", "each mode is integrated exactly over a step"));
+            out.push((
+                "scheme",
+                "the modal beam's own `integration` sets how each mode is stepped",
+            ));
         }
         if self.rho_inf.is_some() {
             out.push((
                 "rho_inf",
-                "each mode is integrated exactly; no numerical damping",
+                "the modal beam's own `integration` sets how each mode is stepped",
             ));
         }
         if self.mass.is_some() {
@@ -234,6 +257,9 @@ impl ModalBeamConfig {
         }
         if let Some(r) = self.rho_inf {
             in_range("rho_inf", r, 0.0, 1.0)?;
+        }
+        if let Integration::GeneralizedAlpha { rho_inf } = self.integration {
+            in_range("integration.rho_inf", rho_inf, 0.0, 1.0)?;
         }
         for (i, l) in self.loads.iter().enumerate() {
             l.validate(self.length)

@@ -21,10 +21,10 @@ use interface::{
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
-use crate::config::ModalBeamConfig;
+use crate::config::{Integration, ModalBeamConfig};
 use crate::loads::ModalLoads;
 use crate::modes::{Mode, Strip};
-use crate::propagator::StepCoefficients;
+use crate::propagator::{GeneralizedAlpha, StepCoefficients};
 
 /// Observable names before the probes, in order (as fem-solver's).
 const ENERGY_OBSERVABLES: [&str; 5] = [
@@ -41,6 +41,8 @@ struct State {
     t: f64,
     q: Vec<f64>,
     v: Vec<f64>,
+    /// Modal accelerations: generalized-alpha's own, else those of the equation at `t`.
+    a: Vec<f64>,
     force: Vec<[f64; 2]>,
     interface_work: f64,
     external_work: f64,
@@ -121,6 +123,9 @@ impl ModalBeam {
         );
         let loads = ModalLoads::new(&config.loads, &modes, config.length);
         let m = modes.len();
+        // At rest, undeformed: the acceleration is the scene loads' at t = 0.
+        let mut a = vec![0.0; m];
+        loads.add_at(0.0, &mut a);
         ModalBeam {
             config: config.clone(),
             damping,
@@ -135,6 +140,7 @@ impl ModalBeam {
                 t: 0.0,
                 q: vec![0.0; m],
                 v: vec![0.0; m],
+                a,
                 force: vec![[0.0; 2]; n_st],
                 interface_work: 0.0,
                 external_work: 0.0,
@@ -205,6 +211,11 @@ impl ModalBeam {
         }
         self.state.q.copy_from_slice(q);
         self.state.v.copy_from_slice(v);
+        let mut f = self.interface_forces();
+        self.loads.add_at(self.state.t, &mut f);
+        for (n, m) in self.modes.iter().enumerate() {
+            self.state.a[n] = f[n] - m.omega * m.omega * q[n] - self.damping[n] * v[n];
+        }
         Ok(())
     }
 
@@ -233,7 +244,8 @@ impl ModalBeam {
     }
 
     /// `kinetic + elastic + damping_dissipation - interface_work - external_work`, J: zero to
-    /// round-off from a start at rest and undeformed.
+    /// round-off from a start at rest and undeformed with the exact step (and with
+    /// generalized-alpha at `rho_inf = 1`); negative by the scheme's dissipation below that.
     pub fn energy_balance_residual(&self) -> f64 {
         self.kinetic_energy() + self.elastic_energy() + self.state.damping_dissipation
             - self.state.interface_work
@@ -310,30 +322,53 @@ impl ModalBeam {
         let (mut g0, mut g1) = (vec![0.0; m], vec![0.0; m]);
         self.loads.add_at(t, &mut g0);
         self.loads.add_at(t + dt, &mut g1);
-        self.prepare(dt)?;
-        let coefficients = &self.cache.as_ref().expect("prepared above").1;
+        let generalized_alpha = match self.config.integration {
+            Integration::Exact => {
+                self.prepare(dt)?;
+                None
+            }
+            Integration::GeneralizedAlpha { rho_inf } => Some(GeneralizedAlpha::new(rho_inf)),
+        };
         let s = &mut self.state;
         let (mut w_if, mut w_ext, mut dissipated) = (0.0, 0.0, 0.0);
         for n in 0..m {
             let (q0, v0) = (s.q[n], s.v[n]);
             let (f0, f1) = (f_if[n] + g0[n], f_if[n] + g1[n]);
-            let (q1, v1, integral_q) = coefficients[n].apply(q0, v0, f0, f1);
-            let dq = q1 - q0;
-            w_if += f_if[n] * dq;
-            // int g v dt for g linear over the step: g0 dq + (g1 - g0)/dt (dt q1 - int q).
-            let rate = (g1[n] - g0[n]) / dt;
-            let w_ext_n = g0[n] * dq
-                + if rate != 0.0 {
-                    rate * (dt * q1 - integral_q)
-                } else {
-                    0.0
-                };
-            w_ext += w_ext_n;
-            if self.damping[n] != 0.0 {
-                let de = 0.5 * (v1 * v1 - v0 * v0)
-                    + 0.5 * self.modes[n].omega.powi(2) * (q1 * q1 - q0 * q0);
-                dissipated += f_if[n] * dq + w_ext_n - de;
-            }
+            let (omega, c) = (self.modes[n].omega, self.damping[n]);
+            let (q1, v1) = match &generalized_alpha {
+                None => {
+                    let coefficients = &self.cache.as_ref().expect("prepared above").1[n];
+                    let (q1, v1, integral_q) = coefficients.apply(q0, v0, f0, f1);
+                    let dq = q1 - q0;
+                    // int g v dt for g linear over the step: g0 dq + (g1 - g0)/dt (dt q1 - int q).
+                    let rate = (g1[n] - g0[n]) / dt;
+                    let w_ext_n = g0[n] * dq
+                        + if rate != 0.0 {
+                            rate * (dt * q1 - integral_q)
+                        } else {
+                            0.0
+                        };
+                    w_ext += w_ext_n;
+                    if c != 0.0 {
+                        let de =
+                            0.5 * (v1 * v1 - v0 * v0) + 0.5 * omega * omega * (q1 * q1 - q0 * q0);
+                        dissipated += f_if[n] * dq + w_ext_n - de;
+                    }
+                    s.a[n] = f1 - omega * omega * q1 - c * v1;
+                    (q1, v1)
+                }
+                Some(ga) => {
+                    let (q1, v1, a1) = ga.step(omega, c, dt, q0, v0, s.a[n], f0, f1);
+                    // The trapezoid of the loads and of the damping force: exact for rho_inf = 1
+                    // (where dq = dt (v0 + v1)/2); below, the scheme's own dissipation is what
+                    // remains in the balance.
+                    w_ext += 0.5 * (g0[n] + g1[n]) * (q1 - q0);
+                    dissipated += c * (0.5 * (v0 + v1)).powi(2) * dt;
+                    s.a[n] = a1;
+                    (q1, v1)
+                }
+            };
+            w_if += f_if[n] * (q1 - q0);
             s.q[n] = q1;
             s.v[n] = v1;
         }
@@ -557,6 +592,12 @@ impl Participant for ModalBeam {
         let figures = json!({
             "solver": "modal-beam",
             "modes": self.modes.len(),
+            "integration": match self.config.integration {
+                Integration::Exact => json!({ "kind": "exact" }),
+                Integration::GeneralizedAlpha { rho_inf } => {
+                    json!({ "kind": "generalized-alpha", "rho_inf": rho_inf })
+                }
+            },
             "ends": [self.config.ends[0].name(), self.config.ends[1].name()],
             "interface_vertices": self.stations.len(),
             "total_mass_kg": self.total_mass(),

@@ -290,3 +290,111 @@ mod tests {
         assert!(StepCoefficients::new(10.0, 5000.0, 1e-3).is_err());
     }
 }
+
+/// Generalized-alpha (Chung and Hulbert 1993) for one mode, the opt-in alternative to the exact
+/// step: `alpha_m = (2 rho - 1)/(rho + 1)`, `alpha_f = rho/(rho + 1)`, `gamma = 1/2 - alpha_m +
+/// alpha_f`, `beta = (1 - alpha_m + alpha_f)^2 / 4` (fem-solver's parameters), the load taken at
+/// the `1 - alpha_f` point of the step. Second order; spectral radius `rho_inf` at infinite
+/// `omega dt`; `rho_inf = 1` is the trapezoidal rule, whose energy balance closes exactly.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GeneralizedAlpha {
+    alpha_m: f64,
+    alpha_f: f64,
+    gamma: f64,
+    beta: f64,
+}
+
+impl GeneralizedAlpha {
+    /// The scheme of spectral radius `rho_inf` in [0, 1].
+    pub fn new(rho_inf: f64) -> GeneralizedAlpha {
+        let alpha_m = (2.0 * rho_inf - 1.0) / (rho_inf + 1.0);
+        let alpha_f = rho_inf / (rho_inf + 1.0);
+        GeneralizedAlpha {
+            alpha_m,
+            alpha_f,
+            gamma: 0.5 - alpha_m + alpha_f,
+            beta: 0.25 * (1.0 - alpha_m + alpha_f).powi(2),
+        }
+    }
+
+    /// `(q1, v1, a1)` of `q'' + c q' + omega^2 q = f` from `(q0, v0, a0)` over `h`, the load
+    /// linear from `f0` to `f1`.
+    #[allow(clippy::too_many_arguments)] // the state, the load and the mode, as the formula reads
+    pub fn step(
+        &self,
+        omega: f64,
+        c: f64,
+        h: f64,
+        q0: f64,
+        v0: f64,
+        a0: f64,
+        f0: f64,
+        f1: f64,
+    ) -> (f64, f64, f64) {
+        let GeneralizedAlpha {
+            alpha_m: am,
+            alpha_f: af,
+            gamma,
+            beta,
+        } = *self;
+        let w2 = omega * omega;
+        let q_pred = q0 + h * v0 + h * h * (0.5 - beta) * a0;
+        let v_pred = v0 + h * (1.0 - gamma) * a0;
+        let lhs = (1.0 - am) + (1.0 - af) * (c * gamma * h + w2 * beta * h * h);
+        let rhs = (1.0 - af) * f1 + af * f0
+            - am * a0
+            - c * ((1.0 - af) * v_pred + af * v0)
+            - w2 * ((1.0 - af) * q_pred + af * q0);
+        let a1 = rhs / lhs;
+        (q_pred + beta * h * h * a1, v_pred + gamma * h * a1, a1)
+    }
+}
+
+#[cfg(test)]
+mod generalized_alpha_tests {
+    use super::*;
+
+    #[test]
+    fn spectral_radius_at_high_frequency_is_rho_inf() {
+        for rho in [0.0, 0.3, 0.8, 1.0] {
+            let ga = GeneralizedAlpha::new(rho);
+            // Free response at omega h = 1e5: the amplitude ratio over many steps.
+            let (omega, h) = (1e5, 1.0);
+            let (mut q, mut v) = (1.0, 0.0);
+            let mut a = -omega * omega * q;
+            let mut norms = Vec::new();
+            for _ in 0..300 {
+                (q, v, a) = ga.step(omega, 0.0, h, q, v, a, 0.0, 0.0);
+                norms.push((q * q * omega * omega + v * v + a * a / (omega * omega)).sqrt());
+            }
+            // At infinite frequency the eigenvalue -rho_inf is triple (a Jordan block: the norm
+            // goes like n^2 rho^n), so the ratio over steps 100..300 is rho (300/100)^(1/100):
+            // within 1 % of rho. rho_inf = 0 annihilates the state: then the ratio is 0.
+            let ratio = if norms[99] > 0.0 {
+                (norms[299] / norms[99]).powf(1.0 / 200.0)
+            } else {
+                0.0
+            };
+            assert!(
+                (ratio - rho).abs() <= 0.012 * rho + 1e-3,
+                "rho_inf {rho}: {ratio}"
+            );
+        }
+    }
+
+    #[test]
+    fn second_order_in_time() {
+        let omega = 2.0 * std::f64::consts::PI;
+        let err = |n: usize| {
+            let ga = GeneralizedAlpha::new(0.0);
+            let h = 1.0 / n as f64;
+            let (mut q, mut v, mut a) = (1.0, 0.0, -omega * omega);
+            for _ in 0..n {
+                (q, v, a) = ga.step(omega, 0.0, h, q, v, a, 0.0, 0.0);
+            }
+            (q - 1.0_f64).abs() + (v / omega).abs()
+        };
+        let order = (err(64) / err(128)).log2();
+        assert!((order - 2.0).abs() < 0.1, "{order}");
+    }
+}
