@@ -228,3 +228,87 @@ fn a_step_the_closed_forms_cannot_take_is_an_error_naming_the_damping() {
     // A step short enough is taken.
     assert_eq!(b.do_step(0.0, 1e-5).unwrap(), StepOutcome::Ok);
 }
+
+fn random_forces(beam: &mut modal_beam::ModalBeam, steps: usize) {
+    let n = beam.vertex_count();
+    let mut seed = 99_u64;
+    let mut rand = move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    for k in 0..steps {
+        if k % 5 == 0 {
+            let f: Vec<[f64; 2]> = (0..n).map(|_| [0.05 * rand(), rand()]).collect();
+            beam.read(Field::Force, &f).unwrap();
+        }
+        let t = beam.time();
+        beam.do_step(t, 1e-4).unwrap();
+    }
+}
+
+#[test]
+fn generalized_alpha_at_rho_one_closes_the_balance_and_below_dissipates() {
+    // rho_inf = 1 is the trapezoidal rule: K + E + D = W to round-off, damped or not; rho_inf = 0
+    // loses energy to the scheme (the residual is negative).
+    let loads = "[[beam.loads]]\nkind = \"point\"\nx = 0.2\nfy = 1.0\ntime = { kind = \"sine\", frequency = 50.0 }";
+    for ends in [[End::Clamped, End::Clamped], [End::Free, End::Free]] {
+        for extra in ["", "damping_ratio = 0.03"] {
+            let mut b = beam(
+                ends,
+                20,
+                &format!(
+                    "integration = {{ kind = \"generalized-alpha\", rho_inf = 1.0 }}\n{extra}\n{loads}"
+                ),
+            );
+            b.initialize(b.vertex_count()).unwrap();
+            random_forces(&mut b, 300);
+            let scale = b.kinetic_energy() + b.elastic_energy();
+            assert!(
+                b.energy_balance_residual().abs() < 1e-11 * scale,
+                "{ends:?} {extra}: {}",
+                b.energy_balance_residual()
+            );
+
+            let mut d = beam(
+                ends,
+                20,
+                &format!(
+                    "integration = {{ kind = \"generalized-alpha\", rho_inf = 0.0 }}\n{extra}\n{loads}"
+                ),
+            );
+            d.initialize(d.vertex_count()).unwrap();
+            random_forces(&mut d, 300);
+            let lost = -d.energy_balance_residual();
+            assert!(
+                lost > 1e-6 * scale,
+                "{ends:?} {extra}: rho_inf = 0 lost {lost}"
+            );
+        }
+    }
+}
+
+#[test]
+fn generalized_alpha_restores_bit_identically_and_refuses_bad_values() {
+    let extra = "integration = { kind = \"generalized-alpha\", rho_inf = 0.0 }";
+    let mut a = beam([End::Clamped, End::Free], 8, extra);
+    a.initialize(a.vertex_count()).unwrap();
+    random_forces(&mut a, 20);
+    let saved = a.save_state();
+    let mut b = beam([End::Clamped, End::Free], 8, extra);
+    b.restore_state(&saved).unwrap();
+    random_forces(&mut a, 20);
+    random_forces(&mut b, 20);
+    assert_eq!(a.save_state(), b.save_state());
+
+    let ends = [End::Clamped, End::Clamped];
+    let (f, _) = field_error(&scene(
+        ends,
+        5,
+        "integration = { kind = \"generalized-alpha\", rho_inf = 1.5 }",
+    ));
+    assert_eq!(f, "beam.integration.rho_inf");
+    let (f, _) = field_error(&scene(ends, 5, "integration = { kind = \"leapfrog\" }"));
+    assert!(f.starts_with("beam.integration"), "{f}");
+}
