@@ -1,10 +1,12 @@
 //! A modal model of gleb's elastic strip: a uniform Euler-Bernoulli beam described by its
-//! closed-form bending modes, each integrated exactly over a coupling step. A second beam
+//! closed-form bending modes, each integrated exactly over a coupling step (or, opt-in, by
+//! generalized-alpha, which staggered couplings with a heavy layer need). A second beam
 //! participant beside fem-solver, written against the `interface` crate only.
 //!
 //! Modules, one responsibility each: [`ends`] (supports and the rigid motions they allow),
 //! [`modes`] (characteristic roots and stable mass-normalized shapes), [`propagator`] (the
-//! exact step of one damped mode under a load linear in time), [`loads`] (the scene's
+//! exact step of one damped mode under a load linear in time, and the opt-in
+//! generalized-alpha step), [`loads`] (the scene's
 //! `[[beam.loads]]` on the modes), [`config`] (the `[beam]` table), [`participant`] (the
 //! coupling contract), [`quadrature`] (Gauss-Legendre for oscillating mode products).
 //!
