@@ -6,7 +6,8 @@
 //! w(x))` (bending only: no axial motion), and forces come in through the transpose of that
 //! map, `f_n = sum_i Fy_i phi_n(x_i) - (h/2) Fx_i phi_n'(x_i)`, so the work of the interface
 //! forces is `sum_n f_n dq_n` exactly. The force read before a step is held over it; scene
-//! loads vary linearly between the step's ends; each mode steps exactly.
+//! loads vary linearly between the step's ends; each mode steps exactly (or, opt-in, by
+//! generalized-alpha).
 //!
 //! Energy: `kinetic = sum v_n^2 / 2`, `elastic = sum omega_n^2 q_n^2 / 2` (the truncated
 //! continuum's own energies). `interface_work` sums `f_if . dq`; `external_work` the scene
@@ -315,7 +316,8 @@ impl ModalBeam {
     }
 
     /// Advance from `t` (the coordinator's time, within round-off of the beam's) to `t + dt`,
-    /// exactly per mode; the scene loads are evaluated at the coordinator's instants.
+    /// each mode by the configured integration; the scene loads are evaluated at the
+    /// coordinator's instants.
     fn advance(&mut self, t: f64, dt: f64) -> Result<(), ParticipantError> {
         let f_if = self.interface_forces();
         let m = self.modes.len();
