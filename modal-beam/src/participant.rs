@@ -12,7 +12,8 @@
 //! Energy: `kinetic = sum v_n^2 / 2`, `elastic = sum omega_n^2 q_n^2 / 2` (the truncated
 //! continuum's own energies). `interface_work` sums `f_if . dq`; `external_work` the scene
 //! loads' `int f v dt` (exact for a load linear over the step); `damping_dissipation`, per
-//! damped mode, the remainder of its exact energy identity `dE = int f v - int c v^2`.
+//! damped mode, the remainder of its exact energy identity `dE = int f v - int c v^2`. With
+//! generalized-alpha both use the step's trapezoid, exact at `rho_inf = 1`.
 
 use std::path::PathBuf;
 
