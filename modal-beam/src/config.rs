@@ -1,8 +1,9 @@
 //! The `[beam]` table as the modal beam reads it.
 //!
-//! The same table as fem-solver's, so a scene runs with nothing but `solver` changed: the keys
-//! that only set fem-solver's numerics (`scheme`, `rho_inf`, `mass`) are accepted and ignored,
-//! `elements` sets the sampling grid of the surface. Any other unknown key is refused.
+//! The same table as fem-solver's, so a scene runs with nothing but `solver` changed: fem-solver's
+//! time scheme (`scheme` = `generalized-alpha` or `newmark`, with `rho_inf`) sets how each mode
+//! is stepped unless the table has the modal beam's own `integration`; `mass` is accepted and
+//! ignored; `elements` sets the sampling grid of the surface. Any other unknown key is refused.
 
 use interface::scene::{FieldError, SceneError, in_range, non_negative, positive};
 use serde::Deserialize;
@@ -102,13 +103,21 @@ pub struct ModalBeamConfig {
     /// continuous mass.
     #[serde(default)]
     pub mass: Option<String>,
-    /// fem-solver's time scheme: ignored (see `integration`).
+    /// fem-solver's time scheme: without `integration`, `generalized-alpha` and `newmark` set it
+    /// (see [`ModalBeamConfig::from_scene_table`]); `central-difference` is ignored.
     #[serde(default)]
     pub scheme: Option<String>,
-    /// fem-solver's generalized-alpha spectral radius: ignored (see `integration`).
+    /// fem-solver's generalized-alpha spectral radius (see `scheme`).
     #[serde(default)]
     pub rho_inf: Option<f64>,
+    /// Whether `integration` was taken from fem-solver's `scheme` and `rho_inf`.
+    #[serde(skip)]
+    pub scheme_followed: bool,
 }
+
+/// fem-solver's default spectral radius of generalized-alpha, taken when a scene names the
+/// scheme without `rho_inf`.
+const FEM_DEFAULT_RHO_INF: f64 = 0.8;
 
 fn default_samples() -> usize {
     DEFAULT_SAMPLES_PER_ELEMENT
@@ -135,10 +144,33 @@ impl ModalBeamConfig {
                 ),
             ));
         }
-        let config: ModalBeamConfig = interface::scene::from_value(source, "beam", beam)?;
+        let own_integration = beam.get("integration").is_some();
+        let mut config: ModalBeamConfig = interface::scene::from_value(source, "beam", beam)?;
         config
             .validate()
             .map_err(|e| SceneError::field(source, e.within("beam")))?;
+        // A scene written for fem-solver keeps its time scheme: generalized-alpha per mode with
+        // the same rho_inf, Newmark as its special case rho_inf = 1 (the trapezoidal rule). So
+        // `[beam] solver = "modal-beam"` is the only change a gleb scene needs. An explicit
+        // `integration` wins.
+        if !own_integration {
+            match config.scheme.as_deref() {
+                Some("generalized-alpha") => {
+                    config.integration = Integration::GeneralizedAlpha {
+                        rho_inf: config.rho_inf.unwrap_or(FEM_DEFAULT_RHO_INF),
+                    }
+                }
+                Some("newmark") => {
+                    config.integration = Integration::GeneralizedAlpha { rho_inf: 1.0 }
+                }
+                _ => {}
+            }
+        }
+        config.scheme_followed = !own_integration
+            && matches!(
+                config.scheme.as_deref(),
+                Some("generalized-alpha" | "newmark")
+            );
         Ok(config)
     }
 
@@ -155,13 +187,13 @@ impl ModalBeamConfig {
     /// The keys present that set only fem-solver's numerics and are ignored here, with why.
     pub fn ignored_keys(&self) -> Vec<(&'static str, &'static str)> {
         let mut out = Vec::new();
-        if self.scheme.is_some() {
+        if self.scheme.is_some() && !self.scheme_followed {
             out.push((
                 "scheme",
                 "the modal beam's own `integration` sets how each mode is stepped",
             ));
         }
-        if self.rho_inf.is_some() {
+        if self.rho_inf.is_some() && !self.scheme_followed {
             out.push((
                 "rho_inf",
                 "the modal beam's own `integration` sets how each mode is stepped",

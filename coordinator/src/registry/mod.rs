@@ -11,6 +11,7 @@
 mod dem;
 mod dummy;
 mod fem;
+mod modal;
 
 use std::path::{Path, PathBuf};
 
@@ -117,7 +118,13 @@ pub struct Entry {
 }
 
 /// Every registered solver.
-pub const ENTRIES: &[Entry] = &[fem::ENTRY, dem::ENTRY, dummy::BEAM, dummy::LAYER];
+pub const ENTRIES: &[Entry] = &[
+    fem::ENTRY,
+    modal::ENTRY,
+    dem::ENTRY,
+    dummy::BEAM,
+    dummy::LAYER,
+];
 
 /// The entry called `name`, if any.
 pub fn find(name: &str) -> Option<&'static Entry> {
