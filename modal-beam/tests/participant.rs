@@ -58,14 +58,34 @@ fn unknown_and_impossible_keys_are_refused_by_name() {
 }
 
 #[test]
-fn fem_solver_numerics_are_accepted_and_said_to_be_ignored() {
+fn fem_solver_numerics_are_followed_or_said_to_be_ignored() {
+    use modal_beam::config::Integration;
     let b = beam(
         [End::Clamped, End::Clamped],
         5,
         "scheme = \"generalized-alpha\"\nrho_inf = 0.0\nmass = \"lumped\"\nsamples_per_element = 4\nprobes = [0.1]",
     );
+    // fem-solver's time scheme is followed, mode by mode; its mass matrix does not apply.
     let ignored: Vec<&str> = b.config().ignored_keys().iter().map(|(k, _)| *k).collect();
-    assert_eq!(ignored, ["scheme", "rho_inf", "mass"]);
+    assert_eq!(ignored, ["mass"]);
+    assert_eq!(
+        b.config().integration,
+        Integration::GeneralizedAlpha { rho_inf: 0.0 }
+    );
+    let newmark = beam([End::Clamped, End::Clamped], 5, "scheme = \"newmark\"");
+    assert_eq!(
+        newmark.config().integration,
+        Integration::GeneralizedAlpha { rho_inf: 1.0 }
+    );
+    // The modal beam's own integration wins, and then the scheme is ignored.
+    let own = beam(
+        [End::Clamped, End::Clamped],
+        5,
+        "scheme = \"generalized-alpha\"\nrho_inf = 0.0\nintegration = { kind = \"exact\" }",
+    );
+    assert_eq!(own.config().integration, Integration::Exact);
+    let ignored: Vec<&str> = own.config().ignored_keys().iter().map(|(k, _)| *k).collect();
+    assert_eq!(ignored, ["scheme", "rho_inf"]);
     assert_eq!(b.vertex_count(), 20 * 4 + 1);
     let d = b.declare();
     assert_eq!(
@@ -195,7 +215,7 @@ fn impossible_steps_are_discarded_without_damage() {
 #[test]
 fn frames_and_figures_are_written() {
     let dir = std::env::temp_dir().join(format!("modal-beam-test-{}", std::process::id()));
-    let table: toml::Table = scene([End::Clamped, End::Clamped], 5, "scheme = \"newmark\"")
+    let table: toml::Table = scene([End::Clamped, End::Clamped], 5, "mass = \"lumped\"")
         .parse()
         .unwrap();
     let mut b = modal_beam::from_scene_table("test", &table, Some(dir.clone())).unwrap();
@@ -209,7 +229,7 @@ fn frames_and_figures_are_written() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("modal-beam.json")).unwrap())
             .unwrap();
     assert_eq!(json["modes"], 5);
-    assert!(json["ignored_keys"]["beam.scheme"].is_string());
+    assert!(json["ignored_keys"]["beam.mass"].is_string());
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
