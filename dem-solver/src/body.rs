@@ -63,8 +63,9 @@ pub struct DiskSet {
     pub id: Vec<u32>,
 }
 
-/// One disk's initial state, as given by a scene or a packing.
+/// One disk's initial state: a scene's `[[particles]]` entry, a packing's disk.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct DiskInit {
     /// Centre x, m.
     pub x: f64,
@@ -80,7 +81,7 @@ pub struct DiskInit {
     /// Velocity y, m/s.
     #[serde(default)]
     pub vy: f64,
-    /// Angular velocity, rad/s.
+    /// Angular velocity (counter-clockwise), rad/s.
     #[serde(default)]
     pub omega: f64,
 }

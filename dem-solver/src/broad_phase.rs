@@ -9,106 +9,8 @@
 
 use crate::body::DiskSet;
 use crate::boundary::SegmentSet;
-use crate::narrow_phase::{BoundaryContact, Extra};
+use crate::contact::{BoundaryContact, Carried, PairList};
 use serde::{Deserialize, Serialize};
-
-/// Bookkeeping of one pair while it is in contact.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Track {
-    /// Time the contact began, s; NaN while the pair is not in contact.
-    pub since: f64,
-    /// Largest overlap so far, m.
-    pub max_overlap: f64,
-    /// Largest normal force so far, N.
-    pub max_force: f64,
-}
-
-impl Track {
-    /// The state of a pair not in contact.
-    pub const IDLE: Track = Track {
-        since: f64::NAN,
-        max_overlap: 0.0,
-        max_force: 0.0,
-    };
-
-    /// Whether the pair is in contact.
-    #[inline]
-    pub fn active(&self) -> bool {
-        !self.since.is_nan()
-    }
-}
-
-/// A listed pair's history and bookkeeping, together so one cache line serves two pairs.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct PairState {
-    /// Tangential spring displacement `s` (contact history), m.
-    pub spring: f64,
-    /// Normal dashpot force at the last step, N (for the trapezoidal energy booking).
-    pub dashpot: f64,
-    /// Time the contact began, s; NaN while the pair is not in contact.
-    pub since: f64,
-    /// Largest overlap so far, m (single precision: a report, not state the motion uses).
-    pub max_overlap: f32,
-    /// Largest normal force so far, N (single precision, likewise).
-    pub max_force: f32,
-}
-
-impl PairState {
-    /// A pair not in contact.
-    pub const IDLE: PairState = PairState {
-        spring: 0.0,
-        dashpot: 0.0,
-        since: f64::NAN,
-        max_overlap: 0.0,
-        max_force: 0.0,
-    };
-
-    /// Whether the pair is in contact.
-    #[inline]
-    pub fn active(&self) -> bool {
-        !self.since.is_nan()
-    }
-
-    /// Update the bookkeeping with this step's overlap and normal force.
-    #[inline(always)]
-    pub fn track(&mut self, time: f64, overlap: f64, force: f64) {
-        if self.active() {
-            self.max_overlap = self.max_overlap.max(overlap as f32);
-            self.max_force = self.max_force.max(force as f32);
-        } else {
-            self.since = time;
-            self.max_overlap = overlap as f32;
-            self.max_force = force as f32;
-        }
-    }
-}
-
-/// The Verlet half list in CSR form: the neighbours `j > i` of slot `i` are
-/// `j[start[i]..start[i + 1]]`; the history arrays run parallel to `j`.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-pub struct PairList {
-    /// Row offsets, one more than the number of disks.
-    pub start: Vec<u32>,
-    /// Neighbour slot.
-    pub j: Vec<u32>,
-    /// History and bookkeeping.
-    pub state: Vec<PairState>,
-    /// Rolling spring and the tangential and rolling dashpots at the last step; empty unless
-    /// rolling resistance or the tangential dashpot is on.
-    pub extra: Vec<Extra>,
-}
-
-impl PairList {
-    /// Number of listed pairs (in contact or within the skin).
-    pub fn len(&self) -> usize {
-        self.j.len()
-    }
-
-    /// Whether the list is empty.
-    pub fn is_empty(&self) -> bool {
-        self.j.is_empty()
-    }
-}
 
 /// Disks near one boundary's segments: `segments[lo..hi]` are the candidates of `disk` in `set`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -121,13 +23,6 @@ pub struct CandidateGroup {
     pub lo: u32,
     /// End of the range.
     pub hi: u32,
-}
-
-#[derive(Debug, Clone, Copy)]
-struct Carried {
-    key: u64,
-    state: PairState,
-    extra: Extra,
 }
 
 /// Neighbour structures and the reference positions that decide when to rebuild them.
@@ -165,12 +60,6 @@ struct Scratch {
     cell_start: Vec<u32>,
     carried: Vec<Carried>,
     cand: Vec<(u32, u8, u32)>,
-}
-
-#[inline]
-fn pair_key(a: u32, b: u32) -> u64 {
-    let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-    ((lo as u64) << 32) | hi as u64
 }
 
 /// A uniform grid over the disks' bounding box.
@@ -287,25 +176,8 @@ impl BroadPhase {
         let n = disks.len();
         let s = &mut self.scratch;
         // 1. History of the pairs in contact, by scene indices.
-        s.carried.clear();
-        for i in 0..self.pairs.start.len().saturating_sub(1) {
-            for k in self.pairs.start[i] as usize..self.pairs.start[i + 1] as usize {
-                let t = self.pairs.state[k];
-                if t.active() {
-                    let j = self.pairs.j[k] as usize;
-                    s.carried.push(Carried {
-                        key: pair_key(disks.id[i], disks.id[j]),
-                        state: t,
-                        extra: if self.extra {
-                            self.pairs.extra[k]
-                        } else {
-                            Extra::default()
-                        },
-                    });
-                }
-            }
-        }
-        s.carried.sort_unstable_by_key(|c| c.key);
+        self.pairs
+            .save_active(&disks.id, self.extra, &mut s.carried);
 
         // 2. Sort the disks by cell (counting sort, stable).
         let rmax = disks.packed.iter().map(|p| p.radius).fold(0.0, f64::max);
@@ -379,26 +251,7 @@ impl BroadPhase {
 
         // 4. Carry the history over by key.
         p.j.shrink_to_fit();
-        let m = p.j.len();
-        p.state.clear();
-        p.state.resize(m, PairState::IDLE);
-        p.extra.clear();
-        p.extra
-            .resize(if self.extra { m } else { 0 }, Extra::default());
-        if !s.carried.is_empty() {
-            for i in 0..n {
-                for k in p.start[i] as usize..p.start[i + 1] as usize {
-                    let key = pair_key(disks.id[i], disks.id[p.j[k] as usize]);
-                    if let Ok(at) = s.carried.binary_search_by_key(&key, |c| c.key) {
-                        let c = s.carried[at];
-                        p.state[k] = c.state;
-                        if self.extra {
-                            p.extra[k] = c.extra;
-                        }
-                    }
-                }
-            }
-        }
+        p.carry_over(&disks.id, self.extra, &s.carried);
 
         // 5. Boundary candidates: disks within radius + skin of a segment.
         s.cand.clear();

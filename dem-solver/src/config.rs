@@ -38,9 +38,9 @@ pub struct SceneConfig {
     pub skin: Option<f64>,
     /// The contact law.
     pub contact: ContactConfig,
-    /// Disks given one by one.
+    /// Disks given one by one (`[[particles]]`).
     #[serde(default)]
-    pub particles: Vec<ParticleConfig>,
+    pub particles: Vec<DiskInit>,
     /// A generated or saved packing instead of (or besides) `particles`.
     #[serde(default)]
     pub packing: Option<PackingConfig>,
@@ -100,29 +100,6 @@ pub struct ContactConfig {
     /// Rolling dashpot damping ratio; default 0.3.
     #[serde(default)]
     pub rolling_damping: Option<f64>,
-}
-
-/// `[[particles]]`: one disk.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ParticleConfig {
-    /// Centre x, m.
-    pub x: f64,
-    /// Centre y, m.
-    pub y: f64,
-    /// Radius, m.
-    pub radius: f64,
-    /// Density, kg/m^3.
-    pub density: f64,
-    /// Velocity x, m/s.
-    #[serde(default)]
-    pub vx: f64,
-    /// Velocity y, m/s.
-    #[serde(default)]
-    pub vy: f64,
-    /// Angular velocity (counter-clockwise), rad/s.
-    #[serde(default)]
-    pub omega: f64,
 }
 
 /// `[[walls]]`: a rigid segment, two-sided.
@@ -471,14 +448,7 @@ impl SceneConfig {
                 "the scene has no disks: give [[particles]] or [packing]",
             ));
         }
-        check_overlaps(
-            &self
-                .particles
-                .iter()
-                .map(|p| DiskInit::from(*p))
-                .collect::<Vec<_>>(),
-            "particles",
-        )
+        check_overlaps(&self.particles, "particles")
     }
 
     /// The contact model.
@@ -489,7 +459,7 @@ impl SceneConfig {
     /// All disks of the scene: `particles`, then the packing (generated and settled, or loaded
     /// from `packing.file`, relative to `base`).
     pub fn disks(&self, base: &Path) -> Result<Vec<DiskInit>, FieldError> {
-        let mut disks: Vec<DiskInit> = self.particles.iter().map(|&p| p.into()).collect();
+        let mut disks: Vec<DiskInit> = self.particles.clone();
         if let Some(p) = &self.packing {
             let layer = if let Some(file) = &p.file {
                 let path = base.join(file);
@@ -576,20 +546,6 @@ pub fn check_step(sim: &Simulation, dt: Option<f64>, field: &str) -> Result<f64,
                 lim.default_step
             ),
         )),
-    }
-}
-
-impl From<ParticleConfig> for DiskInit {
-    fn from(p: ParticleConfig) -> Self {
-        DiskInit {
-            x: p.x,
-            y: p.y,
-            radius: p.radius,
-            density: p.density,
-            vx: p.vx,
-            vy: p.vy,
-            omega: p.omega,
-        }
     }
 }
 

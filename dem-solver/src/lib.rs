@@ -7,7 +7,10 @@
 //! - [`body`]: the disk set, stored as structure-of-arrays;
 //! - [`contact_law`]: linear and Hertz normal laws, tangential and rolling springs, closed forms;
 //! - [`boundary`]: rigid walls and the deformable polyline, as segment sets with vertex features;
-//! - [`broad_phase`]: cell grid, spatial sort and the Verlet half list that carries contact history;
+//! - [`contact`]: persistent contact state (springs, dashpots, bookkeeping) of listed pairs and
+//!   boundary contacts, which both phases use;
+//! - [`broad_phase`]: cell grid, spatial sort and the Verlet half list, carrying contact state
+//!   over at rebuilds;
 //! - [`narrow_phase`]: the force kernels (disk-disk and disk-boundary);
 //! - [`integrator`]: velocity Verlet and the critical time step;
 //! - [`energy`]: the energy ledger whose balance closes;
@@ -31,6 +34,7 @@ pub mod boundary;
 pub mod broad_phase;
 pub mod cli;
 pub mod config;
+pub mod contact;
 pub mod contact_law;
 pub mod coupled_scene;
 pub mod energy;

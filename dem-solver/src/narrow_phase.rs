@@ -6,7 +6,8 @@
 
 use crate::body::{DiskSet, Packed};
 use crate::boundary::{Feature, MAX_TOUCHES, SegmentSet, Touch};
-use crate::broad_phase::{BroadPhase, PairState, Track};
+use crate::broad_phase::BroadPhase;
+use crate::contact::{Body, BoundaryContact, CompletedContact, Extra, History, PairState, Track};
 use crate::contact_law::NormalLaw;
 use crate::energy::{Dissipation, Stored};
 use serde::{Deserialize, Serialize};
@@ -42,29 +43,6 @@ pub struct Kinematics {
     pub r_eff: f64,
     /// Rolling inertia `I_r`, kg m^2 (only used with rolling resistance).
     pub roll_inertia: f64,
-}
-
-/// History a contact keeps besides the tangential spring when rolling resistance or the
-/// tangential dashpot is on.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub struct Extra {
-    /// Rolling spring angle, rad.
-    pub roll: f64,
-    /// Tangential dashpot force at the last step, N.
-    pub dashpot_t: f64,
-    /// Rolling dashpot moment at the last step, N m.
-    pub dashpot_r: f64,
-}
-
-/// The history of one contact.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub struct History {
-    /// Tangential spring displacement, m.
-    pub spring: f64,
-    /// Normal dashpot force at the last step, N.
-    pub dashpot_n: f64,
-    /// Rolling spring and the other dashpots.
-    pub extra: Extra,
 }
 
 /// The contact law in the contact frame: updates the history and returns the normal force,
@@ -174,80 +152,6 @@ pub fn book_separation<L: NormalLaw, const ROLL: bool>(
     }
 }
 
-/// One of the two bodies of a contact, for reports.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Body {
-    /// Disk with this scene index.
-    Disk(u32),
-    /// Rigid wall with this scene index.
-    Wall(u32),
-    /// The deformable boundary (at this vertex or segment feature).
-    Boundary(Feature),
-}
-
-impl std::fmt::Display for Body {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Body::Disk(k) => write!(f, "disk:{k}"),
-            Body::Wall(k) => write!(f, "wall:{k}"),
-            Body::Boundary(Feature::Face(k)) => write!(f, "boundary:segment:{k}"),
-            Body::Boundary(Feature::Corner(k)) => write!(f, "boundary:vertex:{k}"),
-        }
-    }
-}
-
-/// A contact that has ended.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct CompletedContact {
-    /// First body (always a disk).
-    pub a: Body,
-    /// Second body.
-    pub b: Body,
-    /// Time the contact began, s (first step with overlap).
-    pub start: f64,
-    /// Time it ended, s (first step without overlap).
-    pub end: f64,
-    /// Largest overlap, m.
-    pub max_overlap: f64,
-    /// Largest normal force, N.
-    pub max_normal_force: f64,
-}
-
-/// A disk's contact with a boundary feature, with its history.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct BoundaryContact {
-    /// Disk slot.
-    pub disk: u32,
-    /// Segment set (0 rigid walls, 1 deformable boundary).
-    pub set: u8,
-    /// Feature touched at the last step.
-    pub feature: Feature,
-    /// Springs and dashpots.
-    pub history: History,
-    /// Bookkeeping.
-    pub track: Track,
-    /// Closest point at the last step, m.
-    pub point: [f64; 2],
-    /// Normal force at the last step, N.
-    pub normal_force: f64,
-    /// Tangential force at the last step, N.
-    pub tangential_force: f64,
-}
-
-#[inline(always)]
-fn track(t: &mut Track, time: f64, overlap: f64, f: f64) {
-    if t.active() {
-        t.max_overlap = t.max_overlap.max(overlap);
-        t.max_force = t.max_force.max(f);
-    } else {
-        *t = Track {
-            since: time,
-            max_overlap: overlap,
-            max_force: f,
-        };
-    }
-}
-
 /// The geometry of a listed pair and its effective mass.
 #[derive(Clone, Copy)]
 struct Geometry {
@@ -354,15 +258,12 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
                     let r_eff = a.radius * b.radius / rsum;
                     let vel = [vn, vt, a.omega - b.omega];
                     book_separation::<L, ROLL>(law, c, &h, m_eff, r_eff, vel, dt, &mut acc);
-                    let t = st[k];
-                    completed.push(CompletedContact {
-                        a: Body::Disk(id[i]),
-                        b: Body::Disk(id[j]),
-                        start: t.since,
-                        end: time,
-                        max_overlap: t.max_overlap as f64,
-                        max_normal_force: t.max_force as f64,
-                    });
+                    completed.push(CompletedContact::new(
+                        Body::Disk(id[i]),
+                        Body::Disk(id[j]),
+                        &st[k].track,
+                        time,
+                    ));
                     st[k] = PairState::IDLE;
                     if extra_on {
                         extra[k] = Extra::default();
@@ -396,7 +297,7 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
             if extra_on {
                 extra[k] = h.extra;
             }
-            st[k].track(time, kin.overlap, fnormal);
+            st[k].track.update(time, kin.overlap, fnormal);
             let fxk = fnormal * nx - ft * ny;
             let fyk = fnormal * ny + ft * nx;
             fxi += fxk;
@@ -473,14 +374,12 @@ pub fn boundary_forces<L: NormalLaw, const ROLL: bool>(
         } else {
             Body::Boundary(o.feature)
         };
-        completed.push(CompletedContact {
-            a: Body::Disk(disks.id[o.disk as usize]),
+        completed.push(CompletedContact::new(
+            Body::Disk(disks.id[o.disk as usize]),
             b,
-            start: o.track.since,
-            end: time,
-            max_overlap: o.track.max_overlap,
-            max_normal_force: o.track.max_force,
-        });
+            &o.track,
+            time,
+        ));
     };
     let mut o = 0;
     let mut touches = [Touch {
@@ -539,7 +438,7 @@ pub fn boundary_forces<L: NormalLaw, const ROLL: bool>(
                 roll_inertia: 1.0 / (disks.packed[i].inv_inertia / 3.0),
             };
             let (fnormal, ft, moment) = resolve::<L, ROLL>(law, c, &kin, &mut history, dt, d);
-            track(&mut tr, time, kin.overlap, fnormal);
+            tr.update(time, kin.overlap, fnormal);
             let fxk = fnormal * nx - ft * ny;
             let fyk = fnormal * ny + ft * nx;
             let f = &mut disks.force[i].0;

@@ -1,8 +1,8 @@
 //! Output: the JSON report of `dem-solver run` and ParaView frames (VTK XML PolyData).
 
+use crate::contact::CompletedContact;
 use crate::energy::EnergyReport;
 use crate::integrator::StepLimits;
-use crate::narrow_phase::CompletedContact;
 use crate::simulation::Simulation;
 use serde::Serialize;
 use std::fmt::Write as _;

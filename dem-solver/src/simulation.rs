@@ -7,12 +7,11 @@
 use crate::body::{DiskInit, DiskSet};
 use crate::boundary::SegmentSet;
 use crate::broad_phase::BroadPhase;
+use crate::contact::{BoundaryContact, CompletedContact};
 use crate::contact_law::{ContactModel, Hertz, Linear, NormalLaw, NormalModel};
 use crate::energy::{Dissipation, EnergyReport, Stored};
 use crate::integrator::{self, StepLimits};
-use crate::narrow_phase::{
-    self, BoundaryContact, Coefficients, CompletedContact, PairContact, Reactions,
-};
+use crate::narrow_phase::{self, Coefficients, PairContact, Reactions};
 use serde::{Deserialize, Serialize};
 
 /// The boundary's prescribed motion over the current window: linear in time from `start` to
