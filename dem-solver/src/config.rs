@@ -47,11 +47,27 @@ pub struct SceneConfig {
     /// Rigid walls.
     #[serde(default)]
     pub walls: Vec<WallConfig>,
+    /// Worker threads of the DEM; default 1. The results are the same to the bit for every
+    /// count, so this is a matter of speed only.
+    #[serde(default = "one_thread", skip_serializing_if = "is_one_thread")]
+    pub threads: usize,
 }
 
 fn default_gravity() -> [f64; 2] {
     [0.0, -9.81]
 }
+
+fn one_thread() -> usize {
+    1
+}
+
+fn is_one_thread(n: &usize) -> bool {
+    *n == 1
+}
+
+/// Most worker threads a scene may ask for: more than the cores of any machine this runs on
+/// would only add waiting.
+pub const MAX_THREADS: usize = 256;
 
 /// Which normal law.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -407,6 +423,15 @@ impl SceneConfig {
         if let Some(s) = self.skin {
             positive("skin", s)?;
         }
+        if !(1..=MAX_THREADS).contains(&self.threads) {
+            return Err(FieldError::new(
+                "threads",
+                format!(
+                    "must be a whole number from 1 to {MAX_THREADS}, got {}",
+                    self.threads
+                ),
+            ));
+        }
         self.contact.model().map_err(|e| e.within("contact"))?;
         for (k, p) in self.particles.iter().enumerate() {
             let f = |name: &str| format!("particles[{k}].{name}");
@@ -519,7 +544,9 @@ impl SceneConfig {
         let mean_d = 2.0 * disks.iter().map(|d| d.radius).sum::<f64>() / disks.len().max(1) as f64;
         let skin = self.skin.unwrap_or(0.1 * mean_d);
         let walls: Vec<_> = self.walls.iter().map(|w| (w.from, w.to)).collect();
-        let sim = Simulation::new(&disks, self.depth, self.gravity, model, &walls, skin);
+        let mut sim = Simulation::new(&disks, self.depth, self.gravity, model, &walls, skin);
+        sim.set_threads(self.threads)
+            .map_err(|e| FieldError::new("threads", e))?;
         let dt = check_step(&sim, self.dt, "dt")?;
         Ok((sim, dt))
     }

@@ -184,7 +184,7 @@ pub struct NormalResponse {
 }
 
 /// A normal law (with its tangential stiffness), evaluated per contact in the hot loop.
-pub trait NormalLaw: Copy {
+pub trait NormalLaw: Copy + Send + Sync {
     /// Forces and stiffnesses at `overlap` for a pair of effective mass and radius.
     fn respond(&self, overlap: f64, m_eff: f64, r_eff: f64) -> NormalResponse;
     /// Elastic energy stored in the normal spring, J.

@@ -5,13 +5,17 @@
 //! increments use), half kick. Both kicks of one force are applied, so the impulse of a force
 //! over a run is the trapezoidal sum of its samples: this is what the boundary impulses report.
 
-use crate::body::{DiskSet, Wrench};
+use crate::body::{DiskSet, Packed, Wrench};
 use crate::contact_law::ContactModel;
+use crate::parallel::Parallel;
+use rayon::prelude::*;
 
 /// Kick and drift, then the forces reset to the weight (one pass over the disks); returns the
 /// largest squared displacement since `ref_x/ref_y`. The kick is the step's first half kick, or
 /// with `carried` also the previous step's second half kick (the same forces), which
-/// [`crate::Simulation::advance`] defers to save a pass over the disks.
+/// [`crate::Simulation::advance`] defers to save a pass over the disks. Disks are independent,
+/// so the threads of `par` take contiguous ranges (the maximum is the same in any order).
+#[allow(clippy::too_many_arguments)]
 pub fn kick_drift(
     disks: &mut DiskSet,
     ref_x: &[f64],
@@ -19,6 +23,7 @@ pub fn kick_drift(
     dt: f64,
     g: [f64; 2],
     carried: bool,
+    par: &Parallel,
 ) -> f64 {
     let h = if carried { dt } else { 0.5 * dt };
     let n = disks.len();
@@ -29,12 +34,51 @@ pub fn kick_drift(
         mass,
         ..
     } = disks;
-    let (packed, force, theta, mass) = (
-        &mut packed[..n],
-        &mut force[..n],
-        &mut theta[..n],
-        &mass[..n],
-    );
+    let threads = par.threads();
+    if threads <= 1 || n < 2 * threads {
+        return kick_drift_range(
+            &mut packed[..n],
+            &mut force[..n],
+            &mut theta[..n],
+            &mass[..n],
+            &ref_x[..n],
+            &ref_y[..n],
+            [h, dt],
+            g,
+        );
+    }
+    let chunk = n.div_ceil(threads);
+    par.run(|| {
+        packed[..n]
+            .par_chunks_mut(chunk)
+            .zip(force[..n].par_chunks_mut(chunk))
+            .zip(theta[..n].par_chunks_mut(chunk))
+            .zip(mass[..n].par_chunks(chunk))
+            .zip(
+                ref_x[..n]
+                    .par_chunks(chunk)
+                    .zip(ref_y[..n].par_chunks(chunk)),
+            )
+            .map(|((((p, f), t), m), (rx, ry))| kick_drift_range(p, f, t, m, rx, ry, [h, dt], g))
+            .reduce(|| 0.0, f64::max)
+    })
+}
+
+/// [`kick_drift`] of one range of disks: kick by `h`, drift by `dt` (`[h, dt]`).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn kick_drift_range(
+    packed: &mut [Packed],
+    force: &mut [Wrench],
+    theta: &mut [f64],
+    mass: &[f64],
+    ref_x: &[f64],
+    ref_y: &[f64],
+    [h, dt]: [f64; 2],
+    g: [f64; 2],
+) -> f64 {
+    let n = packed.len();
+    let (force, theta, mass) = (&mut force[..n], &mut theta[..n], &mass[..n]);
     let (ref_x, ref_y) = (&ref_x[..n], &ref_y[..n]);
     let mut max_d2 = 0.0_f64;
     for k in 0..n {
@@ -54,13 +98,28 @@ pub fn kick_drift(
 }
 
 /// Second half kick.
-pub fn kick(disks: &mut DiskSet, dt: f64) {
+pub fn kick(disks: &mut DiskSet, dt: f64, par: &Parallel) {
     let h = 0.5 * dt;
-    for (p, Wrench(f)) in disks.packed.iter_mut().zip(&disks.force) {
-        p.vx += h * f[0] * p.inv_mass;
-        p.vy += h * f[1] * p.inv_mass;
-        p.omega += h * f[2] * p.inv_inertia;
+    fn range(packed: &mut [Packed], force: &[Wrench], h: f64) {
+        for (p, Wrench(f)) in packed.iter_mut().zip(force) {
+            p.vx += h * f[0] * p.inv_mass;
+            p.vy += h * f[1] * p.inv_mass;
+            p.omega += h * f[2] * p.inv_inertia;
+        }
     }
+    let (n, threads) = (disks.len(), par.threads());
+    if threads <= 1 || n < 2 * threads {
+        range(&mut disks.packed, &disks.force, h);
+        return;
+    }
+    let chunk = n.div_ceil(threads);
+    let DiskSet { packed, force, .. } = disks;
+    par.run(|| {
+        packed[..n]
+            .par_chunks_mut(chunk)
+            .zip(force[..n].par_chunks(chunk))
+            .for_each(|(p, f)| range(p, f, h))
+    });
 }
 
 /// Set every force to the disk's weight and every torque to zero.

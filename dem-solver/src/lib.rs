@@ -11,7 +11,9 @@
 //!   boundary contacts, which both phases use;
 //! - [`broad_phase`]: cell grid, spatial sort and the Verlet half list, carrying contact state
 //!   over at rebuilds;
-//! - [`narrow_phase`]: the force kernels (disk-disk and disk-boundary);
+//! - [`narrow_phase`]: the contact law in the contact frame and the disk-boundary kernel;
+//! - [`pairs`]: the disk-disk sweep, on one thread or several with the same bits;
+//! - [`parallel`]: the worker threads and the fixed partition of the rows;
 //! - [`integrator`]: velocity Verlet and the critical time step;
 //! - [`energy`]: the energy ledger whose balance closes;
 //! - [`simulation`]: the state and the time loop that ties the above together;
@@ -43,6 +45,8 @@ pub mod integrator;
 pub mod narrow_phase;
 pub mod output;
 pub mod packing;
+pub mod pairs;
+pub mod parallel;
 pub mod participant;
 pub mod simulation;
 

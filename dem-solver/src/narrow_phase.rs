@@ -1,13 +1,12 @@
-//! Force kernels: disk-disk over the half list, disk-boundary over the candidate groups.
-//!
-//! Both share [`resolve`], the contact law in the contact frame. The kernels are generic over the
+//! Force kernels: the contact law in the contact frame ([`resolve`]), which the disk-disk sweep
+//! ([`crate::pairs`]) and the disk-boundary kernel here share. The kernels are generic over the
 //! normal law and a `ROLL` flag, so the dispatch happens once per step outside the loops and a
 //! scene without rolling resistance does no rolling work.
 
-use crate::body::{DiskSet, Packed};
+use crate::body::DiskSet;
 use crate::boundary::{Feature, MAX_TOUCHES, SegmentSet, Touch};
 use crate::broad_phase::BroadPhase;
-use crate::contact::{Body, BoundaryContact, CompletedContact, Extra, History, PairState, Track};
+use crate::contact::{Body, BoundaryContact, CompletedContact, History, Track};
 use crate::contact_law::NormalLaw;
 use crate::energy::{Dissipation, Stored};
 use serde::{Deserialize, Serialize};
@@ -150,170 +149,6 @@ pub fn book_separation<L: NormalLaw, const ROLL: bool>(
         let kr = 2.25 * resp.kn * c.mu_r * c.mu_r * r_eff * r_eff;
         d.rolling += 0.5 * kr * h.extra.roll * h.extra.roll;
     }
-}
-
-/// The geometry of a listed pair and its effective mass.
-#[derive(Clone, Copy)]
-struct Geometry {
-    j: usize,
-    dx: f64,
-    dy: f64,
-    rsum: f64,
-    r2: f64,
-    r: f64,
-    inv_r: f64,
-    m_eff: f64,
-}
-
-impl Geometry {
-    #[inline(always)]
-    fn of(a: &Packed, packed: &[Packed], nj: &[u32], k: usize) -> Self {
-        let j = nj[k] as usize;
-        let b = &packed[j];
-        let (dx, dy) = (a.x - b.x, a.y - b.y);
-        let r2 = dx * dx + dy * dy;
-        let rsum = a.radius + b.radius;
-        // Only pairs in contact need the square root (a pair that just separated takes it in
-        // the separation branch).
-        let r = if r2 < rsum * rsum { r2.sqrt() } else { 0.0 };
-        Geometry {
-            j,
-            dx,
-            dy,
-            rsum,
-            r2,
-            r,
-            inv_r: 1.0 / r,
-            m_eff: 1.0 / (a.inv_mass + b.inv_mass),
-        }
-    }
-}
-
-/// Disk-disk forces over the half list, added to `disks.force`; `EXTRA` must be
-/// `ROLL || c.ct_ratio > 0`.
-#[allow(clippy::too_many_arguments)]
-pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
-    law: &L,
-    c: &Coefficients,
-    disks: &mut DiskSet,
-    bp: &mut BroadPhase,
-    dt: f64,
-    time: f64,
-    d: &mut Dissipation,
-    completed: &mut Vec<CompletedContact>,
-) {
-    let n = disks.len();
-    let DiskSet {
-        packed, force, id, ..
-    } = disks;
-    let (packed, force) = (&packed[..n], &mut force[..n]);
-    let p = &mut bp.pairs;
-    let m = p.j.len();
-    let (start, nj) = (&p.start[..n + 1], &p.j[..m]);
-    let st = &mut p.state[..m];
-    // `EXTRA` (rolling or the tangential dashpot on) is a constant so the loop carries no
-    // test for it.
-    let extra_on = EXTRA || ROLL;
-    debug_assert_eq!(extra_on, ROLL || c.ct_ratio > 0.0);
-    let extra = &mut p.extra[..if extra_on { m } else { 0 }];
-    let mut acc = Dissipation::default();
-    for i in 0..n {
-        let (lo, hi) = (start[i] as usize, start[i + 1] as usize);
-        if lo == hi {
-            continue;
-        }
-        let a = packed[i];
-        let (mut fxi, mut fyi, mut ti) = (0.0, 0.0, 0.0);
-        // Software pipelining: the square root and divisions of the next pair are issued
-        // before this pair's physics, which hides their latency.
-        let mut next = Geometry::of(&a, packed, nj, lo);
-        for k in lo..hi {
-            let g = next;
-            if k + 1 < hi {
-                next = Geometry::of(&a, packed, nj, k + 1);
-            }
-            let Geometry {
-                j,
-                dx,
-                dy,
-                rsum,
-                r2,
-                r,
-                inv_r,
-                m_eff,
-            } = g;
-            let b = &packed[j];
-            if r2 >= rsum * rsum {
-                if st[k].active() {
-                    let inv_r = 1.0 / r2.sqrt();
-                    let h = History {
-                        spring: st[k].spring,
-                        dashpot_n: st[k].dashpot,
-                        extra: if extra_on { extra[k] } else { Extra::default() },
-                    };
-                    let (nx, ny) = (dx * inv_r, dy * inv_r);
-                    let (dvx, dvy) = (a.vx - b.vx, a.vy - b.vy);
-                    let vn = dvx * nx + dvy * ny;
-                    let vt = dvy * nx - dvx * ny - (a.radius * a.omega + b.radius * b.omega);
-                    let r_eff = a.radius * b.radius / rsum;
-                    let vel = [vn, vt, a.omega - b.omega];
-                    book_separation::<L, ROLL>(law, c, &h, m_eff, r_eff, vel, dt, &mut acc);
-                    completed.push(CompletedContact::new(
-                        Body::Disk(id[i]),
-                        Body::Disk(id[j]),
-                        &st[k].track,
-                        time,
-                    ));
-                    st[k] = PairState::IDLE;
-                    if extra_on {
-                        extra[k] = Extra::default();
-                    }
-                }
-                continue;
-            }
-            let (nx, ny) = (dx * inv_r, dy * inv_r);
-            let (dvx, dvy) = (a.vx - b.vx, a.vy - b.vy);
-            let kin = Kinematics {
-                overlap: rsum - r,
-                vn: dvx * nx + dvy * ny,
-                vt: dvy * nx - dvx * ny - (a.radius * a.omega + b.radius * b.omega),
-                wr: a.omega - b.omega,
-                m_eff,
-                r_eff: a.radius * b.radius / rsum,
-                roll_inertia: if ROLL {
-                    1.0 / (a.inv_roll_inertia() + b.inv_roll_inertia())
-                } else {
-                    0.0
-                },
-            };
-            let mut h = History {
-                spring: st[k].spring,
-                dashpot_n: st[k].dashpot,
-                extra: if extra_on { extra[k] } else { Extra::default() },
-            };
-            let (fnormal, ft, moment) = resolve::<L, ROLL>(law, c, &kin, &mut h, dt, &mut acc);
-            st[k].spring = h.spring;
-            st[k].dashpot = h.dashpot_n;
-            if extra_on {
-                extra[k] = h.extra;
-            }
-            st[k].track.update(time, kin.overlap, fnormal);
-            let fxk = fnormal * nx - ft * ny;
-            let fyk = fnormal * ny + ft * nx;
-            fxi += fxk;
-            fyi += fyk;
-            ti += -a.radius * ft + moment;
-            let fj = &mut force[j].0;
-            fj[0] -= fxk;
-            fj[1] -= fyk;
-            fj[2] += -b.radius * ft - moment;
-        }
-        let fi = &mut force[i].0;
-        fi[0] += fxi;
-        fi[1] += fyi;
-        fi[2] += ti;
-    }
-    d.add(&acc);
 }
 
 /// Where boundary reactions go: per rigid wall and per deformable-boundary vertex, N.

@@ -283,7 +283,10 @@ impl Participant for DemParticipant {
                 self.sim.disks.len()
             )));
         }
+        // The threads are how this process computes, not state: keep them.
+        let threads = self.sim.threads();
         self.sim = sim;
+        self.sim.set_threads(threads).map_err(perr)?;
         self.window = window;
         self.completed_contacts = completed;
         self.last_substep = sub;

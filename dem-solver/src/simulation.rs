@@ -12,6 +12,8 @@ use crate::contact_law::{ContactModel, Hertz, Linear, NormalLaw, NormalModel};
 use crate::energy::{Dissipation, EnergyReport, Stored};
 use crate::integrator::{self, StepLimits};
 use crate::narrow_phase::{self, Coefficients, PairContact, Reactions};
+use crate::pairs::{self, PairScratch};
+use crate::parallel::Parallel;
 use serde::{Deserialize, Serialize};
 
 /// The boundary's prescribed motion over the current window: linear in time from `start` to
@@ -93,6 +95,12 @@ pub struct Simulation {
     vertex_forces: ForceLedger,
     /// Length of the current averaging window so far, s.
     pub averaged_over: f64,
+    /// Worker threads: how the work is shared, never what it computes (not part of a
+    /// snapshot; one thread after a restore until [`Simulation::set_threads`]).
+    #[serde(skip)]
+    parallel: Parallel,
+    #[serde(skip)]
+    pair_scratch: PairScratch,
 }
 
 impl Simulation {
@@ -136,7 +144,23 @@ impl Simulation {
             wall_forces,
             vertex_forces: ForceLedger::default(),
             averaged_over: 0.0,
+            parallel: Parallel::default(),
+            pair_scratch: PairScratch::default(),
         }
+    }
+
+    /// Compute with `threads` threads (at least 1; 1 needs no pool). The results are the same
+    /// to the bit for every count.
+    pub fn set_threads(&mut self, threads: usize) -> Result<(), String> {
+        if threads != self.parallel.threads() {
+            self.parallel = Parallel::new(threads)?;
+        }
+        Ok(())
+    }
+
+    /// Number of threads the simulation computes with.
+    pub fn threads(&self) -> usize {
+        self.parallel.threads()
     }
 
     /// The flattened friction and damping coefficients.
@@ -243,6 +267,7 @@ impl Simulation {
             dt,
             self.gravity,
             carried,
+            &self.parallel,
         );
         self.time += dt;
         self.steps += 1;
@@ -256,7 +281,7 @@ impl Simulation {
         std::mem::swap(&mut self.vertex_forces.prev, &mut self.vertex_forces.now);
         self.compute_forces(dt);
         if !defer {
-            integrator::kick(&mut self.disks, dt);
+            integrator::kick(&mut self.disks, dt, &self.parallel);
         }
         self.wall_forces.accumulate(dt);
         self.vertex_forces.accumulate(dt);
@@ -332,13 +357,14 @@ impl Simulation {
         let c = self.coefficients();
         let mut d = Dissipation::default();
         let (disks, broad, done) = (&mut self.disks, &mut self.broad, &mut self.completed);
+        let (par, scratch, time) = (&self.parallel, &mut self.pair_scratch, self.time);
         if ROLL || c.ct_ratio > 0.0 {
-            narrow_phase::pair_forces::<L, ROLL, true>(
-                law, &c, disks, broad, dt, self.time, &mut d, done,
+            pairs::pair_forces::<L, ROLL, true>(
+                law, &c, disks, broad, par, scratch, dt, time, &mut d, done,
             );
         } else {
-            narrow_phase::pair_forces::<L, ROLL, false>(
-                law, &c, disks, broad, dt, self.time, &mut d, done,
+            pairs::pair_forces::<L, ROLL, false>(
+                law, &c, disks, broad, par, scratch, dt, time, &mut d, done,
             );
         }
         let mut out = Reactions {
@@ -520,7 +546,13 @@ impl Simulation {
             v(&d.packed) + v(&d.force) + v(&d.theta) + v(&d.density) + v(&d.mass) + v(&d.id);
         let b = &self.broad;
         let p = &b.pairs;
-        let pairs = v(&p.start) + v(&p.j) + v(&p.state) + v(&p.extra);
+        let pairs = v(&p.start)
+            + v(&p.j)
+            + v(&p.state)
+            + v(&p.extra)
+            + v(&p.below_start)
+            + v(&p.below)
+            + self.pair_scratch.bytes();
         let rest = v(&b.ref_x)
             + v(&b.ref_y)
             + v(&b.groups)

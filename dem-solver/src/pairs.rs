@@ -1,0 +1,418 @@
+//! Disk-disk forces over the Verlet half list, on one thread or several, with the same bits.
+//!
+//! One thread sweeps the rows and scatters each pair's force onto its second disk (Newton's
+//! third law). Several threads cannot scatter without racing, so each writes its pairs' forces
+//! to a buffer and every disk then gathers them over the transpose of the list
+//! ([`PairList::below`]), in the order the sweep would have scattered them: weight, then the
+//! pairs where the disk is second (by increasing first disk), then its own row's sum. Both
+//! paths therefore add the same numbers in the same order. The energy dissipated is summed per
+//! block of [`BLOCK_ROWS`] rows and the blocks in order, and finished contacts are logged in row
+//! order, so nothing depends on the thread count.
+
+use crate::body::{DiskSet, Packed, Wrench};
+use crate::broad_phase::BroadPhase;
+use crate::contact::{Body, CompletedContact, Extra, History, PairList, PairState};
+use crate::contact_law::NormalLaw;
+use crate::energy::Dissipation;
+use crate::narrow_phase::{Coefficients, Kinematics, book_separation, resolve};
+use crate::parallel::{Parallel, split_rows};
+use rayon::prelude::*;
+use std::ops::Range;
+
+/// Rows per block of the fixed partition: the unit of the dissipation sums and of the split
+/// between threads.
+pub const BLOCK_ROWS: usize = 64;
+
+/// The geometry of a listed pair and its effective mass.
+#[derive(Clone, Copy)]
+struct Geometry {
+    j: usize,
+    dx: f64,
+    dy: f64,
+    rsum: f64,
+    r2: f64,
+    r: f64,
+    inv_r: f64,
+    m_eff: f64,
+}
+
+impl Geometry {
+    #[inline(always)]
+    fn of(a: &Packed, packed: &[Packed], nj: &[u32], k: usize) -> Self {
+        let j = nj[k] as usize;
+        let b = &packed[j];
+        let (dx, dy) = (a.x - b.x, a.y - b.y);
+        let r2 = dx * dx + dy * dy;
+        let rsum = a.radius + b.radius;
+        // Only pairs in contact need the square root (a pair that just separated takes it in
+        // the separation branch).
+        let r = if r2 < rsum * rsum { r2.sqrt() } else { 0.0 };
+        Geometry {
+            j,
+            dx,
+            dy,
+            rsum,
+            r2,
+            r,
+            inv_r: 1.0 / r,
+            m_eff: 1.0 / (a.inv_mass + b.inv_mass),
+        }
+    }
+}
+
+/// Where a sweep puts the pair forces it computes.
+trait Sink {
+    /// Pair `k` (first disk `i`, second `j`) is in contact: force `(fx, fy)` on `i`, torque
+    /// `tj` on `j`.
+    fn pair(&mut self, k: usize, j: usize, fx: f64, fy: f64, tj: f64);
+    /// Pair `k` is not in contact.
+    fn idle(&mut self, k: usize);
+    /// The sums of row `i` (a row with at least one pair): force and torque on `i`.
+    fn row(&mut self, i: usize, sum: [f64; 3]);
+}
+
+/// One thread: straight onto the disks' forces.
+struct Scatter<'a> {
+    force: &'a mut [Wrench],
+}
+
+impl Sink for Scatter<'_> {
+    #[inline(always)]
+    fn pair(&mut self, _: usize, j: usize, fx: f64, fy: f64, tj: f64) {
+        let fj = &mut self.force[j].0;
+        fj[0] -= fx;
+        fj[1] -= fy;
+        fj[2] += tj;
+    }
+    #[inline(always)]
+    fn idle(&mut self, _: usize) {}
+    #[inline(always)]
+    fn row(&mut self, i: usize, sum: [f64; 3]) {
+        let fi = &mut self.force[i].0;
+        fi[0] += sum[0];
+        fi[1] += sum[1];
+        fi[2] += sum[2];
+    }
+}
+
+/// Several threads: into per-pair and per-row buffers (offsets of this thread's share).
+struct Buffer<'a> {
+    pair: &'a mut [[f64; 3]],
+    k0: usize,
+    row: &'a mut [[f64; 3]],
+    i0: usize,
+}
+
+impl Sink for Buffer<'_> {
+    #[inline(always)]
+    fn pair(&mut self, k: usize, _: usize, fx: f64, fy: f64, tj: f64) {
+        // The torque is stored negated and subtracted at the gather: `a - (-t)` is `a + t` to
+        // the bit, and an idle pair's `+0.0` then leaves the sum as it is, signed zeros too.
+        self.pair[k - self.k0] = [fx, fy, -tj];
+    }
+    #[inline(always)]
+    fn idle(&mut self, k: usize) {
+        self.pair[k - self.k0] = [0.0; 3];
+    }
+    #[inline(always)]
+    fn row(&mut self, i: usize, sum: [f64; 3]) {
+        self.row[i - self.i0] = sum;
+    }
+}
+
+/// The read-only inputs of a sweep.
+struct Sweep<'a, L> {
+    law: &'a L,
+    c: &'a Coefficients,
+    packed: &'a [Packed],
+    id: &'a [u32],
+    start: &'a [u32],
+    nj: &'a [u32],
+    dt: f64,
+    time: f64,
+}
+
+/// This thread's share of the mutable pair state: pairs `k0..` of rows `rows`, the dissipation
+/// of their blocks, the contacts that end.
+struct Share<'a> {
+    rows: Range<usize>,
+    k0: usize,
+    state: &'a mut [PairState],
+    extra: &'a mut [Extra],
+    dissipation: &'a mut [Dissipation],
+    completed: Vec<CompletedContact>,
+}
+
+impl<L: NormalLaw> Sweep<'_, L> {
+    /// Forces of the pairs of `share.rows` (whole blocks) into `sink`.
+    #[inline(always)]
+    fn run<const ROLL: bool, const EXTRA: bool, S: Sink>(&self, share: &mut Share, sink: &mut S) {
+        let (law, c, packed, nj) = (self.law, self.c, self.packed, self.nj);
+        let (dt, time) = (self.dt, self.time);
+        let extra_on = EXTRA || ROLL;
+        debug_assert_eq!(extra_on, ROLL || c.ct_ratio > 0.0);
+        let k0 = share.k0;
+        let mut none = Extra::default();
+        let first_block = share.rows.start / BLOCK_ROWS;
+        for (b, block) in share.rows.clone().step_by(BLOCK_ROWS).enumerate() {
+            debug_assert_eq!(b + first_block, block / BLOCK_ROWS);
+            let mut acc = Dissipation::default();
+            for i in block..(block + BLOCK_ROWS).min(share.rows.end) {
+                let (lo, hi) = (self.start[i] as usize, self.start[i + 1] as usize);
+                if lo == hi {
+                    continue;
+                }
+                let a = packed[i];
+                let (mut fxi, mut fyi, mut ti) = (0.0, 0.0, 0.0);
+                // Software pipelining: the square root and divisions of the next pair are
+                // issued before this pair's physics, which hides their latency.
+                let mut next = Geometry::of(&a, packed, nj, lo);
+                for k in lo..hi {
+                    let g = next;
+                    if k + 1 < hi {
+                        next = Geometry::of(&a, packed, nj, k + 1);
+                    }
+                    let Geometry {
+                        j,
+                        dx,
+                        dy,
+                        rsum,
+                        r2,
+                        r,
+                        inv_r,
+                        m_eff,
+                    } = g;
+                    let b = &packed[j];
+                    let st = &mut share.state[k - k0];
+                    let ex = if extra_on {
+                        &mut share.extra[k - k0]
+                    } else {
+                        &mut none
+                    };
+                    if r2 >= rsum * rsum {
+                        sink.idle(k);
+                        if st.active() {
+                            let inv_r = 1.0 / r2.sqrt();
+                            let h = History {
+                                spring: st.spring,
+                                dashpot_n: st.dashpot,
+                                extra: *ex,
+                            };
+                            let (nx, ny) = (dx * inv_r, dy * inv_r);
+                            let (dvx, dvy) = (a.vx - b.vx, a.vy - b.vy);
+                            let vn = dvx * nx + dvy * ny;
+                            let vt =
+                                dvy * nx - dvx * ny - (a.radius * a.omega + b.radius * b.omega);
+                            let r_eff = a.radius * b.radius / rsum;
+                            let vel = [vn, vt, a.omega - b.omega];
+                            book_separation::<L, ROLL>(law, c, &h, m_eff, r_eff, vel, dt, &mut acc);
+                            share.completed.push(CompletedContact::new(
+                                Body::Disk(self.id[i]),
+                                Body::Disk(self.id[j]),
+                                &st.track,
+                                time,
+                            ));
+                            *st = PairState::IDLE;
+                            *ex = Extra::default();
+                        }
+                        continue;
+                    }
+                    let (nx, ny) = (dx * inv_r, dy * inv_r);
+                    let (dvx, dvy) = (a.vx - b.vx, a.vy - b.vy);
+                    let kin = Kinematics {
+                        overlap: rsum - r,
+                        vn: dvx * nx + dvy * ny,
+                        vt: dvy * nx - dvx * ny - (a.radius * a.omega + b.radius * b.omega),
+                        wr: a.omega - b.omega,
+                        m_eff,
+                        r_eff: a.radius * b.radius / rsum,
+                        roll_inertia: if ROLL {
+                            1.0 / (a.inv_roll_inertia() + b.inv_roll_inertia())
+                        } else {
+                            0.0
+                        },
+                    };
+                    let mut h = History {
+                        spring: st.spring,
+                        dashpot_n: st.dashpot,
+                        extra: if extra_on { *ex } else { Extra::default() },
+                    };
+                    let (fnormal, ft, moment) =
+                        resolve::<L, ROLL>(law, c, &kin, &mut h, dt, &mut acc);
+                    st.spring = h.spring;
+                    st.dashpot = h.dashpot_n;
+                    if extra_on {
+                        *ex = h.extra;
+                    }
+                    st.track.update(time, kin.overlap, fnormal);
+                    let fxk = fnormal * nx - ft * ny;
+                    let fyk = fnormal * ny + ft * nx;
+                    fxi += fxk;
+                    fyi += fyk;
+                    ti += -a.radius * ft + moment;
+                    sink.pair(k, j, fxk, fyk, -b.radius * ft - moment);
+                }
+                sink.row(i, [fxi, fyi, ti]);
+            }
+            share.dissipation[b] = acc;
+        }
+    }
+}
+
+/// Scratch of the threaded path: per-pair and per-row forces, per-block dissipation.
+#[derive(Debug, Clone, Default)]
+pub struct PairScratch {
+    pair: Vec<[f64; 3]>,
+    row: Vec<[f64; 3]>,
+    dissipation: Vec<Dissipation>,
+}
+
+impl PairScratch {
+    /// Heap bytes.
+    pub fn bytes(&self) -> usize {
+        24 * (self.pair.capacity() + self.row.capacity())
+            + std::mem::size_of::<Dissipation>() * self.dissipation.capacity()
+    }
+}
+
+/// Disk-disk forces over the half list, added to `disks.force` (which holds the weights);
+/// the dissipated energy is added to `d`, the contacts that end to `completed`. `EXTRA` must
+/// be `ROLL || c.ct_ratio > 0`. The result is the same to the bit for every thread count of
+/// `par`.
+#[allow(clippy::too_many_arguments)]
+pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
+    law: &L,
+    c: &Coefficients,
+    disks: &mut DiskSet,
+    bp: &mut BroadPhase,
+    par: &Parallel,
+    scratch: &mut PairScratch,
+    dt: f64,
+    time: f64,
+    d: &mut Dissipation,
+    completed: &mut Vec<CompletedContact>,
+) {
+    let n = disks.len();
+    let DiskSet {
+        packed, force, id, ..
+    } = disks;
+    let PairList {
+        start,
+        j: nj,
+        state,
+        extra,
+        below_start,
+        below,
+    } = &mut bp.pairs;
+    let sweep = Sweep {
+        law,
+        c,
+        packed: &packed[..n],
+        id,
+        start: &start[..n + 1],
+        nj,
+        dt,
+        time,
+    };
+    let blocks = n.div_ceil(BLOCK_ROWS);
+    scratch.dissipation.clear();
+    scratch.dissipation.resize(blocks, Dissipation::default());
+    let threads = par.threads().min(blocks);
+    if threads <= 1 {
+        let mut share = Share {
+            rows: 0..n,
+            k0: 0,
+            state,
+            extra,
+            dissipation: &mut scratch.dissipation,
+            completed: std::mem::take(completed),
+        };
+        sweep.run::<ROLL, EXTRA, _>(&mut share, &mut Scatter { force });
+        *completed = share.completed;
+    } else {
+        let m = nj.len();
+        scratch.pair.resize(m, [0.0; 3]);
+        scratch.row.resize(n, [0.0; 3]);
+        // Split every array at the same row boundaries (whole blocks, balanced by pairs).
+        let bounds = split_rows(sweep.start, BLOCK_ROWS, threads);
+        let mut shares = Vec::with_capacity(threads);
+        let extra_on = !extra.is_empty();
+        let (mut st, mut ex, mut ds) =
+            (&mut state[..], &mut extra[..], &mut scratch.dissipation[..]);
+        let (mut pf, mut rf) = (&mut scratch.pair[..m], &mut scratch.row[..n]);
+        for w in bounds.windows(2) {
+            let (r0, r1) = (w[0], w[1]);
+            let (k0, k1) = (sweep.start[r0] as usize, sweep.start[r1] as usize);
+            let (a, rest) = std::mem::take(&mut st).split_at_mut(k1 - k0);
+            st = rest;
+            let (e, rest) = if !extra_on {
+                (&mut [][..], std::mem::take(&mut ex))
+            } else {
+                std::mem::take(&mut ex).split_at_mut(k1 - k0)
+            };
+            ex = rest;
+            let (dd, rest) = std::mem::take(&mut ds).split_at_mut((r1 - r0).div_ceil(BLOCK_ROWS));
+            ds = rest;
+            let (p, rest) = std::mem::take(&mut pf).split_at_mut(k1 - k0);
+            pf = rest;
+            let (r, rest) = std::mem::take(&mut rf).split_at_mut(r1 - r0);
+            rf = rest;
+            shares.push((
+                Share {
+                    rows: r0..r1,
+                    k0,
+                    state: a,
+                    extra: e,
+                    dissipation: dd,
+                    completed: Vec::new(),
+                },
+                Buffer {
+                    pair: p,
+                    k0,
+                    row: r,
+                    i0: r0,
+                },
+            ));
+        }
+        par.run(|| {
+            shares
+                .par_iter_mut()
+                .for_each(|(share, sink)| sweep.run::<ROLL, EXTRA, _>(share, sink))
+        });
+        for (share, _) in &mut shares {
+            completed.append(&mut share.completed);
+        }
+        drop(shares);
+        // Gather: every disk sums what the sweep would have scattered onto it, in its order.
+        let (pf, rf) = (&scratch.pair[..], &scratch.row[..]);
+        let (bs, bl) = (&below_start[..], &below[..]);
+        let start = sweep.start;
+        let chunk = n.div_ceil(threads);
+        par.run(|| {
+            force[..n]
+                .par_chunks_mut(chunk)
+                .enumerate()
+                .for_each(|(c, fs)| {
+                    for (o, f) in fs.iter_mut().enumerate() {
+                        let i = c * chunk + o;
+                        let f = &mut f.0;
+                        for &k in &bl[bs[i] as usize..bs[i + 1] as usize] {
+                            let p = pf[k as usize];
+                            f[0] -= p[0];
+                            f[1] -= p[1];
+                            f[2] -= p[2];
+                        }
+                        if start[i] != start[i + 1] {
+                            let r = rf[i];
+                            f[0] += r[0];
+                            f[1] += r[1];
+                            f[2] += r[2];
+                        }
+                    }
+                })
+        });
+    }
+    for b in &scratch.dissipation {
+        d.add(b);
+    }
+}
