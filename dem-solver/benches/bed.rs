@@ -2,9 +2,12 @@
 //! peer's exact model: particle-steps per CPU-second on one core, memory per disk, for 1k, 10k
 //! and a 100k bed of ten copies of the settled 10k bed in ten boxes side by side.
 //!
-//! `cargo bench -p dem-solver --bench bed` (add `-- 1k 10k` to choose beds). Run LAMMPS beside
-//! it on the same machine: `OMP_NUM_THREADS=1 lmp -in in.bench -var tag 10k -var nsteps 2000`
-//! in a copy of `benches/data/`.
+//! `cargo bench -p dem-solver --bench bed` (add `-- 1k 10k` to choose beds, `threads=1,2` for
+//! the thread counts, `rounds=5` for the repetitions). The thread counts are measured in
+//! alternating rounds on the same state, so a busy moment of the shared machine falls on all of
+//! them; every round is printed, and the median. Run LAMMPS beside it on the same machine:
+//! `OMP_NUM_THREADS=1 lmp -in in.bench -var tag 10k -var nsteps 2000` in a copy of
+//! `benches/data/` (`mpirun -np 2 lmp ...` for two ranks).
 
 use dem_solver::Simulation;
 use dem_solver::body::DiskInit;
@@ -60,13 +63,23 @@ fn bed_100k() -> (Vec<DiskInit>, Vec<f64>, f64) {
     (disks, sides, b.yhi)
 }
 
-/// CPU time of this thread, s (`/proc/thread-self/schedstat`, ns resolution): the machine is
-/// shared, so wall time alone would count other processes' time slices.
+/// CPU time of this process (all its threads), s, from `/proc/self/stat` (clock ticks): the
+/// machine is shared, so wall time alone would count other processes' time slices.
 fn cpu_time() -> f64 {
-    std::fs::read_to_string("/proc/thread-self/schedstat")
-        .ok()
-        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
-        .map_or(f64::NAN, |ns| ns * 1e-9)
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    // Fields after the command name (which is in parentheses): utime and stime are 14 and 15.
+    let rest = stat.rsplit(')').next().unwrap_or("");
+    let f: Vec<f64> = rest
+        .split_whitespace()
+        .skip(11)
+        .take(2)
+        .filter_map(|v| v.parse().ok())
+        .collect();
+    if f.len() == 2 {
+        (f[0] + f[1]) / 100.0
+    } else {
+        f64::NAN
+    }
 }
 
 fn peak_rss_kib() -> Option<u64> {
@@ -75,58 +88,137 @@ fn peak_rss_kib() -> Option<u64> {
     line.split_whitespace().nth(1)?.parse().ok()
 }
 
-fn measure(name: &str, disks: &[DiskInit], sides: &[f64], top: f64, steps: usize) {
-    let mut s = bed(disks, sides, top);
-    // Warm up: the first steps build the list and let the history reload (the data files hold
-    // none).
-    s.advance(200, DT);
-    let rebuilds = s.broad.rebuilds;
-    // Finished contacts are a log the driver drains (the CLI into its report, the participant
-    // each window); drain it here too so it does not count as the solver's memory.
-    let mut finished = s.completed.len();
-    s.completed = Vec::new();
-    let (mut best, mut best_cpu) = (f64::MAX, f64::MAX);
-    for _ in 0..3 {
-        let (clock, cpu) = (Instant::now(), cpu_time());
-        s.advance(steps, DT);
-        best = best.min(clock.elapsed().as_secs_f64());
-        best_cpu = best_cpu.min(cpu_time() - cpu);
-        finished += s.completed.len();
-        s.completed = Vec::new();
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Run `steps` steps of the bed with every thread count, `rounds` times in turn; print each
+/// round's wall-clock rate and the CPU time, then the medians.
+fn measure(
+    name: &str,
+    disks: &[DiskInit],
+    (sides, top): (&[f64], f64),
+    steps: usize,
+    threads: &[usize],
+    rounds: usize,
+) {
+    let mut sims: Vec<Simulation> = threads
+        .iter()
+        .map(|&t| {
+            let mut s = bed(disks, sides, top);
+            s.set_threads(t).expect("threads");
+            // Warm up: the first steps build the list and let the history reload (the data
+            // files hold none).
+            s.advance(200, DT);
+            // Finished contacts are a log the driver drains (the CLI into its report, the
+            // participant each window); drain it here too so it does not count as memory.
+            s.completed = Vec::new();
+            s
+        })
+        .collect();
+    let n = disks.len();
+    let work = (steps * n) as f64;
+    let mut wall = vec![Vec::new(); threads.len()];
+    let mut cpu = vec![Vec::new(); threads.len()];
+    let mut per_cpu = vec![Vec::new(); threads.len()];
+    for round in 0..rounds {
+        let mut line = format!("{name:>5} round {round}:");
+        for (k, s) in sims.iter_mut().enumerate() {
+            let (clock, c0) = (Instant::now(), cpu_time());
+            s.advance(steps, DT);
+            let (w, c) = (clock.elapsed().as_secs_f64(), cpu_time() - c0);
+            s.completed = Vec::new();
+            wall[k].push(work / w);
+            cpu[k].push(c / w);
+            per_cpu[k].push(work / c);
+            line += &format!(
+                "  {}t {:.3e}/s ({:.2} cores busy)",
+                threads[k],
+                work / w,
+                c / w
+            );
+        }
+        println!("{line}");
     }
-    let n = s.disks.len();
-    let rate = (steps * n) as f64 / best_cpu;
-    let wall_rate = (steps * n) as f64 / best;
-    let contacts = s.contact_count() as f64 / n as f64;
-    let pairs = s.broad.pairs.len() as f64 / n as f64;
-    println!(
-        "{name:>5}: {n:>6} disks, {steps} steps in {best_cpu:.3} s CPU (best of 3): {rate:.3e} \
-         particle-steps per CPU-second, {:.1} ns per particle-step (wall {best:.3} s: {wall_rate:.3e}/s), \
-         {:.0} B/disk, {pairs:.2} listed pairs and {contacts:.2} contacts per disk, {} rebuilds in the \
-         timed steps, {finished} contacts ended",
-        1e9 / rate,
-        s.memory_bytes() as f64 / n as f64,
-        s.broad.rebuilds - rebuilds
-    );
+    for (k, s) in sims.iter().enumerate() {
+        let (mut lo, mut hi) = (f64::MAX, 0.0_f64);
+        for r in &wall[k] {
+            lo = lo.min(*r);
+            hi = hi.max(*r);
+        }
+        let rate = median(&mut wall[k]);
+        println!(
+            "{name:>5}: {n:>6} disks, {steps} steps, {} thread(s): median {rate:.3e} particle-steps/s \
+             wall-clock ({lo:.3e} to {hi:.3e}), {:.1} ns per particle-step, {:.2} cores busy \
+             ({:.3e} per CPU-second), \
+             {:.0} B/disk, {:.2} listed pairs and {:.2} contacts per disk, {} rebuilds",
+            threads[k],
+            1e9 / rate,
+            median(&mut cpu[k]),
+            median(&mut per_cpu[k]),
+            s.memory_bytes() as f64 / n as f64,
+            s.broad.pairs.len() as f64 / n as f64,
+            s.contact_count() as f64 / n as f64,
+            s.broad.rebuilds
+        );
+    }
+    if threads.len() > 1 {
+        // Speed-up per round against the first thread count: the pairs share the machine's
+        // state of the moment.
+        let mut r: Vec<f64> = (0..rounds).map(|k| wall[1][k] / wall[0][k]).collect();
+        let each: Vec<String> = r.iter().map(|x| format!("{x:.2}")).collect();
+        println!(
+            "{name:>5}: speed-up {}t / {}t per round {each:?}, median {:.2}",
+            threads[1],
+            threads[0],
+            median(&mut r)
+        );
+    }
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args()
-        .skip(1)
-        .filter(|a| !a.starts_with('-'))
+    let all: Vec<String> = std::env::args().skip(1).collect();
+    let opt = |key: &str| {
+        all.iter()
+            .find_map(|a| a.strip_prefix(&format!("{key}=")).map(str::to_string))
+    };
+    let threads: Vec<usize> = opt("threads")
+        .unwrap_or_else(|| "1,2".into())
+        .split(',')
+        .map(|t| t.parse().expect("threads=1,2"))
         .collect();
-    let want = |k: &str| args.is_empty() || args.iter().any(|a| a == k);
+    let rounds: usize = opt("rounds").map_or(3, |r| r.parse().expect("rounds=N"));
+    let args: Vec<&String> = all
+        .iter()
+        .filter(|a| !a.starts_with('-') && !a.contains('='))
+        .collect();
+    let want = |k: &str| args.is_empty() || args.iter().any(|a| *a == k);
     if want("1k") {
         let b = load("settled_1k.data");
-        measure("1k", &b.disks, &[0.0, b.xhi], b.yhi, 10_000);
+        measure(
+            "1k",
+            &b.disks,
+            (&[0.0, b.xhi], b.yhi),
+            10_000,
+            &threads,
+            rounds,
+        );
     }
     if want("10k") {
         let b = load("settled_10k.data");
-        measure("10k", &b.disks, &[0.0, b.xhi], b.yhi, 2_000);
+        measure(
+            "10k",
+            &b.disks,
+            (&[0.0, b.xhi], b.yhi),
+            2_000,
+            &threads,
+            rounds,
+        );
     }
     if want("100k") {
         let (d, sides, top) = bed_100k();
-        measure("100k", &d, &sides, top, 400);
+        measure("100k", &d, (&sides, top), 400, &threads, rounds);
     }
     if let Some(kib) = peak_rss_kib() {
         println!(
