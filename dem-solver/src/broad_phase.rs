@@ -1,6 +1,6 @@
-//! Broad phase: a cell grid, spatial sorting of the disks in cell order, a Verlet half list with
-//! a skin that carries each pair's contact history, and the disk-segment candidates of the
-//! boundaries.
+//! Broad phase: a cell grid, spatial sorting of the disks in cell order, the Verlet half list
+//! with a skin (whose per-pair state, [`crate::contact`], it carries over), and the disk-segment
+//! candidates of the boundaries.
 //!
 //! The list is rebuilt only when some disk (plus the fastest boundary vertex) has moved more than
 //! half the skin since the last build. At a rebuild the disks are reordered by cell so neighbours
