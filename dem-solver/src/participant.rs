@@ -127,6 +127,7 @@ impl DemParticipant {
             "time": self.sim.time,
             "steps": self.sim.steps,
             "rebuilds": self.sim.broad.rebuilds,
+            "threads": self.sim.threads(),
             "contacts": self.sim.contact_count(),
             "contacts_completed": self.completed_contacts,
             "energy": e,
