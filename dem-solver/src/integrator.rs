@@ -34,8 +34,8 @@ pub fn kick_drift(
         mass,
         ..
     } = disks;
-    let threads = par.threads();
-    if threads <= 1 || n < 2 * threads {
+    let threads = par.threads_for(n);
+    if threads <= 1 {
         return kick_drift_range(
             &mut packed[..n],
             &mut force[..n],
@@ -107,8 +107,8 @@ pub fn kick(disks: &mut DiskSet, dt: f64, par: &Parallel) {
             p.omega += h * f[2] * p.inv_inertia;
         }
     }
-    let (n, threads) = (disks.len(), par.threads());
-    if threads <= 1 || n < 2 * threads {
+    let (n, threads) = (disks.len(), par.threads_for(disks.len()));
+    if threads <= 1 {
         range(&mut disks.packed, &disks.force, h);
         return;
     }

@@ -317,7 +317,7 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
     let blocks = n.div_ceil(BLOCK_ROWS);
     scratch.dissipation.clear();
     scratch.dissipation.resize(blocks, Dissipation::default());
-    let threads = par.threads().min(blocks);
+    let threads = par.threads_for(n).min(blocks);
     if threads <= 1 {
         let mut share = Share {
             rows: 0..n,

@@ -7,10 +7,24 @@
 
 use std::sync::Arc;
 
+/// Fewest disks per thread that are worth a split: below it the joins of a step cost more than
+/// the work they share (a 500-disk layer ran 4 times slower on two threads than on one).
+pub const DEFAULT_GRAIN: usize = 2048;
+
 /// The worker threads of a simulation (one: the caller's own, no pool).
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct Parallel {
     pool: Option<Arc<rayon::ThreadPool>>,
+    grain: usize,
+}
+
+impl Default for Parallel {
+    fn default() -> Self {
+        Self {
+            pool: None,
+            grain: DEFAULT_GRAIN,
+        }
+    }
 }
 
 impl Parallel {
@@ -26,12 +40,28 @@ impl Parallel {
             .map_err(|e| format!("cannot start {threads} DEM threads: {e}"))?;
         Ok(Self {
             pool: Some(Arc::new(pool)),
+            grain: DEFAULT_GRAIN,
         })
     }
 
     /// Number of threads.
     pub fn threads(&self) -> usize {
         self.pool.as_ref().map_or(1, |p| p.current_num_threads())
+    }
+
+    /// Set the fewest disks per thread worth a split (at least 1).
+    pub fn set_grain(&mut self, disks_per_thread: usize) {
+        self.grain = disks_per_thread.max(1);
+    }
+
+    /// The fewest disks per thread worth a split.
+    pub fn grain(&self) -> usize {
+        self.grain
+    }
+
+    /// Threads to use for `n` disks: all of them, or fewer so each gets at least the grain.
+    pub fn threads_for(&self, n: usize) -> usize {
+        self.threads().min(n / self.grain).max(1)
     }
 
     /// Run `f` in the pool (its parallel iterators use the pool's threads), or here.
@@ -69,6 +99,18 @@ pub fn split_rows(start: &[u32], block: usize, parts: usize) -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn small_sets_stay_on_fewer_threads() {
+        let mut p = Parallel::new(3).unwrap();
+        assert_eq!(p.threads(), 3);
+        assert_eq!(p.threads_for(100), 1);
+        assert_eq!(p.threads_for(2 * DEFAULT_GRAIN), 2);
+        assert_eq!(p.threads_for(100 * DEFAULT_GRAIN), 3);
+        p.set_grain(10);
+        assert_eq!(p.threads_for(25), 2);
+        assert_eq!(Parallel::default().threads_for(1 << 20), 1);
+    }
 
     #[test]
     fn split_rows_cuts_at_whole_blocks_and_covers_every_row() {

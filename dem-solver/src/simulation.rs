@@ -153,7 +153,9 @@ impl Simulation {
     /// to the bit for every count.
     pub fn set_threads(&mut self, threads: usize) -> Result<(), String> {
         if threads != self.parallel.threads() {
+            let grain = self.parallel.grain();
             self.parallel = Parallel::new(threads)?;
+            self.parallel.set_grain(grain);
         }
         Ok(())
     }
@@ -161,6 +163,12 @@ impl Simulation {
     /// Number of threads the simulation computes with.
     pub fn threads(&self) -> usize {
         self.parallel.threads()
+    }
+
+    /// Split the work only when every thread gets at least `disks_per_thread` disks (default
+    /// [`crate::parallel::DEFAULT_GRAIN`]); fewer disks run on one thread, with the same bits.
+    pub fn set_grain(&mut self, disks_per_thread: usize) {
+        self.parallel.set_grain(disks_per_thread);
     }
 
     /// The flattened friction and damping coefficients.

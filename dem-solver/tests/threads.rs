@@ -93,6 +93,8 @@ fn run(model: ContactModel, threads: usize) -> (Simulation, usize) {
     let mut s = sim(&layer, model, &walls, [0.0, -50.0]);
     s.set_threads(threads).unwrap();
     assert_eq!(s.threads(), threads);
+    // A layer this small would stay on one thread by default; split it anyway.
+    s.set_grain(BLOCK_ROWS);
     let dt = s.step_limits().default_step;
     let mut most = 0;
     for k in 0..80 {
