@@ -38,20 +38,36 @@ pub struct SceneConfig {
     pub skin: Option<f64>,
     /// The contact law.
     pub contact: ContactConfig,
-    /// Disks given one by one.
+    /// Disks given one by one (`[[particles]]`).
     #[serde(default)]
-    pub particles: Vec<ParticleConfig>,
+    pub particles: Vec<DiskInit>,
     /// A generated or saved packing instead of (or besides) `particles`.
     #[serde(default)]
     pub packing: Option<PackingConfig>,
     /// Rigid walls.
     #[serde(default)]
     pub walls: Vec<WallConfig>,
+    /// Worker threads of the DEM; default 1. The results are the same to the bit for every
+    /// count, so this is a matter of speed only.
+    #[serde(default = "one_thread", skip_serializing_if = "is_one_thread")]
+    pub threads: usize,
 }
 
 fn default_gravity() -> [f64; 2] {
     [0.0, -9.81]
 }
+
+fn one_thread() -> usize {
+    1
+}
+
+fn is_one_thread(n: &usize) -> bool {
+    *n == 1
+}
+
+/// Most worker threads a scene may ask for: more than the cores of any machine this runs on
+/// would only add waiting.
+pub const MAX_THREADS: usize = 256;
 
 /// Which normal law.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -100,29 +116,6 @@ pub struct ContactConfig {
     /// Rolling dashpot damping ratio; default 0.3.
     #[serde(default)]
     pub rolling_damping: Option<f64>,
-}
-
-/// `[[particles]]`: one disk.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ParticleConfig {
-    /// Centre x, m.
-    pub x: f64,
-    /// Centre y, m.
-    pub y: f64,
-    /// Radius, m.
-    pub radius: f64,
-    /// Density, kg/m^3.
-    pub density: f64,
-    /// Velocity x, m/s.
-    #[serde(default)]
-    pub vx: f64,
-    /// Velocity y, m/s.
-    #[serde(default)]
-    pub vy: f64,
-    /// Angular velocity (counter-clockwise), rad/s.
-    #[serde(default)]
-    pub omega: f64,
 }
 
 /// `[[walls]]`: a rigid segment, two-sided.
@@ -430,6 +423,15 @@ impl SceneConfig {
         if let Some(s) = self.skin {
             positive("skin", s)?;
         }
+        if !(1..=MAX_THREADS).contains(&self.threads) {
+            return Err(FieldError::new(
+                "threads",
+                format!(
+                    "must be a whole number from 1 to {MAX_THREADS}, got {}",
+                    self.threads
+                ),
+            ));
+        }
         self.contact.model().map_err(|e| e.within("contact"))?;
         for (k, p) in self.particles.iter().enumerate() {
             let f = |name: &str| format!("particles[{k}].{name}");
@@ -471,14 +473,7 @@ impl SceneConfig {
                 "the scene has no disks: give [[particles]] or [packing]",
             ));
         }
-        check_overlaps(
-            &self
-                .particles
-                .iter()
-                .map(|p| DiskInit::from(*p))
-                .collect::<Vec<_>>(),
-            "particles",
-        )
+        check_overlaps(&self.particles, "particles")
     }
 
     /// The contact model.
@@ -489,7 +484,7 @@ impl SceneConfig {
     /// All disks of the scene: `particles`, then the packing (generated and settled, or loaded
     /// from `packing.file`, relative to `base`).
     pub fn disks(&self, base: &Path) -> Result<Vec<DiskInit>, FieldError> {
-        let mut disks: Vec<DiskInit> = self.particles.iter().map(|&p| p.into()).collect();
+        let mut disks: Vec<DiskInit> = self.particles.clone();
         if let Some(p) = &self.packing {
             let layer = if let Some(file) = &p.file {
                 let path = base.join(file);
@@ -549,7 +544,9 @@ impl SceneConfig {
         let mean_d = 2.0 * disks.iter().map(|d| d.radius).sum::<f64>() / disks.len().max(1) as f64;
         let skin = self.skin.unwrap_or(0.1 * mean_d);
         let walls: Vec<_> = self.walls.iter().map(|w| (w.from, w.to)).collect();
-        let sim = Simulation::new(&disks, self.depth, self.gravity, model, &walls, skin);
+        let mut sim = Simulation::new(&disks, self.depth, self.gravity, model, &walls, skin);
+        sim.set_threads(self.threads)
+            .map_err(|e| FieldError::new("threads", e))?;
         let dt = check_step(&sim, self.dt, "dt")?;
         Ok((sim, dt))
     }
@@ -576,20 +573,6 @@ pub fn check_step(sim: &Simulation, dt: Option<f64>, field: &str) -> Result<f64,
                 lim.default_step
             ),
         )),
-    }
-}
-
-impl From<ParticleConfig> for DiskInit {
-    fn from(p: ParticleConfig) -> Self {
-        DiskInit {
-            x: p.x,
-            y: p.y,
-            radius: p.radius,
-            density: p.density,
-            vx: p.vx,
-            vy: p.vy,
-            omega: p.omega,
-        }
     }
 }
 

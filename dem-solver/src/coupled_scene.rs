@@ -16,7 +16,7 @@ use crate::config::SceneConfig;
 use crate::participant::DemParticipant;
 
 /// The keys of `[dem]`.
-const KEYS: [&str; 7] = [
+const KEYS: [&str; 8] = [
     "solver",
     "substeps",
     "skin",
@@ -24,6 +24,7 @@ const KEYS: [&str; 7] = [
     "packing",
     "particles",
     "walls",
+    "threads",
 ];
 
 /// The shared values of the top of a coupled scene that the DEM reads.

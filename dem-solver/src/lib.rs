@@ -7,8 +7,13 @@
 //! - [`body`]: the disk set, stored as structure-of-arrays;
 //! - [`contact_law`]: linear and Hertz normal laws, tangential and rolling springs, closed forms;
 //! - [`boundary`]: rigid walls and the deformable polyline, as segment sets with vertex features;
-//! - [`broad_phase`]: cell grid, spatial sort and the Verlet half list that carries contact history;
-//! - [`narrow_phase`]: the force kernels (disk-disk and disk-boundary);
+//! - [`contact`]: persistent contact state (springs, dashpots, bookkeeping) of listed pairs and
+//!   boundary contacts, which both phases use;
+//! - [`broad_phase`]: cell grid, spatial sort and the Verlet half list, carrying contact state
+//!   over at rebuilds;
+//! - [`narrow_phase`]: the contact law in the contact frame and the disk-boundary kernel;
+//! - [`pairs`]: the disk-disk sweep, on one thread or several with the same bits;
+//! - [`parallel`]: the worker threads and the fixed partition of the rows;
 //! - [`integrator`]: velocity Verlet and the critical time step;
 //! - [`energy`]: the energy ledger whose balance closes;
 //! - [`simulation`]: the state and the time loop that ties the above together;
@@ -31,6 +36,7 @@ pub mod boundary;
 pub mod broad_phase;
 pub mod cli;
 pub mod config;
+pub mod contact;
 pub mod contact_law;
 pub mod coupled_scene;
 pub mod energy;
@@ -39,6 +45,8 @@ pub mod integrator;
 pub mod narrow_phase;
 pub mod output;
 pub mod packing;
+pub mod pairs;
+pub mod parallel;
 pub mod participant;
 pub mod simulation;
 

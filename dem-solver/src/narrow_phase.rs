@@ -1,12 +1,12 @@
-//! Force kernels: disk-disk over the half list, disk-boundary over the candidate groups.
-//!
-//! Both share [`resolve`], the contact law in the contact frame. The kernels are generic over the
+//! Force kernels: the contact law in the contact frame ([`resolve`]), which the disk-disk sweep
+//! ([`crate::pairs`]) and the disk-boundary kernel here share. The kernels are generic over the
 //! normal law and a `ROLL` flag, so the dispatch happens once per step outside the loops and a
 //! scene without rolling resistance does no rolling work.
 
-use crate::body::{DiskSet, Packed};
+use crate::body::DiskSet;
 use crate::boundary::{Feature, MAX_TOUCHES, SegmentSet, Touch};
-use crate::broad_phase::{BroadPhase, PairState, Track};
+use crate::broad_phase::BroadPhase;
+use crate::contact::{Body, BoundaryContact, CompletedContact, History, Track};
 use crate::contact_law::NormalLaw;
 use crate::energy::{Dissipation, Stored};
 use serde::{Deserialize, Serialize};
@@ -42,29 +42,6 @@ pub struct Kinematics {
     pub r_eff: f64,
     /// Rolling inertia `I_r`, kg m^2 (only used with rolling resistance).
     pub roll_inertia: f64,
-}
-
-/// History a contact keeps besides the tangential spring when rolling resistance or the
-/// tangential dashpot is on.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub struct Extra {
-    /// Rolling spring angle, rad.
-    pub roll: f64,
-    /// Tangential dashpot force at the last step, N.
-    pub dashpot_t: f64,
-    /// Rolling dashpot moment at the last step, N m.
-    pub dashpot_r: f64,
-}
-
-/// The history of one contact.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub struct History {
-    /// Tangential spring displacement, m.
-    pub spring: f64,
-    /// Normal dashpot force at the last step, N.
-    pub dashpot_n: f64,
-    /// Rolling spring and the other dashpots.
-    pub extra: Extra,
 }
 
 /// The contact law in the contact frame: updates the history and returns the normal force,
@@ -174,247 +151,6 @@ pub fn book_separation<L: NormalLaw, const ROLL: bool>(
     }
 }
 
-/// One of the two bodies of a contact, for reports.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Body {
-    /// Disk with this scene index.
-    Disk(u32),
-    /// Rigid wall with this scene index.
-    Wall(u32),
-    /// The deformable boundary (at this vertex or segment feature).
-    Boundary(Feature),
-}
-
-impl std::fmt::Display for Body {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Body::Disk(k) => write!(f, "disk:{k}"),
-            Body::Wall(k) => write!(f, "wall:{k}"),
-            Body::Boundary(Feature::Face(k)) => write!(f, "boundary:segment:{k}"),
-            Body::Boundary(Feature::Corner(k)) => write!(f, "boundary:vertex:{k}"),
-        }
-    }
-}
-
-/// A contact that has ended.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct CompletedContact {
-    /// First body (always a disk).
-    pub a: Body,
-    /// Second body.
-    pub b: Body,
-    /// Time the contact began, s (first step with overlap).
-    pub start: f64,
-    /// Time it ended, s (first step without overlap).
-    pub end: f64,
-    /// Largest overlap, m.
-    pub max_overlap: f64,
-    /// Largest normal force, N.
-    pub max_normal_force: f64,
-}
-
-/// A disk's contact with a boundary feature, with its history.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct BoundaryContact {
-    /// Disk slot.
-    pub disk: u32,
-    /// Segment set (0 rigid walls, 1 deformable boundary).
-    pub set: u8,
-    /// Feature touched at the last step.
-    pub feature: Feature,
-    /// Springs and dashpots.
-    pub history: History,
-    /// Bookkeeping.
-    pub track: Track,
-    /// Closest point at the last step, m.
-    pub point: [f64; 2],
-    /// Normal force at the last step, N.
-    pub normal_force: f64,
-    /// Tangential force at the last step, N.
-    pub tangential_force: f64,
-}
-
-#[inline(always)]
-fn track(t: &mut Track, time: f64, overlap: f64, f: f64) {
-    if t.active() {
-        t.max_overlap = t.max_overlap.max(overlap);
-        t.max_force = t.max_force.max(f);
-    } else {
-        *t = Track {
-            since: time,
-            max_overlap: overlap,
-            max_force: f,
-        };
-    }
-}
-
-/// The geometry of a listed pair and its effective mass.
-#[derive(Clone, Copy)]
-struct Geometry {
-    j: usize,
-    dx: f64,
-    dy: f64,
-    rsum: f64,
-    r2: f64,
-    r: f64,
-    inv_r: f64,
-    m_eff: f64,
-}
-
-impl Geometry {
-    #[inline(always)]
-    fn of(a: &Packed, packed: &[Packed], nj: &[u32], k: usize) -> Self {
-        let j = nj[k] as usize;
-        let b = &packed[j];
-        let (dx, dy) = (a.x - b.x, a.y - b.y);
-        let r2 = dx * dx + dy * dy;
-        let rsum = a.radius + b.radius;
-        // Only pairs in contact need the square root (a pair that just separated takes it in
-        // the separation branch).
-        let r = if r2 < rsum * rsum { r2.sqrt() } else { 0.0 };
-        Geometry {
-            j,
-            dx,
-            dy,
-            rsum,
-            r2,
-            r,
-            inv_r: 1.0 / r,
-            m_eff: 1.0 / (a.inv_mass + b.inv_mass),
-        }
-    }
-}
-
-/// Disk-disk forces over the half list, added to `disks.force`; `EXTRA` must be
-/// `ROLL || c.ct_ratio > 0`.
-#[allow(clippy::too_many_arguments)]
-pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
-    law: &L,
-    c: &Coefficients,
-    disks: &mut DiskSet,
-    bp: &mut BroadPhase,
-    dt: f64,
-    time: f64,
-    d: &mut Dissipation,
-    completed: &mut Vec<CompletedContact>,
-) {
-    let n = disks.len();
-    let DiskSet {
-        packed, force, id, ..
-    } = disks;
-    let (packed, force) = (&packed[..n], &mut force[..n]);
-    let p = &mut bp.pairs;
-    let m = p.j.len();
-    let (start, nj) = (&p.start[..n + 1], &p.j[..m]);
-    let st = &mut p.state[..m];
-    // `EXTRA` (rolling or the tangential dashpot on) is a constant so the loop carries no
-    // test for it.
-    let extra_on = EXTRA || ROLL;
-    debug_assert_eq!(extra_on, ROLL || c.ct_ratio > 0.0);
-    let extra = &mut p.extra[..if extra_on { m } else { 0 }];
-    let mut acc = Dissipation::default();
-    for i in 0..n {
-        let (lo, hi) = (start[i] as usize, start[i + 1] as usize);
-        if lo == hi {
-            continue;
-        }
-        let a = packed[i];
-        let (mut fxi, mut fyi, mut ti) = (0.0, 0.0, 0.0);
-        // Software pipelining: the square root and divisions of the next pair are issued
-        // before this pair's physics, which hides their latency.
-        let mut next = Geometry::of(&a, packed, nj, lo);
-        for k in lo..hi {
-            let g = next;
-            if k + 1 < hi {
-                next = Geometry::of(&a, packed, nj, k + 1);
-            }
-            let Geometry {
-                j,
-                dx,
-                dy,
-                rsum,
-                r2,
-                r,
-                inv_r,
-                m_eff,
-            } = g;
-            let b = &packed[j];
-            if r2 >= rsum * rsum {
-                if st[k].active() {
-                    let inv_r = 1.0 / r2.sqrt();
-                    let h = History {
-                        spring: st[k].spring,
-                        dashpot_n: st[k].dashpot,
-                        extra: if extra_on { extra[k] } else { Extra::default() },
-                    };
-                    let (nx, ny) = (dx * inv_r, dy * inv_r);
-                    let (dvx, dvy) = (a.vx - b.vx, a.vy - b.vy);
-                    let vn = dvx * nx + dvy * ny;
-                    let vt = dvy * nx - dvx * ny - (a.radius * a.omega + b.radius * b.omega);
-                    let r_eff = a.radius * b.radius / rsum;
-                    let vel = [vn, vt, a.omega - b.omega];
-                    book_separation::<L, ROLL>(law, c, &h, m_eff, r_eff, vel, dt, &mut acc);
-                    let t = st[k];
-                    completed.push(CompletedContact {
-                        a: Body::Disk(id[i]),
-                        b: Body::Disk(id[j]),
-                        start: t.since,
-                        end: time,
-                        max_overlap: t.max_overlap as f64,
-                        max_normal_force: t.max_force as f64,
-                    });
-                    st[k] = PairState::IDLE;
-                    if extra_on {
-                        extra[k] = Extra::default();
-                    }
-                }
-                continue;
-            }
-            let (nx, ny) = (dx * inv_r, dy * inv_r);
-            let (dvx, dvy) = (a.vx - b.vx, a.vy - b.vy);
-            let kin = Kinematics {
-                overlap: rsum - r,
-                vn: dvx * nx + dvy * ny,
-                vt: dvy * nx - dvx * ny - (a.radius * a.omega + b.radius * b.omega),
-                wr: a.omega - b.omega,
-                m_eff,
-                r_eff: a.radius * b.radius / rsum,
-                roll_inertia: if ROLL {
-                    1.0 / (a.inv_roll_inertia() + b.inv_roll_inertia())
-                } else {
-                    0.0
-                },
-            };
-            let mut h = History {
-                spring: st[k].spring,
-                dashpot_n: st[k].dashpot,
-                extra: if extra_on { extra[k] } else { Extra::default() },
-            };
-            let (fnormal, ft, moment) = resolve::<L, ROLL>(law, c, &kin, &mut h, dt, &mut acc);
-            st[k].spring = h.spring;
-            st[k].dashpot = h.dashpot_n;
-            if extra_on {
-                extra[k] = h.extra;
-            }
-            st[k].track(time, kin.overlap, fnormal);
-            let fxk = fnormal * nx - ft * ny;
-            let fyk = fnormal * ny + ft * nx;
-            fxi += fxk;
-            fyi += fyk;
-            ti += -a.radius * ft + moment;
-            let fj = &mut force[j].0;
-            fj[0] -= fxk;
-            fj[1] -= fyk;
-            fj[2] += -b.radius * ft - moment;
-        }
-        let fi = &mut force[i].0;
-        fi[0] += fxi;
-        fi[1] += fyi;
-        fi[2] += ti;
-    }
-    d.add(&acc);
-}
-
 /// Where boundary reactions go: per rigid wall and per deformable-boundary vertex, N.
 pub struct Reactions<'a> {
     /// Force the disks exert on each rigid wall.
@@ -473,14 +209,12 @@ pub fn boundary_forces<L: NormalLaw, const ROLL: bool>(
         } else {
             Body::Boundary(o.feature)
         };
-        completed.push(CompletedContact {
-            a: Body::Disk(disks.id[o.disk as usize]),
+        completed.push(CompletedContact::new(
+            Body::Disk(disks.id[o.disk as usize]),
             b,
-            start: o.track.since,
-            end: time,
-            max_overlap: o.track.max_overlap,
-            max_normal_force: o.track.max_force,
-        });
+            &o.track,
+            time,
+        ));
     };
     let mut o = 0;
     let mut touches = [Touch {
@@ -539,7 +273,7 @@ pub fn boundary_forces<L: NormalLaw, const ROLL: bool>(
                 roll_inertia: 1.0 / (disks.packed[i].inv_inertia / 3.0),
             };
             let (fnormal, ft, moment) = resolve::<L, ROLL>(law, c, &kin, &mut history, dt, d);
-            track(&mut tr, time, kin.overlap, fnormal);
+            tr.update(time, kin.overlap, fnormal);
             let fxk = fnormal * nx - ft * ny;
             let fyk = fnormal * ny + ft * nx;
             let f = &mut disks.force[i].0;

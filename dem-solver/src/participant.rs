@@ -124,6 +124,7 @@ impl DemParticipant {
             "time": self.sim.time,
             "steps": self.sim.steps,
             "rebuilds": self.sim.broad.rebuilds,
+            "threads": self.sim.threads(),
             "contacts": self.sim.contact_count(),
             "contacts_completed": self.completed_contacts,
             "energy": e,
@@ -280,7 +281,10 @@ impl Participant for DemParticipant {
                 self.sim.disks.len()
             )));
         }
+        // The threads are how this process computes, not state: keep them.
+        let threads = self.sim.threads();
         self.sim = sim;
+        self.sim.set_threads(threads).map_err(perr)?;
         self.window = window;
         self.completed_contacts = completed;
         self.last_substep = sub;
