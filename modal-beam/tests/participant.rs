@@ -84,7 +84,12 @@ fn fem_solver_numerics_are_followed_or_said_to_be_ignored() {
         "scheme = \"generalized-alpha\"\nrho_inf = 0.0\nintegration = { kind = \"exact\" }",
     );
     assert_eq!(own.config().integration, Integration::Exact);
-    let ignored: Vec<&str> = own.config().ignored_keys().iter().map(|(k, _)| *k).collect();
+    let ignored: Vec<&str> = own
+        .config()
+        .ignored_keys()
+        .iter()
+        .map(|(k, _)| *k)
+        .collect();
     assert_eq!(ignored, ["scheme", "rho_inf"]);
     assert_eq!(b.vertex_count(), 20 * 4 + 1);
     let d = b.declare();
