@@ -231,6 +231,16 @@ fn stem(scene: &str) -> String {
         .map_or_else(|| scene.to_string(), |s| s.to_string_lossy().into_owned())
 }
 
+/// `--case-timeout`: a positive number of seconds, or none.
+fn timeout(seconds: Option<f64>) -> Result<Option<Duration>, ExitCode> {
+    match seconds {
+        Some(s) if !(s.is_finite() && s > 0.0) => Err(bad_input(format!(
+            "--case-timeout takes a positive number of seconds, got {s}"
+        ))),
+        s => Ok(s.map(Duration::from_secs_f64)),
+    }
+}
+
 /// Exit status 0 for a check that passed, 1 for one that did not.
 fn verdict(passed: bool) -> ExitCode {
     if passed {
@@ -529,13 +539,9 @@ fn main() -> ExitCode {
                 Ok(s) => s,
                 Err(status) => return status,
             };
-            let case_timeout = match case_timeout {
-                Some(s) if !(s.is_finite() && s > 0.0) => {
-                    return bad_input(format!(
-                        "--case-timeout takes a positive number of seconds, got {s}"
-                    ));
-                }
-                s => s.map(Duration::from_secs_f64),
+            let case_timeout = match timeout(case_timeout) {
+                Ok(t) => t,
+                Err(status) => return status,
             };
             let mut knobs = Vec::new();
             for p in &params {
@@ -580,12 +586,9 @@ fn main() -> ExitCode {
             mode,
             case_timeout,
         } => {
-            let case_timeout = match case_timeout {
-                Some(s) if !(s.is_finite() && s > 0.0) => {
-                    eprintln!("error: --case-timeout takes a positive number of seconds, got {s}");
-                    return ExitCode::from(2);
-                }
-                s => s.map(Duration::from_secs_f64),
+            let case_timeout = match timeout(case_timeout) {
+                Ok(t) => t,
+                Err(status) => return status,
             };
             let mut parsed = Vec::new();
             for p in &params {

@@ -223,21 +223,18 @@ fn generalized_alpha_spectral_radius_is_rho_inf() {
     // Newmark's midpoint form advances (d, v) without reading a, so its amplification is the
     // upper-left 2 x 2 block; its eigenvalues have modulus 1 at any step (a nearly defective
     // pair at -1 for omega dt = 1e5, hence the 1e-5 tolerance).
-    let a = amplification(&beam, Scheme::Newmark, phi_hi, 1e5 / w_hi);
-    let block = a.fixed_view::<2, 2>(0, 0).into_owned();
-    let r = block
-        .complex_eigenvalues()
-        .iter()
-        .map(|z| z.norm())
-        .fold(0.0, f64::max);
+    let newmark_radius = |phi, dt| {
+        let a = amplification(&beam, Scheme::Newmark, phi, dt);
+        let block = a.fixed_view::<2, 2>(0, 0).into_owned();
+        block
+            .complex_eigenvalues()
+            .iter()
+            .map(|z| z.norm())
+            .fold(0.0, f64::max)
+    };
+    let r = newmark_radius(phi_hi, 1e5 / w_hi);
     assert!((r - 1.0).abs() < 1e-5, "newmark: {r}");
-    let a = amplification(&beam, Scheme::Newmark, phi_lo, 0.05 / w_lo);
-    let block = a.fixed_view::<2, 2>(0, 0).into_owned();
-    let r = block
-        .complex_eigenvalues()
-        .iter()
-        .map(|z| z.norm())
-        .fold(0.0, f64::max);
+    let r = newmark_radius(phi_lo, 0.05 / w_lo);
     assert!((r - 1.0).abs() < 1e-12, "newmark: {r}");
 }
 
