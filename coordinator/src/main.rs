@@ -121,6 +121,10 @@ enum Command {
         /// (repeatable; default: the coupling step and the DEM substeps).
         #[arg(long = "param", value_name = "KEY=V1,V2,...")]
         params: Vec<String>,
+        /// A figure of the study whose error decides (repeatable; default: the study's own,
+        /// e.g. first_frequency_hz of a free vibration).
+        #[arg(long = "figure", value_name = "NAME")]
+        figures: Vec<String>,
         /// Override a scene value in every case (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
@@ -529,6 +533,7 @@ fn main() -> ExitCode {
             scene,
             tolerance,
             params,
+            figures,
             set,
             out,
             jobs,
@@ -555,6 +560,7 @@ fn main() -> ExitCode {
             let opts = post::accuracy::AccuracyOptions {
                 tolerance,
                 knobs,
+                figures,
                 sets: set,
                 run: post::sweep::SweepOptions {
                     jobs,

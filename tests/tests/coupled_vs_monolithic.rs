@@ -139,17 +139,7 @@ fn kill_mid_run(scene: &str, victim: &str, role: &str) {
     let out = temp_dir(&format!("kill-{victim}"));
     let child = start_long_run(scene, &out);
     let pid = child.id();
-    let (target, _) = children_of(pid)
-        .into_iter()
-        .find(|(_, cmd)| runs(cmd, victim))
-        .unwrap();
-    let killed = std::time::Instant::now();
-    Command::new("kill")
-        .args(["-9", &target.to_string()])
-        .status()
-        .unwrap();
-    let output = child.wait_with_output().unwrap();
-    let noticed = killed.elapsed().as_secs_f64();
+    let (target, output, noticed) = kill_and_wait(child, victim);
     assert!(noticed < 1.0, "{victim}: noticed after {noticed} s");
     assert_eq!(output.status.code(), Some(1));
     let err = String::from_utf8_lossy(&output.stderr);
@@ -159,6 +149,22 @@ fn kill_mid_run(scene: &str, victim: &str, role: &str) {
     );
     assert!(err.contains(&expected), "{expected}\n{err}");
     assert_nothing_left(pid, &out, victim);
+}
+
+/// SIGKILL the child of `child` that runs `victim`; wait for `child` to end. Returns the
+/// victim's pid, `child`'s output and the seconds it took to end after the kill.
+fn kill_and_wait(child: std::process::Child, victim: &str) -> (u32, std::process::Output, f64) {
+    let (target, _) = children_of(child.id())
+        .into_iter()
+        .find(|(_, cmd)| runs(cmd, victim))
+        .unwrap();
+    let killed = std::time::Instant::now();
+    Command::new("kill")
+        .args(["-9", &target.to_string()])
+        .status()
+        .unwrap();
+    let output = child.wait_with_output().unwrap();
+    (target, output, killed.elapsed().as_secs_f64())
 }
 
 #[test]
@@ -172,17 +178,7 @@ fn a_participant_killed_while_its_partner_sets_up_is_reported_within_a_second() 
         .len()
         == 2));
     std::thread::sleep(Duration::from_millis(500));
-    let (target, _) = children_of(pid)
-        .into_iter()
-        .find(|(_, cmd)| runs(cmd, "fem-solver"))
-        .unwrap();
-    let killed = std::time::Instant::now();
-    Command::new("kill")
-        .args(["-9", &target.to_string()])
-        .status()
-        .unwrap();
-    let output = child.wait_with_output().unwrap();
-    let noticed = killed.elapsed().as_secs_f64();
+    let (target, output, noticed) = kill_and_wait(child, "fem-solver");
     let err = String::from_utf8_lossy(&output.stderr);
     assert!(noticed < 1.0, "noticed after {noticed} s: {err}");
     assert_eq!(output.status.code(), Some(1), "{err}");

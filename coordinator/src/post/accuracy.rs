@@ -76,10 +76,27 @@ pub struct AccuracyOptions {
     pub tolerance: f64,
     /// The knobs; empty: the coupling step and the DEM substeps.
     pub knobs: Vec<Knob>,
+    /// The figures whose errors decide the recommendation; empty: the study's own (see
+    /// [`criterion_figures`]).
+    pub figures: Vec<String>,
     /// Overrides every case gets.
     pub sets: Vec<String>,
     /// How each case runs (jobs, mode, timeout).
     pub run: SweepOptions,
+}
+
+/// The figure each study is about: the one whose error decides, unless `--figure` says others.
+/// A scene without a study is judged by its midspan history.
+pub fn criterion_figures(scene: &Scene) -> Vec<String> {
+    let figure = match super::study_of(scene) {
+        Ok(Some(s)) => match s.name() {
+            "settle" => "static_deflection_m",
+            "bending" => "bending_stiffness_n_per_m",
+            _ => "first_frequency_hz",
+        },
+        _ => return Vec::new(),
+    };
+    vec![figure.to_string()]
 }
 
 /// The default knobs of `scene`: the coupling step from four times to half the scene's, and the
@@ -255,20 +272,25 @@ fn history_error(case: &[(f64, f64)], reference: &[(f64, f64)]) -> Option<f64> {
 fn errors(r: &Result_, reference: &Result_) -> Vec<(String, f64)> {
     FIGURES
         .iter()
-        .filter_map(|(name, _)| {
+        .map(|(name, _)| *name)
+        .filter_map(|name| {
             let (a, b) = (r.figure(name)?, reference.figure(name)?);
             (b != 0.0).then(|| (name.to_string(), ((a - b) / b).abs()))
         })
         .collect()
 }
 
-/// The largest criterion error: of the study's figures, or, for a scene without a study, of the
-/// midspan history; infinity for a case that failed or has neither.
-fn worst(r: &Result_, reference: &Result_) -> f64 {
+/// The largest error of the `criteria` figures (all the study's when empty), or, for a scene
+/// without a study, of the midspan history; infinity for a case that failed or lacks them.
+fn worst(r: &Result_, reference: &Result_, criteria: &[String]) -> f64 {
     if !r.ok() {
         return f64::INFINITY;
     }
-    let e = errors(r, reference);
+    let mut e = errors(r, reference);
+    e.retain(|(k, _)| criteria.is_empty() || criteria.contains(k));
+    if e.is_empty() && !criteria.is_empty() {
+        return f64::INFINITY;
+    }
     if e.is_empty() {
         return r
             .history
@@ -310,6 +332,11 @@ pub fn accuracy(
     out: &Path,
 ) -> Result<PathBuf, SweepError> {
     let exe = sweep::coordinator_executable()?;
+    let criteria = if opts.figures.is_empty() {
+        criterion_figures(loaded)
+    } else {
+        opts.figures.clone()
+    };
     let knobs = if opts.knobs.is_empty() {
         default_knobs(loaded)
     } else {
@@ -340,28 +367,61 @@ pub fn accuracy(
         .last()
         .cloned()
         .expect("the plan ends with the reference");
-    // The coarsest value of each knob that kept every error within the tolerance on its own.
-    let combined: Vec<(String, String)> = knobs
+    // Combinations of the knob values that kept the errors within the tolerance on their own,
+    // cheapest first by the product of their measured speed-ups; a combination can still fail
+    // (a DEM step past its limit) or miss the tolerance, so up to three are tried.
+    let written_wall = results
+        .iter()
+        .find(|r| r.role == "as written")
+        .and_then(|r| r.wall_s);
+    let passing: Vec<Vec<(String, f64)>> = knobs
         .iter()
         .enumerate()
-        .filter_map(|(k, knob)| {
-            let passing = (0..knob.values.len()).find(|&i| {
-                results
-                    .iter()
-                    .find(|r| r.name == format!("k{k}-{i}"))
-                    .is_some_and(|r| worst(r, &reference) <= opts.tolerance)
-            })?;
-            Some((knob.key.clone(), knob.values[passing].clone()))
+        .map(|(k, knob)| {
+            (0..knob.values.len())
+                .filter_map(|i| {
+                    let r = results.iter().find(|r| r.name == format!("k{k}-{i}"))?;
+                    (worst(r, &reference, &criteria) <= opts.tolerance)
+                        .then_some((knob.values[i].clone(), r.wall_s? / written_wall?))
+                })
+                .collect()
         })
         .collect();
-    if combined.len() > 1 && reference.ok() {
-        let extra = vec![case("combined", combined, "combined")];
-        results.extend(run_batch(
-            &exe, scene, &base, out, &opts.run, &extra, started,
-        ));
-        plan.extend(extra);
+    let mut combos: Vec<(Vec<(String, String)>, f64)> = vec![(Vec::new(), 1.0)];
+    for (knob, values) in knobs.iter().zip(&passing) {
+        combos = combos
+            .into_iter()
+            .flat_map(|(set, cost)| {
+                values.iter().map(move |(v, c)| {
+                    let mut next = set.clone();
+                    next.push((knob.key.clone(), v.clone()));
+                    (next, cost * c)
+                })
+            })
+            .collect();
     }
-    write_outputs(loaded, &knobs, opts, &results, out)
+    let cheapest_single = passing
+        .iter()
+        .flatten()
+        .map(|(_, c)| *c)
+        .fold(f64::INFINITY, f64::min);
+    combos.retain(|(set, cost)| set.len() > 1 && *cost < cheapest_single);
+    combos.sort_by(|a, b| a.1.total_cmp(&b.1));
+    if knobs.len() > 1 && reference.ok() {
+        for (n, (set, _)) in combos.into_iter().take(3).enumerate() {
+            let extra = vec![case(&format!("combined-{n}"), set, "combined")];
+            let ran = run_batch(&exe, scene, &base, out, &opts.run, &extra, started);
+            let done = ran
+                .iter()
+                .any(|r| worst(r, &reference, &criteria) <= opts.tolerance);
+            results.extend(ran);
+            plan.extend(extra);
+            if done {
+                break;
+            }
+        }
+    }
+    write_outputs(loaded, &knobs, &criteria, opts, &results, out)
 }
 
 /// Run the cases of `plan` not already finished in `out` (same overrides recorded in
@@ -429,6 +489,7 @@ fn run_batch(
 fn write_outputs(
     scene: &Scene,
     knobs: &[Knob],
+    criteria: &[String],
     opts: &AccuracyOptions,
     results: &[Result_],
     out: &Path,
@@ -447,7 +508,7 @@ fn write_outputs(
         .iter()
         .map(|r| FrontPoint {
             label: r.name.clone(),
-            error: worst(r, reference),
+            error: worst(r, reference, criteria),
             throughput: throughput(r).unwrap_or(0.0),
         })
         .collect();
@@ -544,7 +605,7 @@ fn write_outputs(
             "compute_time_s": r.compute_s,
             "figures": r.figures.iter().filter(|(k, _)| FIGURES.iter().any(|(f, m)| f == k || *m == Some(k.as_str()))).map(|(k, v)| (k.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
             "errors": errors(r, reference).into_iter().map(|(k, v)| (k, json!(v))).collect::<serde_json::Map<_, _>>(),
-            "worst_error": if worst(r, reference).is_finite() { json!(worst(r, reference)) } else { Value::Null },
+            "worst_error": if worst(r, reference, criteria).is_finite() { json!(worst(r, reference, criteria)) } else { Value::Null },
             "w_mid_history_error": r.history.as_ref().zip(reference.history.as_ref()).and_then(|(a, b)| history_error(a, b)),
             "interface_energy_error": r.interface_energy_error,
         })
@@ -552,6 +613,7 @@ fn write_outputs(
     let report = json!({
         "scene": scene.source,
         "tolerance": opts.tolerance,
+        "criteria": if criteria.is_empty() { json!(["w_mid history"]) } else { json!(criteria) },
         "knobs": knobs.iter().map(|k| json!({"key": k.key, "values": k.values, "model_knob": k.model})).collect::<Vec<_>>(),
         "reference": {
             "kind": "finest value of every knob, run (not extrapolated); see convergence",
@@ -581,7 +643,7 @@ fn write_outputs(
     let cell = |v: Option<f64>| v.map_or_else(String::new, |x| format!("{x}"));
     for r in results {
         let settings: Vec<String> = r.values.iter().map(|(k, v)| format!("{k}={v}")).collect();
-        let w = worst(r, reference);
+        let w = worst(r, reference, criteria);
         let _ = writeln!(
             csv,
             "{},{},{},{},{},{},{},{},{}",
@@ -605,10 +667,17 @@ fn write_outputs(
     std::fs::write(&csv_path, csv).map_err(io(&csv_path))?;
 
     let mut md = format!(
-        "# Accuracy of {}\n\nTolerance {} (relative, on the study's figures); errors are against \
-         the reference (every knob at its finest value), i.e. discretization errors. Wall time \
-         is the run's loop. Machine-readable: `accuracy.json`, `accuracy.csv`.\n\n",
-        scene.source, opts.tolerance
+        "# Accuracy of {}\n\nTolerance {} (relative) on {}; errors are against the reference \
+         (every knob at its finest value), i.e. discretization errors; every figure's error is in \
+         `accuracy.json`. Wall time is the run's loop. Machine-readable: `accuracy.json`, \
+         `accuracy.csv`.\n\n",
+        scene.source,
+        opts.tolerance,
+        if criteria.is_empty() {
+            "the midspan history".to_string()
+        } else {
+            criteria.join(", ")
+        }
     );
     match recommended {
         Some(i) => {
@@ -633,7 +702,7 @@ fn write_outputs(
     let num = |v: Option<f64>| v.map_or_else(|| "-".into(), |x| format!("{x:.3e}"));
     for r in results {
         let settings: Vec<String> = r.values.iter().map(|(k, v)| format!("{k}={v}")).collect();
-        let w = worst(r, reference);
+        let w = worst(r, reference, criteria);
         let _ = writeln!(
             md,
             "| {}{} | {} | {} | {} | {} | {} | {} |",
@@ -752,8 +821,8 @@ mod tests {
         let reference = result("reference", &[], Some(10.0));
         let mut bad = result("k0-0", &[], Some(10.0));
         bad.status = "unstable".into();
-        assert!(worst(&bad, &reference).is_infinite());
+        assert!(worst(&bad, &reference, &[]).is_infinite());
         let good = result("k0-1", &[], Some(10.1));
-        assert!((worst(&good, &reference) - 0.01).abs() < 1e-12);
+        assert!((worst(&good, &reference, &[]) - 0.01).abs() < 1e-12);
     }
 }
