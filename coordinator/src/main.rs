@@ -617,7 +617,14 @@ fn main() -> ExitCode {
                 mode: mode.to_string(),
                 case_timeout,
             };
-            match post::sweep::sweep(&scene, &parsed, &set, &out, &opts) {
+            let exe = match post::sweep::coordinator_executable() {
+                Ok(exe) => exe,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::FAILURE;
+                }
+            };
+            match post::sweep::sweep(&exe, &scene, &parsed, &set, &out, &opts) {
                 Ok(table) => {
                     println!("sweep table written to {}", table.display());
                     ExitCode::SUCCESS

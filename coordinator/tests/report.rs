@@ -329,11 +329,11 @@ fn sweep_params() -> Vec<(String, Vec<String>)> {
 
 #[test]
 fn a_sweep_runs_every_case_and_tabulates_them() {
-    use coordinator::post::sweep::sweep_with;
+    use coordinator::post::sweep::sweep;
     let out = out_dir("sweep");
     let exe = Path::new(env!("CARGO_BIN_EXE_coordinator"));
     let base = vec!["duration=0.1".to_string()];
-    let table = sweep_with(
+    let table = sweep(
         exe,
         "dummy-oscillator",
         &sweep_params(),
@@ -385,7 +385,7 @@ fn a_sweep_runs_every_case_and_tabulates_them() {
 
 #[test]
 fn a_failing_case_is_listed_and_the_others_still_run() {
-    use coordinator::post::sweep::{SweepError, sweep_with};
+    use coordinator::post::sweep::{SweepError, sweep};
     let out = out_dir("sweep-fail");
     let exe = Path::new(env!("CARGO_BIN_EXE_coordinator"));
     let params = vec![(
@@ -393,7 +393,7 @@ fn a_failing_case_is_listed_and_the_others_still_run() {
         vec!["1e-4".into(), "-1.0".into()],
     )];
     let base = vec!["duration=0.05".to_string()];
-    let err = sweep_with(
+    let err = sweep(
         exe,
         "dummy-oscillator",
         &params,
@@ -616,15 +616,9 @@ fn a_sweep_runs_at_most_jobs_cases_at_once() {
         "coupling.dt".to_string(),
         (1..=5).map(|i| format!("{i}e-4")).collect(),
     )];
-    let table = coordinator::post::sweep::sweep_with(
-        &exe,
-        "any",
-        &params,
-        &[],
-        &out,
-        &options(2, "coupled"),
-    )
-    .unwrap();
+    let table =
+        coordinator::post::sweep::sweep(&exe, "any", &params, &[], &out, &options(2, "coupled"))
+            .unwrap();
     let mut events: Vec<(u128, i32)> = std::fs::read_to_string(&log)
         .unwrap()
         .lines()
@@ -652,7 +646,7 @@ fn a_sweep_runs_at_most_jobs_cases_at_once() {
 
 #[test]
 fn a_case_past_its_time_is_stopped_and_the_sweep_goes_on() {
-    use coordinator::post::sweep::{SweepError, SweepOptions, sweep_with};
+    use coordinator::post::sweep::{SweepError, SweepOptions, sweep};
     // Real coupled runs of the dummies: the long case is interrupted as by Ctrl-C, so it must
     // stop its participants and leave nothing behind; the short one completes.
     let out = out_dir("sweep-timeout");
@@ -668,7 +662,7 @@ fn a_case_past_its_time_is_stopped_and_the_sweep_goes_on() {
     // taken as much as the system was given) and the stability guard would stop the case
     // itself; this test is about the time limit, so the guard only records.
     let sets = ["guard.enabled=false".to_string()];
-    let err = sweep_with(exe, "dummy-oscillator", &params, &sets, &out, &opts).unwrap_err();
+    let err = sweep(exe, "dummy-oscillator", &params, &sets, &out, &opts).unwrap_err();
     let SweepError::CasesFailed { table, failed } = err else {
         panic!("expected a failed case, got {err:?}")
     };

@@ -19,6 +19,13 @@ macro_rules! MIDSPAN_LOAD {
     };
 }
 
+/// The reference strip on 40 elements under the reference data's load.
+macro_rules! LOADED_STRIP {
+    () => {
+        concat!(reference_strip!(), "elements = 40\n", MIDSPAN_LOAD!())
+    };
+}
+
 /// [`reference_strip!`] on its 40 elements.
 pub const REFERENCE_STRIP: &str = concat!(reference_strip!(), "elements = 40\n");
 
@@ -40,9 +47,7 @@ pub const SCENES: [BuiltinScene; 3] = [
         description: "clamped-clamped strip released from its deflection under 10 N at midspan; \
                       midspan w(t) over 0.08 s (compare transient_EB_modal_cc.csv)",
         toml: concat!(
-            reference_strip!(),
-            "elements = 40\n",
-            MIDSPAN_LOAD!(),
+            LOADED_STRIP!(),
             r#"
 [analysis]
 kind = "transient"
@@ -59,9 +64,7 @@ start = "static"
         name: "cc-static-point",
         description: "clamped-clamped strip, 10 N up at midspan: w = PL^3/192EI = 0.8267 mm",
         toml: concat!(
-            reference_strip!(),
-            "elements = 40\n",
-            MIDSPAN_LOAD!(),
+            LOADED_STRIP!(),
             r#"
 [analysis]
 kind = "static"

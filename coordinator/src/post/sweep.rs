@@ -167,8 +167,9 @@ pub(crate) struct Outcome {
     pub(crate) summary: Option<serde_json::Value>,
 }
 
-/// The `coordinator` executable: this program if it is the coordinator, else the one beside it.
-pub(crate) fn coordinator_executable() -> Result<PathBuf, SweepError> {
+/// The `coordinator` executable: this program if it is the coordinator, else the one beside it
+/// (what [`sweep`] runs unless told otherwise).
+pub fn coordinator_executable() -> Result<PathBuf, SweepError> {
     if let Ok(exe) = std::env::current_exe()
         && exe.file_stem().is_some_and(|s| s == "coordinator")
     {
@@ -192,25 +193,6 @@ pub struct SweepOptions {
 /// How long an interrupted case may take to stop before it is killed.
 const STOP_GRACE: Duration = Duration::from_secs(10);
 
-/// Run the sweep with the `coordinator` executable found beside this program; see
-/// [`sweep_with`].
-pub fn sweep(
-    scene: &str,
-    params: &[(String, Vec<String>)],
-    base_sets: &[String],
-    out: &Path,
-    opts: &SweepOptions,
-) -> Result<PathBuf, SweepError> {
-    sweep_with(
-        &coordinator_executable()?,
-        scene,
-        params,
-        base_sets,
-        out,
-        opts,
-    )
-}
-
 /// Run every case of `params` as `EXE run SCENE --quiet --mode MODE --out OUT/<case> --set ...`
 /// (the `base_sets` first, then the case's values), `opts.jobs` at once; then write
 /// `OUT/sweep.csv` and `OUT/sweep.md` and return the path of `sweep.md`. A case's console output
@@ -219,7 +201,7 @@ pub fn sweep(
 /// With more than one job the cases share the machine, so their coupled runs are not pinned to
 /// CPUs (`coupling.placement = "off"`, unless the sweep sets it): every case would otherwise
 /// claim the same CPUs.
-pub fn sweep_with(
+pub fn sweep(
     exe: &Path,
     scene: &str,
     params: &[(String, Vec<String>)],
