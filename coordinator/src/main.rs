@@ -235,6 +235,14 @@ fn stem(scene: &str) -> String {
         .map_or_else(|| scene.to_string(), |s| s.to_string_lossy().into_owned())
 }
 
+/// `--param KEY=V1,V2,...` arguments, each split into its key and values.
+fn parameters(specs: &[String]) -> Result<Vec<(String, Vec<String>)>, ExitCode> {
+    specs
+        .iter()
+        .map(|p| post::sweep::parse_param(p).map_err(bad_input))
+        .collect()
+}
+
 /// `--case-timeout`: a positive number of seconds, or none.
 fn timeout(seconds: Option<f64>) -> Result<Option<Duration>, ExitCode> {
     match seconds {
@@ -548,13 +556,13 @@ fn main() -> ExitCode {
                 Ok(t) => t,
                 Err(status) => return status,
             };
-            let mut knobs = Vec::new();
-            for p in &params {
-                match post::sweep::parse_param(p) {
-                    Ok((key, values)) => knobs.push(post::accuracy::Knob::new(&key, values)),
-                    Err(e) => return bad_input(e),
-                }
-            }
+            let knobs = match parameters(&params) {
+                Ok(p) => p
+                    .into_iter()
+                    .map(|(key, values)| post::accuracy::Knob::new(&key, values))
+                    .collect(),
+                Err(status) => return status,
+            };
             let out = out
                 .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-accuracy", stem(&scene))));
             let opts = post::accuracy::AccuracyOptions {
@@ -596,16 +604,10 @@ fn main() -> ExitCode {
                 Ok(t) => t,
                 Err(status) => return status,
             };
-            let mut parsed = Vec::new();
-            for p in &params {
-                match post::sweep::parse_param(p) {
-                    Ok(param) => parsed.push(param),
-                    Err(e) => {
-                        eprintln!("error: {e}");
-                        return ExitCode::from(2);
-                    }
-                }
-            }
+            let parsed = match parameters(&params) {
+                Ok(p) => p,
+                Err(status) => return status,
+            };
             let out =
                 out.unwrap_or_else(|| PathBuf::from("out").join(format!("{}-sweep", stem(&scene))));
             let mode = match mode {
