@@ -122,7 +122,8 @@ enum Command {
         #[arg(long = "param", value_name = "KEY=V1,V2,...")]
         params: Vec<String>,
         /// A figure of the study whose error decides (repeatable; default: the study's own,
-        /// e.g. first_frequency_hz of a free vibration).
+        /// e.g. first_frequency_hz of a free vibration), or w_mid_history, or
+        /// interface_energy_error (its value: the share of the moved work the interface lost).
         #[arg(long = "figure", value_name = "NAME")]
         figures: Vec<String>,
         /// Override a scene value in every case (repeatable).

@@ -286,21 +286,34 @@ fn worst(r: &Result_, reference: &Result_, criteria: &[String]) -> f64 {
     if !r.ok() {
         return f64::INFINITY;
     }
-    let mut e = errors(r, reference);
-    e.retain(|(k, _)| criteria.is_empty() || criteria.contains(k));
-    if e.is_empty() && !criteria.is_empty() {
-        return f64::INFINITY;
-    }
-    if e.is_empty() {
-        return r
-            .history
+    let history = || {
+        r.history
             .as_ref()
             .zip(reference.history.as_ref())
             .and_then(|(a, b)| history_error(a, b))
-            .unwrap_or(f64::INFINITY);
+    };
+    let mut e = errors(r, reference);
+    e.retain(|(k, _)| criteria.is_empty() || criteria.contains(k));
+    // The two measures every scene has, by name.
+    for (name, value) in [(HISTORY, history()), (ENERGY, r.interface_energy_error)] {
+        if criteria.iter().any(|c| c == name) {
+            e.push((name.to_string(), value.unwrap_or(f64::INFINITY)));
+        }
+    }
+    if e.is_empty() && criteria.is_empty() {
+        return history().unwrap_or(f64::INFINITY);
+    }
+    if e.len() < criteria.len() {
+        return f64::INFINITY;
     }
     e.iter().map(|(_, v)| *v).fold(0.0, f64::max)
 }
+
+/// `--figure` names of the midspan history's error against the reference and of the interface
+/// energy error (its value itself: the energy should close whatever the reference does).
+pub const HISTORY: &str = "w_mid_history";
+/// See [`HISTORY`].
+pub const ENERGY: &str = "interface_energy_error";
 
 /// Observed order of convergence of `figure` on a knob from its three finest values (others as
 /// written): `ln(|f1 - f2| / |f2 - f3|) / ln(r)`, `r` the ratio of the values' spacing.
@@ -683,8 +696,8 @@ fn write_outputs(
         Some(i) => {
             let _ = writeln!(
                 md,
-                "**Recommended**: `{}` ({}), worst error {:.2e}, {} faster than the scene as \
-                 written.\n",
+                "**Recommended**: `{}` ({}), worst error {:.2e}, speed-up over the scene as \
+                 written {}.\n",
                 results[i].name,
                 results[i]
                     .values
