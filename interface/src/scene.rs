@@ -210,12 +210,25 @@ pub fn from_value<T: serde::de::DeserializeOwned>(
             })
             .map(|k| vec![k.clone()])
     });
-    path.extend(located.unwrap_or_default());
-    // A missing key is reported at its table: name it.
-    if let Some(rest) = reason.strip_prefix("missing field `")
-        && let Some((name, _)) = rest.split_once('`')
+    // A missing key is reported at its table: name it. The position toml gives for it may be
+    // that of a plain key of the same table (`density`, when `ends` is missing), which is then
+    // not part of the path; a sub-table's name is.
+    match reason
+        .strip_prefix("missing field `")
+        .and_then(|rest| rest.split_once('`'))
     {
-        path.push(name.to_string());
+        Some((name, _)) => {
+            let mut within = located.unwrap_or_default();
+            if within
+                .last()
+                .is_some_and(|_| !names_a_table(&value, &within))
+            {
+                within.pop();
+            }
+            path.extend(within);
+            path.push(name.to_string());
+        }
+        None => path.extend(located.unwrap_or_default()),
     }
     let field = if path.is_empty() {
         "(top level)".to_string()
@@ -223,6 +236,28 @@ pub fn from_value<T: serde::de::DeserializeOwned>(
         path.join(".")
     };
     Err(SceneError::field(source, FieldError::new(field, reason)))
+}
+
+/// Whether `path` (keys, `name[i]` for an array's element) leads to a table in `value`.
+fn names_a_table(value: &toml::Value, path: &[String]) -> bool {
+    let mut v = value;
+    for part in path {
+        let (key, index) = match part.split_once('[') {
+            Some((k, i)) => (k, i.trim_end_matches(']').parse::<usize>().ok()),
+            None => (part.as_str(), None),
+        };
+        let Some(next) = v.get(key) else {
+            return false;
+        };
+        v = match index {
+            Some(i) => match next.get(i) {
+                Some(e) => e,
+                None => return false,
+            },
+            None => next,
+        };
+    }
+    v.is_table()
 }
 
 /// The dotted path of the key whose line holds byte `offset` of TOML `text` (as written by
@@ -300,4 +335,52 @@ pub fn accepting(mut e: SceneError, keys: &[&str]) -> SceneError {
         );
     }
     e
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    #[allow(dead_code)]
+    struct Strip {
+        length: f64,
+        density: f64,
+        ends: [String; 2],
+        walls: Vec<Wall>,
+    }
+
+    #[derive(Debug, serde::Deserialize)]
+    #[allow(dead_code)]
+    struct Wall {
+        from: f64,
+        to: f64,
+    }
+
+    fn field_of(text: &str) -> String {
+        let value: toml::Value = toml::Value::Table(text.parse().unwrap());
+        match from_value::<Strip>("t", "beam", value).unwrap_err().kind {
+            SceneErrorKind::Field(f) => f.field,
+            other => panic!("{other:?}"),
+        }
+    }
+
+    /// A missing key is named in its own table, never under a plain key beside it (found with
+    /// a `[beam]` lacking `ends`: `beam.density.ends`).
+    #[test]
+    fn a_missing_key_is_named_in_its_table() {
+        assert_eq!(
+            field_of("length = 1.0\ndensity = 2.0\nwalls = []\n"),
+            "beam.ends"
+        );
+        assert_eq!(
+            field_of("length = 1.0\ndensity = 2.0\nends = [\"a\", \"b\"]\n[[walls]]\nfrom = 0.0\n"),
+            "beam.walls[0].to"
+        );
+        assert_eq!(
+            field_of("length = 1.0\ndensity = \"x\"\nends = [\"a\", \"b\"]\nwalls = []\n"),
+            "beam.density"
+        );
+    }
 }

@@ -290,3 +290,35 @@ pub fn figures(study: &Study, table: &toml::Table, dir: &Path) -> Result<Value, 
 fn beam_mass_per_length(beam: &BeamConfig) -> f64 {
     beam.density * beam.width * beam.thickness + beam.added_mass_per_length
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scene(extra: &str) -> toml::Table {
+        format!("{}elements = 40\n{extra}", fem_solver::reference_strip!())
+            .parse()
+            .unwrap()
+    }
+
+    #[test]
+    fn the_reference_beam_is_fem_solvers_table_when_it_reads_it() {
+        let (beam, note) = reference_beam(&scene("scheme = \"newmark\"\n")).unwrap();
+        assert_eq!(beam.elements, 40);
+        assert!(note.is_none());
+    }
+
+    /// Another solver's keys in `[beam]` (the Python example's `modes`): the strip alone, on 100
+    /// elements, said so; a strip without its ends is still an error naming the key.
+    #[test]
+    fn another_beams_table_gives_its_strip_and_says_so() {
+        let (beam, note) = reference_beam(&scene("modes = 8\nvertices = 21\n")).unwrap();
+        assert_eq!(beam.elements, 100);
+        assert_eq!(beam.length, 0.5);
+        assert!(note.unwrap().contains("100 elements"));
+        let mut no_ends = scene("modes = 8\n");
+        no_ends["beam"].as_table_mut().unwrap().remove("ends");
+        let e = reference_beam(&no_ends).unwrap_err();
+        assert!(e.contains("beam.ends"), "{e}");
+    }
+}
