@@ -328,11 +328,10 @@ fn observed_order(knob: &Knob, results: &[Result_], k: usize, figure: &str) -> O
     };
     let ((h1, f1), (h2, f2), (h3, f3)) = (value(n - 3)?, value(n - 2)?, value(n - 1)?);
     let ratio = (h1 / h2).max(h2 / h1);
+    if ((h2 / h3).max(h3 / h2) - ratio).abs() > 1e-6 * ratio {
+        return None; // not a geometric sequence: no single ratio to take the order over
+    }
     let (d1, d2) = ((f1 - f2).abs(), (f2 - f3).abs());
-    ((h2 / h3).max(h3 / h2) - ratio)
-        .abs()
-        .lt(&(1e-6 * ratio))
-        .then_some(())?;
     (d1 > 0.0 && d2 > 0.0 && ratio > 1.0).then(|| (d1 / d2).ln() / ratio.ln())
 }
 
