@@ -13,7 +13,7 @@ use crate::scene::Scene;
 pub const ENTRY: Entry = Entry {
     name: "modal-beam",
     role: Role::Beam,
-    about: "uniform Euler-Bernoulli strip by its closed-form modes, each stepped exactly",
+    about: "uniform Euler-Bernoulli strip by its closed-form modes, stepped exactly or by generalized-alpha",
     launch: Launch::Own("modal-beam"),
     source_id: modal_beam::SOURCE_ID,
     build,
