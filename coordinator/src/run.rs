@@ -463,8 +463,11 @@ fn drive<B: Link, D: Link>(
         ]
         .map(String::from),
     );
-    // The push-up of the studies, from the beam's load table in the documented form.
-    let point_loads = registry::facts(Role::Beam, scene).point_loads;
+    // What the solvers say of the scene, once (the beam's includes a modal analysis): for the
+    // guard, the summary, and the push-up of the studies from the beam's load table.
+    let beam_facts = registry::facts(Role::Beam, scene);
+    let dem_facts = registry::facts(Role::Dem, scene);
+    let point_loads = beam_facts.point_loads.as_ref();
     if point_loads.is_some() {
         columns.push("beam.load".into());
     }
@@ -479,7 +482,7 @@ fn drive<B: Link, D: Link>(
         row.extend_from_slice(dem_obs);
         row.extend_from_slice(&s.impulse_to_beam);
         row.extend_from_slice(&s.impulse_from_dem);
-        if let Some(loads) = &point_loads {
+        if let Some(loads) = point_loads {
             row.push(registry::applied_point_load(loads, step as f64 * dt));
         }
         series.row(&row).map_err(io("cannot write timeseries.csv"))
@@ -504,7 +507,7 @@ fn drive<B: Link, D: Link>(
 
     let mut guard = Guard::new(
         scene.guard,
-        guard_context(scene),
+        guard_context(scene, &beam_facts, &dem_facts),
         &beam_hs.declaration.observables,
         &dem_hs.declaration.observables,
     );
@@ -632,7 +635,7 @@ fn drive<B: Link, D: Link>(
         "scene": scene.source,
         "duration_s": scene.duration,
         "coupling_dt_s": dt,
-        "dem_substeps": registry::facts(Role::Dem, scene).substeps,
+        "dem_substeps": dem_facts.substeps,
         "steps": steps,
         "first_step": first_step,
         "interface_vertices": n,
@@ -675,9 +678,7 @@ fn drive<B: Link, D: Link>(
 /// What the guard knows of the run for its diagnoses: the scheme and steps, and what the
 /// chosen solvers say of the beam (mass, first frequency, integrator) and of the layer (height,
 /// substeps, gravity).
-fn guard_context(scene: &Scene) -> guard::Context {
-    let beam = registry::facts(Role::Beam, scene);
-    let dem = registry::facts(Role::Dem, scene);
+fn guard_context(scene: &Scene, beam: &registry::Facts, dem: &registry::Facts) -> guard::Context {
     guard::Context {
         beam_undamped: beam.undamped,
         layer_height: dem.layer_height,
