@@ -118,7 +118,7 @@ pub fn migrate(mut table: toml::Table) -> Result<(toml::Table, Vec<String>), Fie
                         format!("moves to `{new}`, which the scene already has"),
                     ));
                 }
-                put(&mut table, new, value)?;
+                super::set_path(&mut table, new, value)?;
                 notes.push(format!("{old} -> {new}"));
             }
             None => notes.push(format!(
@@ -133,23 +133,6 @@ fn take(table: &mut toml::Table, path: &str) -> Option<toml::Value> {
     match path.split_once('.') {
         None => table.remove(path),
         Some((head, rest)) => take(table.get_mut(head)?.as_table_mut()?, rest),
-    }
-}
-
-fn put(table: &mut toml::Table, path: &str, value: toml::Value) -> Result<(), FieldError> {
-    match path.split_once('.') {
-        None => {
-            table.insert(path.to_string(), value);
-            Ok(())
-        }
-        Some((head, rest)) => {
-            let inner = table
-                .entry(head.to_string())
-                .or_insert_with(|| toml::Value::Table(toml::Table::new()))
-                .as_table_mut()
-                .ok_or_else(|| FieldError::new(head, "must be a table"))?;
-            put(inner, rest, value)
-        }
     }
 }
 

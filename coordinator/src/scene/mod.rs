@@ -195,7 +195,11 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), F
     let parsed: toml::Table = format!("v = {}", value.trim())
         .parse()
         .map_err(|e| FieldError::new(key, format!("value `{}` is not TOML: {e}", value.trim())))?;
-    let value = parsed["v"].clone();
+    set_path(table, key, parsed["v"].clone())
+}
+
+/// Put `value` at the dotted path `key` of `table`, creating the tables on the way.
+pub fn set_path(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), FieldError> {
     let mut parts: Vec<&str> = key.split('.').collect();
     let last = parts
         .pop()
