@@ -232,6 +232,11 @@ fn result_of(planned: &Planned, o: &Outcome, dir: &Path) -> Result_ {
 }
 
 impl Result_ {
+    /// Its midspan history's error against the reference's, if both have one.
+    fn history_error(&self, reference: &Result_) -> Option<f64> {
+        history_error(self.history.as_ref()?, reference.history.as_ref()?)
+    }
+
     fn figure(&self, name: &str) -> Option<f64> {
         self.figures
             .iter()
@@ -286,12 +291,7 @@ fn worst(r: &Result_, reference: &Result_, criteria: &[String]) -> f64 {
     if !r.ok() {
         return f64::INFINITY;
     }
-    let history = || {
-        r.history
-            .as_ref()
-            .zip(reference.history.as_ref())
-            .and_then(|(a, b)| history_error(a, b))
-    };
+    let history = || r.history_error(reference);
     let mut e = errors(r, reference);
     e.retain(|(k, _)| criteria.is_empty() || criteria.contains(k));
     // The two measures every scene has, by name.
@@ -617,8 +617,8 @@ fn write_outputs(
             "compute_time_s": r.compute_s,
             "figures": r.figures.iter().filter(|(k, _)| FIGURES.iter().any(|(f, m)| f == k || *m == Some(k.as_str()))).map(|(k, v)| (k.clone(), json!(v))).collect::<serde_json::Map<_, _>>(),
             "errors": errors(r, reference).into_iter().map(|(k, v)| (k, json!(v))).collect::<serde_json::Map<_, _>>(),
-            "worst_error": if worst(r, reference, criteria).is_finite() { json!(worst(r, reference, criteria)) } else { Value::Null },
-            "w_mid_history_error": r.history.as_ref().zip(reference.history.as_ref()).and_then(|(a, b)| history_error(a, b)),
+            "worst_error": Some(worst(r, reference, criteria)).filter(|w| w.is_finite()),
+            "w_mid_history_error": r.history_error(reference),
             "interface_energy_error": r.interface_energy_error,
         })
     };
@@ -666,12 +666,7 @@ fn write_outputs(
             cell(r.wall_s),
             cell(r.compute_s),
             cell(w.is_finite().then_some(w)),
-            cell(
-                r.history
-                    .as_ref()
-                    .zip(reference.history.as_ref())
-                    .and_then(|(a, b)| history_error(a, b))
-            ),
+            cell(r.history_error(reference)),
             cell(r.interface_energy_error),
         );
     }
@@ -728,11 +723,7 @@ fn write_outputs(
             r.status,
             num(r.wall_s),
             num(w.is_finite().then_some(w)),
-            num(r
-                .history
-                .as_ref()
-                .zip(reference.history.as_ref())
-                .and_then(|(a, b)| history_error(a, b))),
+            num(r.history_error(reference)),
             num(r.interface_energy_error),
         );
     }
