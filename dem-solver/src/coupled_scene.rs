@@ -78,13 +78,7 @@ pub fn validate_scene_table(
     }
     let substeps = match own.remove("substeps") {
         None => 1,
-        Some(toml::Value::Integer(n)) if n >= 1 => n as usize,
-        Some(other) => {
-            return Err(field(FieldError::new(
-                "dem.substeps",
-                format!("must be a whole number of at least 1, got {other}"),
-            )));
-        }
+        Some(v) => interface::scene::count("dem.substeps", &v).map_err(field)?,
     };
     let config: SceneConfig = interface::scene::from_value(source, "dem", toml::Value::Table(own))
         .map_err(|e| interface::scene::accepting(shared(e), &KEYS))?;

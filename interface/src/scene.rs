@@ -76,6 +76,18 @@ pub fn in_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), FieldEr
     }
 }
 
+/// A count given as a TOML value: a whole number of at least 1 (`dem.substeps`, whichever
+/// granular participant reads it).
+pub fn count(field: &str, value: &toml::Value) -> Result<usize, FieldError> {
+    match value {
+        toml::Value::Integer(n) if *n >= 1 => Ok(*n as usize),
+        other => Err(FieldError::new(
+            field,
+            format!("must be a whole number of at least 1, got {other}"),
+        )),
+    }
+}
+
 /// A scene file that could not be used: the file, then the field and the reason.
 #[derive(Debug)]
 pub struct SceneError {

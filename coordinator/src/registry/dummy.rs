@@ -182,14 +182,8 @@ fn build_layer(scene: &Scene, _out: Option<PathBuf>) -> Result<Box<dyn Participa
 fn substeps(scene: &Scene) -> Result<usize, SceneError> {
     match scene.table.get("dem").and_then(|d| d.get("substeps")) {
         None => Ok(1),
-        Some(toml::Value::Integer(n)) if *n >= 1 => Ok(*n as usize),
-        Some(other) => Err(SceneError::field(
-            &scene.source,
-            FieldError::new(
-                "dem.substeps",
-                format!("must be a whole number of at least 1, got {other}"),
-            ),
-        )),
+        Some(v) => interface::scene::count("dem.substeps", v)
+            .map_err(|e| SceneError::field(&scene.source, e)),
     }
 }
 
