@@ -66,6 +66,10 @@ fn the_dummy_oscillator_converges_at_second_order_and_the_recommendation_holds()
         .find(|c| c["figure"] == "w_mid history")
         .and_then(|c| c["observed_order"].as_f64())
         .expect("an observed order");
+    // Serial DEM-first is second order in the coupling step. The order is taken from errors
+    // against a reference only twice finer than the finest case, which biases it upwards (2.3
+    // measured), so the band is [1.5, 3): wide enough for that bias, narrow enough that a first-
+    // order exchange (1.0) or a broken study (no order) fails.
     assert!((1.5..3.0).contains(&order), "observed order {order}");
     // A second invocation runs nothing again.
     let (code, err) = coordinator(&args);
