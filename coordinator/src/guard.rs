@@ -23,6 +23,7 @@
 use serde::Deserialize;
 use serde_json::{Value, json};
 
+use crate::implicit::{ImplicitConfig, StepIterations};
 use crate::scene::CouplingScheme;
 use crate::scheme::InterfaceState;
 
@@ -110,7 +111,8 @@ pub struct Violation {
     pub t: f64,
     /// The step (1-based: steps done).
     pub step: u64,
-    /// The check: "non-finite", "interface-energy", "energy-created" or "overlap".
+    /// The check: "non-finite", "interface-energy", "energy-created", "overlap" or
+    /// "implicit-unconverged".
     pub metric: &'static str,
     /// Its value (a ratio to the scale or to the radius; NaN for non-finite).
     pub value: f64,
@@ -262,6 +264,46 @@ impl Guard {
         }
     }
 
+    /// Check that implicit step `step` converged: a step left above ten times
+    /// `coupling.tolerance` after `coupling.max_iterations` is a violation (the force the beam
+    /// stepped with is not the granular side's), kept for the summary like the others.
+    pub fn check_iterations(
+        &mut self,
+        step: u64,
+        t: f64,
+        config: &ImplicitConfig,
+        it: StepIterations,
+    ) -> Result<(), Violation> {
+        let limit = 10.0 * config.tolerance;
+        if self.violation.is_some() || !self.config.enabled || it.residual <= limit {
+            return Ok(());
+        }
+        let diagnosis = format!(
+            "the implicit iteration did not converge: after {} iterations \
+             (coupling.max_iterations) the interface force residual is {:.3e} of the force, \
+             more than ten times coupling.tolerance = {:e}. Change: coupling.acceleration = \
+             \"iqn-ils\" (now \"{}\"), a smaller coupling.relaxation (now {}; constant \
+             relaxation converges only below 2 / (1 + the layer/beam mass ratio)), more \
+             coupling.max_iterations, or a shorter coupling.dt (now {:.3e} s)",
+            it.iterations,
+            it.residual,
+            config.tolerance,
+            config.acceleration.name(),
+            config.relaxation,
+            self.context.dt
+        );
+        let v = Violation {
+            t,
+            step,
+            metric: "implicit-unconverged",
+            value: it.residual,
+            limit,
+            diagnosis,
+        };
+        self.violation = Some(v.clone());
+        Err(v)
+    }
+
     fn evaluate(
         &mut self,
         step: u64,
@@ -407,6 +449,13 @@ impl Guard {
         let ratio = carried.zip(cx.beam_mass).map(|(m, b)| m / b);
         let staggered = cx.scheme.name();
         let mut s = match ratio {
+            Some(r) if r >= 1.0 && cx.scheme == CouplingScheme::Implicit => format!(
+                "The beam carries about {:.3e} kg of layer, {r:.1} times its own mass; the \
+                 implicit scheme has no added-mass instability once each step converges, so \
+                 look at coupling.tolerance (a loose tolerance leaves an energy error of its \
+                 order every step) and at the steps per period below",
+                carried.unwrap_or(0.0)
+            ),
             Some(r) if r >= 1.0 => format!(
                 "Likely mechanism: the added-mass instability of staggered coupling. The beam \
                  carries about {:.3e} kg of layer, {r:.1} times its own mass, and every \
@@ -414,8 +463,8 @@ impl Guard {
                  ratio of order one; a shorter coupling step does not cure it. Change: a lighter \
                  layer or a heavier or stiffer beam, or coupling.scheme = \"serial-beam-first\" \
                  with beam.scheme = \"generalized-alpha\" and beam.rho_inf = 0 (more \
-                 robust, not unconditionally stable); implicit coupling, which removes it, is not \
-                 available yet",
+                 robust, not unconditionally stable), or coupling.scheme = \"implicit\", which \
+                 iterates each step to convergence and removes it",
                 carried.unwrap_or(0.0)
             ),
             _ => String::from(

@@ -3,7 +3,7 @@
 //! separate processes over iceoryx2 shared memory (coupled) or in this process (monolithic).
 //!
 //! The runtime is [`scene`] (the file and who owns which table), [`registry`] (the participants
-//! known by name), [`scheme`] (one coupling step), [`mod@run`] (the time loop), [`guard`] (the
+//! known by name), [`scheme`] (one coupling step; [`implicit`] iterates one), [`mod@run`] (the time loop), [`guard`] (the
 //! stability guard), [`launch`] and [`placement`] (processes and CPUs), [`output`], [`check`],
 //! [`estimate`] and [`conform`] (the conformance suite). [`post`] reads finished runs: studies,
 //! signals, reports, plots, comparisons and sweeps; the runtime never calls it.
@@ -13,6 +13,7 @@ pub mod check;
 pub mod conform;
 pub mod estimate;
 pub mod guard;
+pub mod implicit;
 pub mod launch;
 pub mod output;
 pub mod placement;

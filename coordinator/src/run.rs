@@ -18,11 +18,12 @@ use serde::{Deserialize, Serialize};
 use serde_json::json;
 
 use crate::guard::{self, Guard, Violation};
+use crate::implicit::{IterationTally, StepIterations};
 use crate::launch::{Death, Fleet, INTERRUPTED};
 use crate::output::{FrameIndex, TimeSeries, participant_figures};
 use crate::placement::{self, Plan, ThreadPin};
 use crate::registry::{self, Role};
-use crate::scene::{Placement, Routing, Scene};
+use crate::scene::{CouplingScheme, Placement, Routing, Scene};
 use crate::scheme::{self, Coupler, InterfaceState};
 
 /// Where the participants run.
@@ -162,6 +163,8 @@ struct CoordinatorState {
     step: u64,
     interface: InterfaceState,
     frame: u64,
+    /// The implicit scheme's accelerator memory (empty for the other schemes).
+    implicit: crate::implicit::Memory,
 }
 
 /// Run `scene` as `opts` says.
@@ -359,11 +362,22 @@ fn check_declarations(beam: &Declaration, dem: &Declaration) -> Result<usize, Ru
 /// tested) and the second value says why, for the summary.
 fn negotiate_routing(
     wanted: Routing,
+    scheme: CouplingScheme,
     beam: &interface::client::Handshake,
     dem: &interface::client::Handshake,
 ) -> (Routing, Option<String>) {
     if wanted != Routing::Direct {
         return (wanted, None);
+    }
+    if scheme == CouplingScheme::Implicit {
+        return (
+            Routing::Coordinator,
+            Some(
+                "direct routing asked for, but the implicit scheme forms every guess of the \
+                 interface force itself: every value went through the coordinator"
+                    .into(),
+            ),
+        );
     }
     let unable: Vec<String> = [(Role::Beam, beam), (Role::Dem, dem)]
         .into_iter()
@@ -414,7 +428,22 @@ fn drive<B: Link, D: Link>(
     let n = check_declarations(&beam_hs.declaration, &dem_hs.declaration)?;
     beam.initialize(n).map_err(|e| fail(e, 0))?;
     dem.initialize(n).map_err(|e| fail(e, 0))?;
-    let (routing, routing_fallback) = negotiate_routing(routing, &beam_hs, &dem_hs);
+    if scene.coupling.scheme == CouplingScheme::Implicit {
+        for (role, hs) in [(Role::Beam, &beam_hs), (Role::Dem, &dem_hs)] {
+            if !hs.marks() {
+                return Err(RunError::Mismatch(format!(
+                    "coupling.scheme = \"implicit\" rolls both participants back between \
+                     iterations, but the {} side ({}) does not announce the mark capability in \
+                     its handshake (docs/protocol.md, Mark and Rollback); use a staggered scheme \
+                     with it",
+                    role.name(),
+                    hs.name
+                )));
+            }
+        }
+    }
+    let (routing, routing_fallback) =
+        negotiate_routing(routing, scene.coupling.scheme, &beam_hs, &dem_hs);
     if routing == Routing::Direct {
         beam.connect(Role::Dem.name()).map_err(|e| fail(e, 0))?;
         dem.connect(Role::Beam.name()).map_err(|e| fail(e, 0))?;
@@ -423,6 +452,7 @@ fn drive<B: Link, D: Link>(
     let mut state = InterfaceState::new(n);
     let mut first_step = 0;
     let mut frame = 0;
+    let mut memory = crate::implicit::Memory::default();
     if let Some(dir) = &opts.restart {
         let saved: CoordinatorState = snapshot::decode(
             &std::fs::read(dir.join("coordinator.state")).map_err(io("cannot read checkpoint"))?,
@@ -441,6 +471,7 @@ fn drive<B: Link, D: Link>(
         state = saved.interface;
         first_step = saved.step;
         frame = saved.frame;
+        memory = saved.implicit;
     } else {
         scheme::sample_beam(&mut beam, &mut state).map_err(|e| fail(e, 0))?;
     }
@@ -471,10 +502,18 @@ fn drive<B: Link, D: Link>(
     if point_loads.is_some() {
         columns.push("beam.load".into());
     }
+    let implicit = scene.coupling.implicit();
+    if implicit.is_some() {
+        columns.extend(["coupling.iterations", "coupling.residual"].map(String::from));
+    }
     let mut series = TimeSeries::create(&opts.out.join("timeseries.csv"), &columns)
         .map_err(io("cannot create timeseries.csv"))?;
     let mut row = Vec::with_capacity(columns.len());
-    let mut write_row = |step: u64, beam_obs: &[f64], dem_obs: &[f64], s: &InterfaceState| {
+    let mut write_row = |step: u64,
+                         beam_obs: &[f64],
+                         dem_obs: &[f64],
+                         s: &InterfaceState,
+                         it: Option<StepIterations>| {
         row.clear();
         row.push(step as f64);
         row.push(step as f64 * dt);
@@ -484,6 +523,11 @@ fn drive<B: Link, D: Link>(
         row.extend_from_slice(&s.impulse_from_dem);
         if let Some(loads) = point_loads {
             row.push(registry::applied_point_load(loads, step as f64 * dt));
+        }
+        if implicit.is_some() {
+            // The first row (before any step) took no iterations.
+            let it = it.unwrap_or_default();
+            row.extend([f64::from(it.iterations), it.residual]);
         }
         series.row(&row).map_err(io("cannot write timeseries.csv"))
     };
@@ -513,7 +557,11 @@ fn drive<B: Link, D: Link>(
     );
     let mut unstable = None;
     let bar = progress_bar(opts.progress, steps, first_step, scene.duration);
-    let mut coupler = Coupler::new(scene.coupling.scheme, routing, first_step, dt);
+    let mut coupler = match implicit {
+        Some(config) => Coupler::implicit(config, memory, first_step, dt),
+        None => Coupler::new(scene.coupling.scheme, routing, first_step, dt),
+    };
+    let mut tally = implicit.map(IterationTally::new);
     let mut last_beam_obs = Vec::new();
     let mut last_dem_obs = Vec::new();
     for step in first_step..steps {
@@ -536,21 +584,25 @@ fn drive<B: Link, D: Link>(
         coupler
             .step(&mut beam, &mut dem, &mut state, step, stops_after)
             .map_err(|e| fail(e, step))?;
+        let iterations = coupler.iterations();
         last_beam_obs.clear();
         last_beam_obs.extend_from_slice(beam.observables());
         last_dem_obs.clear();
         last_dem_obs.extend_from_slice(dem.observables());
-        if let Err(v) = guard.check(
-            done,
-            done as f64 * dt,
-            &last_beam_obs,
-            &last_dem_obs,
-            &state,
-        ) {
+        let t_done = done as f64 * dt;
+        let checked = match (implicit, iterations, &mut tally) {
+            (Some(config), Some(it), Some(tally)) => {
+                tally.add(it);
+                guard.check_iterations(done, t_done, &config, it)
+            }
+            _ => Ok(()),
+        }
+        .and_then(|()| guard.check(done, t_done, &last_beam_obs, &last_dem_obs, &state));
+        if let Err(v) = checked {
             // The step that violated is the last row. The commands already sent ahead are
             // finished (in every mode the same steps: the participants end in one state) and
             // not recorded.
-            write_row(done, &last_beam_obs, &last_dem_obs, &state)?;
+            write_row(done, &last_beam_obs, &last_dem_obs, &state, iterations)?;
             let at_violation = state.clone();
             let drained = (done..=step + scheme::sent_ahead(step, stops_after)).try_for_each(|k| {
                 coupler
@@ -569,7 +621,7 @@ fn drive<B: Link, D: Link>(
             break;
         }
         if done % row_every == 0 || done == steps {
-            write_row(done, &last_beam_obs, &last_dem_obs, &state)?;
+            write_row(done, &last_beam_obs, &last_dem_obs, &state, iterations)?;
         }
         if let Some(k) = frame_every
             && (done % k == 0 || done == steps)
@@ -583,6 +635,7 @@ fn drive<B: Link, D: Link>(
                 step: done,
                 interface: state.clone(),
                 frame,
+                implicit: coupler.memory(),
             };
             write_checkpoint(&opts.out, &saved, &mut beam, &mut dem).map_err(|e| match e {
                 CheckpointError::Call(c) => fail(c, done),
@@ -652,6 +705,7 @@ fn drive<B: Link, D: Link>(
         "impulse_from_dem_ns": state.impulse_from_dem,
         "energy": energy_summary(&beam_final, &dem_final),
         "stability": guard.summary(),
+        "implicit": tally.as_ref().map(IterationTally::summary),
         "steps_done": unstable.as_ref().map_or(steps, |(done, _)| *done),
         "final": { "beam": beam_final, "dem": dem_final },
         "figures": {
@@ -667,6 +721,9 @@ fn drive<B: Link, D: Link>(
         return Err(RunError::Unstable(Box::new(v)));
     }
     if let Some(w) = guard.warning() {
+        eprintln!("warning: {w}");
+    }
+    if let Some(w) = tally.as_ref().and_then(IterationTally::warning) {
         eprintln!("warning: {w}");
     }
     Ok(RunReport {

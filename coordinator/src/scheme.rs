@@ -21,6 +21,7 @@ use interface::wire::Route;
 use interface::{CallError, Client, Field, FieldSet, Link};
 use serde::{Deserialize, Serialize};
 
+use crate::implicit::{ImplicitConfig, Iteration, Memory, StepIterations};
 use crate::scene::{CouplingScheme, Routing};
 
 /// The interface state the coordinator carries from one coupling step to the next.
@@ -87,6 +88,9 @@ pub fn sample_beam<B: Link>(
     copy_field(beam, Field::Velocity, &mut state.velocity)
 }
 
+/// Why the staggered code paths never see the implicit scheme.
+const ITERATED: &str = "the implicit scheme iterates its steps in step_implicit";
+
 /// How many coupling steps ahead of the one in progress commands go out with direct routing.
 /// One would do (the coordinator collects a step's replies a quarter step late and then sends
 /// the next); two leave room for a hiccup of the coordinator (writing a row, being preempted).
@@ -137,13 +141,21 @@ pub struct Coupler {
     beam: Sent,
     dem: Sent,
     scratch: Scratch,
+    /// The implicit scheme's settings and the accelerator's memory across steps.
+    implicit: Option<(ImplicitConfig, Memory)>,
+    /// What iterating the last step took (implicit scheme).
+    iterations: Option<StepIterations>,
 }
 
 impl Coupler {
     /// A coupler for steps of `dt` with `scheme` from step `first`. `routing` is
     /// [`Routing::Direct`] only for transports whose participants reach each other (connected
-    /// with [`Client::connect`]).
+    /// with [`Client::connect`]). The implicit scheme gets its default settings here
+    /// ([`Coupler::implicit`] chooses others) and routes through the coordinator.
     pub fn new(scheme: CouplingScheme, routing: Routing, first: u64, dt: f64) -> Coupler {
+        if scheme == CouplingScheme::Implicit {
+            return Coupler::implicit(ImplicitConfig::default(), Memory::default(), first, dt);
+        }
         Coupler {
             scheme,
             routing,
@@ -152,7 +164,38 @@ impl Coupler {
             beam: Sent::default(),
             dem: Sent::default(),
             scratch: Scratch::default(),
+            implicit: None,
+            iterations: None,
         }
+    }
+
+    /// A coupler of the implicit scheme (every value through the coordinator, which forms each
+    /// guess), continuing from the accelerator's `memory` (of a checkpoint, or empty).
+    pub fn implicit(config: ImplicitConfig, memory: Memory, first: u64, dt: f64) -> Coupler {
+        Coupler {
+            scheme: CouplingScheme::Implicit,
+            routing: Routing::Coordinator,
+            first,
+            dt,
+            beam: Sent::default(),
+            dem: Sent::default(),
+            scratch: Scratch::default(),
+            implicit: Some((config, memory)),
+            iterations: None,
+        }
+    }
+
+    /// What iterating the last step took (implicit scheme only).
+    pub fn iterations(&self) -> Option<StepIterations> {
+        self.iterations
+    }
+
+    /// The accelerator's memory across steps, for a checkpoint (empty for the other schemes).
+    pub fn memory(&self) -> Memory {
+        self.implicit
+            .as_ref()
+            .map(|(_, m)| m.clone())
+            .unwrap_or_default()
     }
 
     /// The start time of step `n` (the coordinator's time loop uses the same product).
@@ -173,6 +216,12 @@ impl Coupler {
         stops_after: impl Fn(u64) -> bool,
     ) -> Result<(), CallError> {
         let (t, dt) = (self.time(n), self.dt);
+        if let Some((config, memory)) = &mut self.implicit {
+            let done =
+                step_implicit(*config, memory, beam, dem, state, &mut self.scratch, t, dt)?;
+            self.iterations = Some(done);
+            return Ok(());
+        }
         if self.routing == Routing::Coordinator {
             return step_via_coordinator(self.scheme, beam, dem, state, &mut self.scratch, t, dt);
         }
@@ -190,6 +239,7 @@ impl Coupler {
                     self.send_dem(dem, state, k)?;
                     self.send_beam(beam, state, k)?;
                 }
+                CouplingScheme::Implicit => unreachable!("{ITERATED}"),
             }
         }
         // When both hold the next step's command nobody waits on the coordinator during this
@@ -211,6 +261,7 @@ impl Coupler {
                 hand_over(state, dt);
                 take_kinematics(beam, state)?;
             }
+            CouplingScheme::Implicit => unreachable!("{ITERATED}"),
             CouplingScheme::Parallel => {
                 // The beam's reply first: its impulse is that of the force it was sent, the
                 // DEM's reply of the step before.
@@ -376,6 +427,7 @@ fn step_via_coordinator<B: Link, D: Link>(
             dem.finish()?;
             take_force(dem, state, dt)?;
         }
+        CouplingScheme::Implicit => unreachable!("{ITERATED}"),
         CouplingScheme::Parallel => {
             scratch.window_start.clone_from(&state.position);
             extrapolate(
@@ -397,6 +449,68 @@ fn step_via_coordinator<B: Link, D: Link>(
         }
     }
     Ok(())
+}
+
+/// One implicit coupling step from `t` by `dt`: mark both participants, then iterate (rolling
+/// both back before every iteration but the first) the beam under the guessed force and the DEM
+/// against the beam's motion over the window, until the DEM's force and the guess agree
+/// ([`crate::implicit`]). The beam's impulse is that of the force it stepped with, the DEM's that
+/// of the force it returned; their difference is the residual the tolerance leaves.
+#[allow(clippy::too_many_arguments)]
+fn step_implicit<B: Link, D: Link>(
+    config: ImplicitConfig,
+    memory: &mut Memory,
+    beam: &mut Client<B>,
+    dem: &mut Client<D>,
+    state: &mut InterfaceState,
+    scratch: &mut Scratch,
+    t: f64,
+    dt: f64,
+) -> Result<StepIterations, CallError> {
+    let kinematics = FieldSet::of(&[Field::Position, Field::Velocity]);
+    let force = FieldSet::of(&[Field::Force]);
+    beam.mark()?;
+    dem.mark()?;
+    scratch.window_start.clone_from(&state.position);
+    let mut guess: Vec<f64> = state.force.iter().flatten().copied().collect();
+    let mut pairs = state.force.clone();
+    let mut answer = Vec::with_capacity(guess.len());
+    let mut iteration = Iteration::new(config, memory);
+    let mut done = StepIterations::default();
+    loop {
+        if done.iterations > 0 {
+            beam.rollback()?;
+            dem.rollback()?;
+        }
+        done.iterations += 1;
+        for (p, g) in pairs.iter_mut().zip(guess.chunks_exact(2)) {
+            *p = [g[0], g[1]];
+        }
+        beam.start(true, t, dt, &[(Field::Force, &pairs)], kinematics)?;
+        beam.finish()?;
+        scratch.window_end.resize(state.position.len(), [0.0; 2]);
+        copy_field(beam, Field::Position, &mut scratch.window_end)?;
+        dem.start(true, t, dt, &window(scratch), force)?;
+        dem.finish()?;
+        let returned = dem.field(Field::Force).ok_or_else(|| CallError::Protocol {
+            who: dem.label().to_string(),
+            message: format!("reply lacks field `{}`", Field::Force),
+        })?;
+        answer.clear();
+        answer.extend(returned.iter().flatten());
+        done.residual = iteration.residual(&guess, &answer);
+        done.converged = done.residual <= config.tolerance;
+        if done.converged || done.iterations >= config.max_iterations {
+            break;
+        }
+        iteration.next_guess(&mut guess, &answer);
+    }
+    iteration.finish(&answer);
+    state.force.clone_from(&pairs);
+    hand_over(state, dt);
+    take_kinematics(beam, state)?;
+    take_force(dem, state, dt)?;
+    Ok(done)
 }
 
 fn window(scratch: &Scratch) -> [(Field, &[[f64; 2]]); 2] {

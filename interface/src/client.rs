@@ -184,6 +184,12 @@ impl Handshake {
     pub fn routes(&self) -> bool {
         self.capabilities & crate::wire::CAPABILITY_ROUTES != 0
     }
+
+    /// Whether the participant keeps a marked state and rolls back to it
+    /// ([`crate::wire::CAPABILITY_MARK`]).
+    pub fn marks(&self) -> bool {
+        self.capabilities & crate::wire::CAPABILITY_MARK != 0
+    }
 }
 
 /// A typed handle on one participant.
@@ -522,6 +528,16 @@ impl<L: Link> Client<L> {
     pub fn restore(&mut self, path: &std::path::Path) -> Result<(), CallError> {
         let h = self.path_command(Kind::Restore, path)?;
         self.call(h)
+    }
+
+    /// Have the participant keep its full state in memory (see [`Kind::Mark`]).
+    pub fn mark(&mut self) -> Result<(), CallError> {
+        self.call(Header::new(Kind::Mark))
+    }
+
+    /// Return the participant to its last marked state (see [`Kind::Rollback`]).
+    pub fn rollback(&mut self) -> Result<(), CallError> {
+        self.call(Header::new(Kind::Rollback))
     }
 
     /// Write ParaView frame `index`.

@@ -19,6 +19,8 @@ pub struct Server<P: Participant> {
     vertices: Option<usize>,
     terminated: bool,
     capabilities: u32,
+    /// The state kept by the last `Mark`, for `Rollback`.
+    mark: Option<Vec<u8>>,
 }
 
 impl<P: Participant> Server<P> {
@@ -37,12 +39,15 @@ impl<P: Participant> Server<P> {
             vertices: None,
             terminated: false,
             capabilities,
+            mark: None,
         }
     }
 
-    /// The capabilities announced in the handshake.
+    /// The capabilities announced in the handshake: the transport's, plus
+    /// [`crate::wire::CAPABILITY_MARK`], which this server provides for every participant
+    /// through [`Participant::save_state`] and [`Participant::restore_state`].
     pub fn capabilities(&self) -> u32 {
-        self.capabilities
+        self.capabilities | crate::wire::CAPABILITY_MARK
     }
 
     /// The participant being served.
@@ -142,7 +147,7 @@ impl<P: Participant> Server<P> {
                 reply.outputs = d.provides.0;
                 reply.observables = d.observables.len() as u32;
                 reply.arg = u64::from(PROTOCOL_VERSION);
-                reply.capabilities = self.capabilities;
+                reply.capabilities = self.capabilities | crate::wire::CAPABILITY_MARK;
                 reply.source_id = p.source_id();
                 let mut text = p.name().to_string();
                 for name in &d.observables {
@@ -212,6 +217,18 @@ impl<P: Participant> Server<P> {
                 let bytes = std::fs::read(&path)
                     .map_err(|e| format!("cannot read state from {path}: {e}"))?;
                 p.restore_state(&bytes).map_err(|e| e.message)?;
+                Ok(None)
+            }
+            Kind::Mark => {
+                self.mark = Some(p.save_state());
+                Ok(None)
+            }
+            Kind::Rollback => {
+                let state = self
+                    .mark
+                    .as_ref()
+                    .ok_or("asked to roll back, but no state was marked")?;
+                p.restore_state(state).map_err(|e| e.message)?;
                 Ok(None)
             }
             Kind::Frame => {

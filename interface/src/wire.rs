@@ -38,6 +38,12 @@ pub const HEADER_SIZE: usize = 2264;
 /// replies. Without it the coordinator sends every input itself.
 pub const CAPABILITY_ROUTES: u32 = 1;
 
+/// Capability bit of a handshake reply: the participant handles [`Kind::Mark`] and
+/// [`Kind::Rollback`] (it keeps one full state in memory and returns to it on request), which
+/// the implicit coupling scheme and step rejection need. Without it the coordinator refuses
+/// those schemes for this participant before the first step.
+pub const CAPABILITY_MARK: u32 = 2;
+
 /// Bytes of text a header can carry (reasons, file paths, observable names).
 pub const TEXT_CAPACITY: usize = 2048;
 
@@ -70,6 +76,13 @@ pub enum Kind {
     /// Command: subscribe to the replies of the partner named in the text, so later commands
     /// can route their inputs from them (coupled transport only).
     Connect = 9,
+    /// Command: keep the full state in memory (the participant's own copy, replacing any earlier
+    /// mark), so that [`Kind::Rollback`] can return to it. Only sent to a participant announcing
+    /// [`CAPABILITY_MARK`].
+    Mark = 10,
+    /// Command: return to the state of the last [`Kind::Mark`], bit for bit; the mark stays, so
+    /// the same step can be retried any number of times.
+    Rollback = 11,
     /// Reply: done.
     Ok = 100,
     /// Reply: the step was discarded (state unchanged); the text says why.
@@ -92,6 +105,8 @@ impl Kind {
             7 => Frame,
             8 => Terminate,
             9 => Connect,
+            10 => Mark,
+            11 => Rollback,
             100 => Ok,
             101 => Discard,
             102 => Error,
@@ -366,9 +381,9 @@ mod tests {
 
     #[test]
     fn kinds_round_trip() {
-        for v in [1, 2, 3, 4, 5, 6, 7, 8, 9, 100, 101, 102] {
+        for v in [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 100, 101, 102] {
             assert_eq!(Kind::from_u32(v).map(|k| k as u32), Some(v));
         }
-        assert_eq!(Kind::from_u32(10), None);
+        assert_eq!(Kind::from_u32(12), None);
     }
 }

@@ -12,44 +12,101 @@ fn out_dir(name: &str) -> PathBuf {
     temp_dir(&format!("dummy-{name}"))
 }
 
-fn run_dummy(mode: Mode, out: &Path, sets: &[&str]) -> serde_json::Value {
+fn run_dummy(mode: Mode, out: &Path, sets: &[impl AsRef<str>]) -> serde_json::Value {
     run_scene("dummy-oscillator", mode, out, sets, None)
 }
 
-/// The exact plate displacement y1(t) of the linear two-mass system of the dummy scene
-/// (plate M on K; layer m on kc; gravity g on the layer; layer starts at `h`, all at rest).
-fn exact_plate(t: f64) -> (f64, f64) {
-    let (big_m, k, m, kc, g, h): (f64, f64, f64, f64, f64, f64) =
-        (1.0, 4.0e4, 0.5, 1.0e5, -9.81, -3.75e-5);
-    // Equilibrium: plate y1s = m g / K; layer y2s = y1s + m g / kc.
-    let y1s = m * g / k;
-    let y2s = y1s + m * g / kc;
-    // Free vibration about equilibrium with x(0) = (0 - y1s, h - y2s), x'(0) = 0.
-    let a = big_m * m;
-    let b = -(big_m * kc + m * (k + kc));
-    let c = k * kc;
-    let disc = (b * b - 4.0 * a * c).sqrt();
-    let mut y1 = y1s;
-    let mut overlap = y1s - y2s;
-    let x0 = [0.0 - y1s, h - y2s];
-    // Mode shapes: (K + kc - M w^2) u1 = kc u2.
-    let modes: Vec<(f64, [f64; 2])> = [(-b - disc) / (2.0 * a), (-b + disc) / (2.0 * a)]
-        .into_iter()
-        .map(|w2| (w2.sqrt(), [1.0, (k + kc - big_m * w2) / kc]))
-        .collect();
-    // Modal amplitudes from x0 = q1 u + q2 v (2x2 solve).
-    let (u, v) = (modes[0].1, modes[1].1);
-    let det = u[0] * v[1] - v[0] * u[1];
-    let q = [
-        (x0[0] * v[1] - v[0] * x0[1]) / det,
-        (u[0] * x0[1] - x0[0] * u[1]) / det,
-    ];
-    for (i, (w, shape)) in modes.iter().enumerate() {
-        let c = q[i] * (w * t).cos();
-        y1 += c * shape[0];
-        overlap += c * (shape[0] - shape[1]);
+/// The linear two-mass system of the dummy scene: plate `big_m` on `k`; layer `m` on the contact
+/// spring `kc`; gravity `g` on the layer; the layer starts at `h`, the plate at 0, both at rest.
+#[derive(Debug, Clone, Copy)]
+struct TwoMass {
+    big_m: f64,
+    k: f64,
+    m: f64,
+    kc: f64,
+    g: f64,
+    h: f64,
+}
+
+/// The dummy scene as written.
+const SCENE: TwoMass = TwoMass {
+    big_m: 1.0,
+    k: 4.0e4,
+    m: 0.5,
+    kc: 1.0e5,
+    g: -9.81,
+    h: -3.75e-5,
+};
+
+/// A layer 50 times the plate's mass on a stiff contact: the added-mass instability of every
+/// staggered scheme. The start `h` is the one (to 1e-7 m) that keeps the layer's contact
+/// overlap largest over the run (9e-8 m at its smallest, of 4.9e-6 m at rest), so the system
+/// stays linear.
+const HEAVY: TwoMass = TwoMass {
+    m: 50.0,
+    kc: 1.0e8,
+    h: -1.0e-7,
+    ..SCENE
+};
+
+impl TwoMass {
+    /// `--set`s that make the dummy scene this system.
+    fn sets(&self) -> Vec<String> {
+        vec![
+            format!("dummy.plate_mass={:?}", self.big_m),
+            format!("dummy.plate_stiffness={:?}", self.k),
+            format!("dummy.layer_mass={:?}", self.m),
+            format!("dummy.contact_stiffness={:?}", self.kc),
+            format!("dummy.gravity={:?}", self.g),
+            format!("dummy.height={:?}", self.h),
+        ]
     }
-    (y1, overlap)
+
+    /// The exact plate displacement y1(t) and the contact overlap y1 - y2 + (rest gap 0).
+    fn exact(&self, t: f64) -> (f64, f64) {
+        let TwoMass {
+            big_m,
+            k,
+            m,
+            kc,
+            g,
+            h,
+        } = *self;
+        // Equilibrium: plate y1s = m g / K; layer y2s = y1s + m g / kc.
+        let y1s = m * g / k;
+        let y2s = y1s + m * g / kc;
+        // Free vibration about equilibrium with x(0) = (0 - y1s, h - y2s), x'(0) = 0.
+        let a = big_m * m;
+        let b = -(big_m * kc + m * (k + kc));
+        let c = k * kc;
+        let disc = (b * b - 4.0 * a * c).sqrt();
+        let mut y1 = y1s;
+        let mut overlap = y1s - y2s;
+        let x0 = [0.0 - y1s, h - y2s];
+        // Mode shapes: (K + kc - M w^2) u1 = kc u2.
+        let modes: Vec<(f64, [f64; 2])> = [(-b - disc) / (2.0 * a), (-b + disc) / (2.0 * a)]
+            .into_iter()
+            .map(|w2| (w2.sqrt(), [1.0, (k + kc - big_m * w2) / kc]))
+            .collect();
+        // Modal amplitudes from x0 = q1 u + q2 v (2x2 solve).
+        let (u, v) = (modes[0].1, modes[1].1);
+        let det = u[0] * v[1] - v[0] * u[1];
+        let q = [
+            (x0[0] * v[1] - v[0] * x0[1]) / det,
+            (u[0] * x0[1] - x0[0] * u[1]) / det,
+        ];
+        for (i, (w, shape)) in modes.iter().enumerate() {
+            let c = q[i] * (w * t).cos();
+            y1 += c * shape[0];
+            overlap += c * (shape[0] - shape[1]);
+        }
+        (y1, overlap)
+    }
+}
+
+/// The exact plate displacement of the scene as written.
+fn exact_plate(t: f64) -> (f64, f64) {
+    SCENE.exact(t)
 }
 
 #[test]
@@ -428,4 +485,160 @@ fn a_participant_that_fails_or_discards_stops_the_run_with_its_reason() {
             }
         }
     }
+}
+
+/// The largest plate-displacement error of a monolithic run against `system`'s closed form.
+fn plate_error(out: &Path, system: &TwoMass) -> f64 {
+    let s = Series::read(out);
+    s.col("t")
+        .iter()
+        .zip(s.col("beam.w_mid"))
+        .map(|(t, w)| (w - system.exact(*t).0).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn a_heavy_layer_stops_every_staggered_scheme_and_the_implicit_one_matches_the_closed_form() {
+    let t_end = 0.1;
+    for t in (0..=10_000).map(|i| i as f64 * t_end / 10_000.0) {
+        assert!(HEAVY.exact(t).1 > 0.0, "the layer would separate at t = {t}");
+    }
+    let duration = format!("duration={t_end}");
+    let base: Vec<String> = HEAVY
+        .sets()
+        .into_iter()
+        .chain(["output.interval=0.0".to_string(), duration])
+        .collect();
+    // Every staggered scheme: stopped by the guard, which names the added-mass instability and
+    // the cure. From the scene's start, whose contact mode is excited (the layer starts 3.75e-5
+    // m into the plate), the instability shows within 15 ms; from HEAVY's quiet start it would
+    // need longer than this run to grow from round-off.
+    let kicked = TwoMass { h: SCENE.h, ..HEAVY };
+    for scheme in ["serial-dem-first", "serial-beam-first", "parallel"] {
+        let mut sets = kicked.sets();
+        sets.push(format!("duration={t_end}"));
+        sets.push(format!("coupling.scheme=\"{scheme}\""));
+        let scene = coordinator::Scene::load("dummy-oscillator", &sets).unwrap();
+        let opts = coordinator::RunOptions {
+            mode: Mode::Monolithic,
+            out: out_dir(&format!("heavy-{scheme}")),
+            progress: false,
+            restart: None,
+        };
+        match coordinator::run(&scene, &opts) {
+            Err(coordinator::RunError::Unstable(v)) => {
+                assert!(
+                    v.diagnosis.contains("added-mass")
+                        && v.diagnosis.contains("coupling.scheme = \"implicit\""),
+                    "{scheme}: {}",
+                    v.diagnosis
+                );
+                eprintln!("{scheme}: stopped at t = {:.4e} s ({})", v.t, v.metric);
+            }
+            other => panic!("{scheme}: expected the guard to stop it, got {other:?}"),
+        }
+    }
+    // The implicit scheme: stable, and converging to the closed form at second order in the step
+    // (the beam's trapezoidal rule and the window-averaged force of a converged exchange).
+    let mut errors = Vec::new();
+    for dt in [4e-4, 2e-4, 1e-4] {
+        let out = out_dir(&format!("heavy-implicit-{dt}"));
+        let mut sets = base.clone();
+        sets.extend([
+            "coupling.scheme=\"implicit\"".to_string(),
+            "coupling.tolerance=1e-10".to_string(),
+            format!("coupling.dt={dt:e}"),
+        ]);
+        let summary = run_dummy(Mode::Monolithic, &out, &sets);
+        assert_eq!(summary["stability"]["verdict"], "stable", "dt {dt}");
+        assert_eq!(summary["implicit"]["steps_not_converged"], 0, "dt {dt}");
+        errors.push(plate_error(&out, &HEAVY));
+    }
+    let orders: Vec<f64> = errors.windows(2).map(|e| (e[0] / e[1]).log2()).collect();
+    let amplitude = HEAVY.m * HEAVY.g.abs() / HEAVY.k;
+    eprintln!(
+        "implicit: max plate errors {errors:?} of an amplitude {amplitude:.3e} m, orders {orders:.2?}"
+    );
+    // Second order with room for round-off and the unresolved contact mode (1.6 kHz).
+    for p in &orders {
+        assert!(*p > 1.8, "implicit: order {p:.2} ({errors:?})");
+    }
+    assert!(errors[2] < 1e-3 * amplitude, "implicit: {errors:?}");
+}
+
+/// Iterations per step of the heavy system with each acceleration, at a tolerance that leaves
+/// several iterations per step.
+#[test]
+fn aitken_and_quasi_newton_need_fewer_iterations_than_constant_relaxation() {
+    let mut counts = Vec::new();
+    for acceleration in ["constant", "aitken", "iqn-ils"] {
+        let out = out_dir(&format!("accel-{acceleration}"));
+        let mut sets = HEAVY.sets();
+        sets.extend([
+            "duration=0.05".to_string(),
+            "coupling.scheme=\"implicit\"".to_string(),
+            format!("coupling.acceleration=\"{acceleration}\""),
+            "coupling.tolerance=1e-10".to_string(),
+        ]);
+        let summary = run_dummy(Mode::Monolithic, &out, &sets);
+        assert_eq!(summary["implicit"]["steps_not_converged"], 0);
+        counts.push(summary["implicit"]["iterations"].as_u64().unwrap());
+    }
+    eprintln!("iterations over 500 steps: constant, aitken, iqn-ils = {counts:?}");
+    assert!(
+        counts[1] < counts[0] && counts[2] < counts[0],
+        "constant, aitken, iqn-ils: {counts:?}"
+    );
+}
+
+#[test]
+fn implicit_runs_are_bit_identical_coupled_and_monolithic_and_restart_exactly() {
+    for acceleration in ["constant", "aitken", "iqn-ils"] {
+        let mut sets = HEAVY.sets();
+        sets.extend([
+            "duration=0.03".to_string(),
+            "output.interval=0.0".to_string(),
+            "coupling.scheme=\"implicit\"".to_string(),
+            format!("coupling.acceleration=\"{acceleration}\""),
+            "coupling.tolerance=1e-9".to_string(),
+        ]);
+        let a = out_dir(&format!("imp-mono-{acceleration}"));
+        let b = out_dir(&format!("imp-coup-{acceleration}"));
+        let mono = run_dummy(Mode::Monolithic, &a, &sets);
+        let coupled = run_dummy(Mode::Coupled, &b, &sets);
+        assert!(
+            std::fs::read(a.join("timeseries.csv")).unwrap()
+                == std::fs::read(b.join("timeseries.csv")).unwrap(),
+            "{acceleration}: coupled and monolithic time series differ"
+        );
+        assert_eq!(mono["implicit"], coupled["implicit"], "{acceleration}");
+        assert!(
+            coupled["routing_fallback"]
+                .as_str()
+                .is_some_and(|r| r.contains("implicit")),
+            "{}",
+            coupled["routing_fallback"]
+        );
+        assert!(
+            mono["implicit"]["iterations"].as_u64().unwrap() > 300,
+            "{acceleration}: the steps iterated ({})",
+            mono["implicit"]
+        );
+    }
+    // A restart keeps the quasi-Newton columns of the steps before it.
+    let mut sets: Vec<String> = HEAVY.sets();
+    sets.extend([
+        "output.interval=0.0".to_string(),
+        "coupling.scheme=\"implicit\"".to_string(),
+        "coupling.tolerance=1e-9".to_string(),
+    ]);
+    let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
+    check_restart(
+        "dummy-imp-ckpt",
+        "dummy-oscillator",
+        &sets,
+        0.04,
+        400,
+        Mode::Coupled,
+    );
 }

@@ -1,6 +1,9 @@
 //! `[coupling]` and `[output]`: the tables the coordinator itself reads.
 
+use interface::FieldError;
 use serde::Deserialize;
+
+use crate::implicit::{Acceleration, ImplicitConfig};
 
 /// How the two participants take turns within a coupling step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -15,6 +18,9 @@ pub enum CouplingScheme {
     /// Both step from the same state at once (the DEM on extrapolated motion, the beam on the
     /// previous force); in coupled mode they compute concurrently.
     Parallel,
+    /// Each step iterated, both participants rolled back between iterations, until the DEM's
+    /// force and the force the beam stepped with agree ([`crate::implicit`]).
+    Implicit,
 }
 
 impl CouplingScheme {
@@ -24,6 +30,7 @@ impl CouplingScheme {
             CouplingScheme::SerialDemFirst => "serial-dem-first",
             CouplingScheme::SerialBeamFirst => "serial-beam-first",
             CouplingScheme::Parallel => "parallel",
+            CouplingScheme::Implicit => "implicit",
         }
     }
 }
@@ -93,6 +100,94 @@ pub struct CouplingConfig {
     /// How a coupled run's interface values travel: `direct` (default) or `coordinator`.
     #[serde(default)]
     pub routing: Routing,
+    /// Implicit scheme: how the next guess is formed (default `iqn-ils`).
+    pub acceleration: Option<Acceleration>,
+    /// Implicit scheme: relative residual of convergence (default 1e-4).
+    pub tolerance: Option<f64>,
+    /// Implicit scheme: iterations per step at most (default 50).
+    pub max_iterations: Option<u32>,
+    /// Implicit scheme: the relaxation factor (default 0.5).
+    pub relaxation: Option<f64>,
+    /// Implicit scheme: past steps whose quasi-Newton columns are reused (default 8).
+    pub reuse: Option<u32>,
+    /// Implicit scheme: the QR filter of near-dependent columns (default 1e-2).
+    pub filter: Option<f64>,
+    /// Implicit scheme: quasi-Newton columns at most (default 60).
+    pub max_columns: Option<u32>,
+}
+
+impl CouplingConfig {
+    /// The implicit scheme's settings with their defaults, when the scheme is implicit.
+    pub fn implicit(&self) -> Option<ImplicitConfig> {
+        let d = ImplicitConfig::default();
+        (self.scheme == CouplingScheme::Implicit).then(|| ImplicitConfig {
+            acceleration: self.acceleration.unwrap_or(d.acceleration),
+            tolerance: self.tolerance.unwrap_or(d.tolerance),
+            max_iterations: self.max_iterations.unwrap_or(d.max_iterations),
+            relaxation: self.relaxation.unwrap_or(d.relaxation),
+            reuse: self.reuse.unwrap_or(d.reuse),
+            filter: self.filter.unwrap_or(d.filter),
+            max_columns: self.max_columns.unwrap_or(d.max_columns),
+        })
+    }
+
+    /// Refuse implicit settings out of range, or given to another scheme (where they would do
+    /// nothing), naming the key.
+    pub fn validate_implicit(&self) -> Result<(), FieldError> {
+        let given = [
+            ("acceleration", self.acceleration.is_some()),
+            ("tolerance", self.tolerance.is_some()),
+            ("max_iterations", self.max_iterations.is_some()),
+            ("relaxation", self.relaxation.is_some()),
+            ("reuse", self.reuse.is_some()),
+            ("filter", self.filter.is_some()),
+            ("max_columns", self.max_columns.is_some()),
+        ];
+        let Some(c) = self.implicit() else {
+            return match given.iter().find(|(_, set)| *set) {
+                Some((key, _)) => Err(FieldError::new(
+                    format!("coupling.{key}"),
+                    format!(
+                        "is read only by coupling.scheme = \"implicit\" (the scheme is \"{}\")",
+                        self.scheme.name()
+                    ),
+                )),
+                None => Ok(()),
+            };
+        };
+        let open = |key: &str, v: f64, lo: f64, hi: f64| {
+            if v.is_finite() && v > lo && v < hi {
+                Ok(())
+            } else {
+                Err(FieldError::new(
+                    format!("coupling.{key}"),
+                    format!("must lie strictly between {lo} and {hi}, got {v}"),
+                ))
+            }
+        };
+        open("tolerance", c.tolerance, 0.0, 1.0)?;
+        open("relaxation", c.relaxation, 0.0, 2.0)?;
+        open("filter", c.filter, 0.0, 1.0)?;
+        if !(1..=10_000).contains(&c.max_iterations) {
+            return Err(FieldError::new(
+                "coupling.max_iterations",
+                format!("must be 1 to 10000, got {}", c.max_iterations),
+            ));
+        }
+        if c.reuse > 100 {
+            return Err(FieldError::new(
+                "coupling.reuse",
+                format!("must be 0 to 100 past steps, got {}", c.reuse),
+            ));
+        }
+        if !(1..=1000).contains(&c.max_columns) {
+            return Err(FieldError::new(
+                "coupling.max_columns",
+                format!("must be 1 to 1000, got {}", c.max_columns),
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// `[output]`: what lands in the output folder and how often.
