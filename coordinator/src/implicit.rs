@@ -15,7 +15,7 @@
 //! - `iqn-ils`: an interface quasi-Newton step from the least-squares inverse Jacobian of the
 //!   residual built from the differences of past iterates, of this step and of the last `reuse`
 //!   steps, near-dependent columns filtered out of the QR decomposition, and never more columns
-//!   than the interface has values.
+//!   than the interface has values (more could only be dependent).
 //!
 //! The iteration is the coordinator's arithmetic on the values it receives, the same code for
 //! both transports, so coupled and monolithic runs stay bit-identical.
@@ -65,7 +65,7 @@ pub struct ImplicitConfig {
     /// `coupling.filter`: a column whose component orthogonal to the newer ones is below this
     /// fraction of its norm is left out of the least-squares problem (QR2 filter).
     pub filter: f64,
-    /// `coupling.max_columns`: IQN-ILS columns at most (also below the interface's values).
+    /// `coupling.max_columns`: IQN-ILS columns at most (and no more than the interface has values).
     pub max_columns: u32,
 }
 
@@ -183,10 +183,10 @@ impl<'a> Iteration<'a> {
     }
 
     /// `F~ = F + W alpha` with `alpha` minimizing `|V alpha + r|`, over this step's columns and
-    /// the reused ones (newest first, at most `max_columns` and fewer than the values). False
+    /// the reused ones (newest first, at most `max_columns` and no more than the values). False
     /// when no column survives the filter.
     fn quasi_newton(&self, input: &mut [f64], r: &[f64], output: &[f64]) -> bool {
-        let limit = (self.config.max_columns as usize).min(r.len().saturating_sub(1));
+        let limit = (self.config.max_columns as usize).min(r.len());
         let all: Vec<&(Vec<f64>, Vec<f64>)> = self
             .columns
             .iter()
