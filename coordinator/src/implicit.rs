@@ -50,7 +50,7 @@ impl Acceleration {
 pub struct ImplicitConfig {
     /// `coupling.acceleration`.
     pub acceleration: Acceleration,
-    /// `coupling.tolerance`: converged when `|r| <= tolerance * max(|F|, |F~|, |F|max / 1000)`
+    /// `coupling.tolerance` (default 1e-3): converged when `|r| <= tolerance * max(|F|, |F~|, |F|max / 1000)`
     /// (2-norms over every sample's force; `|F|max` the largest accepted window force of the
     /// run, so a grazing contact of a loaded interface does not iterate to the limit).
     pub tolerance: f64,
@@ -73,7 +73,7 @@ impl Default for ImplicitConfig {
     fn default() -> Self {
         ImplicitConfig {
             acceleration: Acceleration::IqnIls,
-            tolerance: 1e-4,
+            tolerance: 1e-3,
             max_iterations: 50,
             relaxation: 0.5,
             reuse: 8,
@@ -93,6 +93,12 @@ pub struct StepIterations {
     /// Whether it fell below the tolerance.
     pub converged: bool,
 }
+
+/// Iterations without a smaller residual after which a step within ten times the tolerance is
+/// accepted: the granular side's force is not smooth below some level (contacts opening and
+/// closing, friction sticking and slipping within the window), and iterating at that level only
+/// costs.
+pub const STAGNATION: u32 = 8;
 
 /// The accelerator's memory that crosses steps (kept in checkpoints so a restart continues with
 /// the same bits).
@@ -115,6 +121,10 @@ pub struct Iteration<'a> {
     /// This step's columns, newest first.
     columns: Vec<(Vec<f64>, Vec<f64>)>,
     last: Option<(Vec<f64>, Vec<f64>)>,
+    /// The guess of this step with the smallest residual so far, its answer and residual norm.
+    best: Option<(Vec<f64>, Vec<f64>, f64)>,
+    /// Restarts of this step (columns dropped after a divergent guess).
+    restarts: u32,
     omega: f64,
     k: u32,
 }
@@ -131,6 +141,8 @@ impl<'a> Iteration<'a> {
             memory,
             columns: Vec::new(),
             last: None,
+            best: None,
+            restarts: 0,
             omega,
             k: 0,
         }
@@ -153,8 +165,40 @@ impl<'a> Iteration<'a> {
 
     /// Take iteration `k`'s answer `output` to the guess `input`; the next guess is written into
     /// `input`.
+    ///
+    /// A guess whose residual is ten times the smallest of the step came from columns that no
+    /// longer describe the interface (a contact set that changed, reused steps of another
+    /// state): the quasi-Newton columns are dropped, of this step and the reused ones, and the
+    /// iteration restarts by relaxation from the best guess so far.
     pub fn next_guess(&mut self, input: &mut [f64], output: &[f64]) {
-        let r: Vec<f64> = output.iter().zip(input.iter()).map(|(f, g)| f - g).collect();
+        let r: Vec<f64> = output
+            .iter()
+            .zip(input.iter())
+            .map(|(f, g)| f - g)
+            .collect();
+        let size = norm(&r);
+        match &self.best {
+            Some((_, _, best)) if size > 10.0 * best => {
+                let (best_input, best_output, _) = self.best.clone().expect("matched");
+                self.columns.clear();
+                self.memory.past.clear();
+                self.last = None;
+                self.restarts += 1;
+                let r_best: Vec<f64> = best_output
+                    .iter()
+                    .zip(&best_input)
+                    .map(|(f, g)| f - g)
+                    .collect();
+                input.copy_from_slice(&best_input);
+                // Each restart relaxes harder: the map amplifies more than the last one assumed.
+                let omega = self.config.relaxation / f64::from(1 + self.restarts);
+                relax(input, &r_best, omega);
+                self.k += 1;
+                return;
+            }
+            Some((_, _, best)) if size >= *best => {}
+            _ => self.best = Some((input.to_vec(), output.to_vec(), size)),
+        }
         let previous = self.last.replace((r.clone(), output.to_vec()));
         self.k += 1;
         match self.config.acceleration {
@@ -330,7 +374,10 @@ impl IterationTally {
                 "{} of {} implicit steps reached coupling.max_iterations = {} above \
                  coupling.tolerance = {:e} (worst residual {:.2e}, accepted within ten times \
                  the tolerance)",
-                self.loose, self.steps, self.config.max_iterations, self.config.tolerance,
+                self.loose,
+                self.steps,
+                self.config.max_iterations,
+                self.config.tolerance,
                 self.worst_residual
             )
         })
@@ -428,8 +475,14 @@ mod tests {
                 assert!((a - b).abs() < 1e-10, "{y:?} against {x:?}");
             }
         }
-        assert!(kq <= 5, "IQN-ILS is exact on a 3-value linear map after 3 columns: {kq}");
-        assert!(ka < kc && kq < ka, "constant {kc}, aitken {ka}, iqn-ils {kq}");
+        assert!(
+            kq <= 5,
+            "IQN-ILS is exact on a 3-value linear map after 3 columns: {kq}"
+        );
+        assert!(
+            ka < kc && kq < ka,
+            "constant {kc}, aitken {ka}, iqn-ils {kq}"
+        );
     }
 
     #[test]

@@ -21,7 +21,7 @@ use interface::wire::Route;
 use interface::{CallError, Client, Field, FieldSet, Link};
 use serde::{Deserialize, Serialize};
 
-use crate::implicit::{ImplicitConfig, Iteration, Memory, StepIterations};
+use crate::implicit::{ImplicitConfig, Iteration, Memory, STAGNATION, StepIterations};
 use crate::scene::{CouplingScheme, Routing};
 
 /// The interface state the coordinator carries from one coupling step to the next.
@@ -217,8 +217,7 @@ impl Coupler {
     ) -> Result<(), CallError> {
         let (t, dt) = (self.time(n), self.dt);
         if let Some((config, memory)) = &mut self.implicit {
-            let done =
-                step_implicit(*config, memory, beam, dem, state, &mut self.scratch, t, dt)?;
+            let done = step_implicit(*config, memory, beam, dem, state, &mut self.scratch, t, dt)?;
             self.iterations = Some(done);
             return Ok(());
         }
@@ -477,6 +476,8 @@ fn step_implicit<B: Link, D: Link>(
     let mut answer = Vec::with_capacity(guess.len());
     let mut iteration = Iteration::new(config, memory);
     let mut done = StepIterations::default();
+    // The smallest residual of the step and the iteration it came at.
+    let mut best = (f64::INFINITY, 0);
     loop {
         if done.iterations > 0 {
             beam.rollback()?;
@@ -500,7 +501,12 @@ fn step_implicit<B: Link, D: Link>(
         answer.extend(returned.iter().flatten());
         done.residual = iteration.residual(&guess, &answer);
         done.converged = done.residual <= config.tolerance;
-        if done.converged || done.iterations >= config.max_iterations {
+        if done.residual < best.0 {
+            best = (done.residual, done.iterations);
+        }
+        let stagnant =
+            done.residual <= 10.0 * config.tolerance && done.iterations - best.1 >= STAGNATION;
+        if done.converged || stagnant || done.iterations >= config.max_iterations {
             break;
         }
         iteration.next_guess(&mut guess, &answer);

@@ -501,7 +501,10 @@ fn plate_error(out: &Path, system: &TwoMass) -> f64 {
 fn a_heavy_layer_stops_every_staggered_scheme_and_the_implicit_one_matches_the_closed_form() {
     let t_end = 0.1;
     for t in (0..=10_000).map(|i| i as f64 * t_end / 10_000.0) {
-        assert!(HEAVY.exact(t).1 > 0.0, "the layer would separate at t = {t}");
+        assert!(
+            HEAVY.exact(t).1 > 0.0,
+            "the layer would separate at t = {t}"
+        );
     }
     let duration = format!("duration={t_end}");
     let base: Vec<String> = HEAVY
@@ -513,7 +516,10 @@ fn a_heavy_layer_stops_every_staggered_scheme_and_the_implicit_one_matches_the_c
     // the cure. From the scene's start, whose contact mode is excited (the layer starts 3.75e-5
     // m into the plate), the instability shows within 15 ms; from HEAVY's quiet start it would
     // need longer than this run to grow from round-off.
-    let kicked = TwoMass { h: SCENE.h, ..HEAVY };
+    let kicked = TwoMass {
+        h: SCENE.h,
+        ..HEAVY
+    };
     for scheme in ["serial-dem-first", "serial-beam-first", "parallel"] {
         let mut sets = kicked.sets();
         sets.push(format!("duration={t_end}"));

@@ -102,7 +102,7 @@ pub struct CouplingConfig {
     pub routing: Routing,
     /// Implicit scheme: how the next guess is formed (default `iqn-ils`).
     pub acceleration: Option<Acceleration>,
-    /// Implicit scheme: relative residual of convergence (default 1e-4).
+    /// Implicit scheme: relative residual of convergence (default 1e-3).
     pub tolerance: Option<f64>,
     /// Implicit scheme: iterations per step at most (default 50).
     pub max_iterations: Option<u32>,
