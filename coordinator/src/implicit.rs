@@ -190,9 +190,10 @@ impl<'a> Iteration<'a> {
                     .map(|(f, g)| f - g)
                     .collect();
                 input.copy_from_slice(&best_input);
-                // Each restart relaxes harder: the map amplifies more than the last one assumed.
-                let omega = self.config.relaxation / f64::from(1 + self.restarts);
-                relax(input, &r_best, omega);
+                // Each restart relaxes harder, for the rest of the step: the map amplifies more
+                // than the last factor allowed.
+                self.omega = self.config.relaxation / f64::from(1 + self.restarts);
+                relax(input, &r_best, self.omega);
                 self.k += 1;
                 return;
             }
@@ -202,7 +203,7 @@ impl<'a> Iteration<'a> {
         let previous = self.last.replace((r.clone(), output.to_vec()));
         self.k += 1;
         match self.config.acceleration {
-            Acceleration::Constant => relax(input, &r, self.config.relaxation),
+            Acceleration::Constant => relax(input, &r, self.omega),
             Acceleration::Aitken => {
                 if let Some((r_old, _)) = &previous {
                     let dr: Vec<f64> = r.iter().zip(r_old).map(|(a, b)| a - b).collect();
@@ -220,7 +221,7 @@ impl<'a> Iteration<'a> {
                     self.columns.insert(0, (dv, dw));
                 }
                 if !self.quasi_newton(input, &r, output) {
-                    relax(input, &r, self.config.relaxation);
+                    relax(input, &r, self.omega);
                 }
             }
         }
@@ -486,24 +487,34 @@ mod tests {
     }
 
     #[test]
-    fn constant_relaxation_too_large_for_the_map_does_not_converge() {
+    fn a_relaxation_too_large_for_the_map_is_restarted_smaller_until_it_converges() {
         // omega (1 - lambda) must lie in (0, 2) for every eigenvalue; at 0.9 and lambda = -3 it
-        // is 3.6: the test can fail, and the scheme's limit is real.
+        // is 3.6 and plain relaxation diverges. The restart from the best guess halves omega to
+        // 0.45 (1.8: converging), so the step converges after one restart.
         let config = ImplicitConfig {
             acceleration: Acceleration::Constant,
             relaxation: 0.9,
+            tolerance: 1e-10,
             ..ImplicitConfig::default()
         };
         let mut memory = Memory::default();
         let mut it = Iteration::new(config, &mut memory);
         let mut x = [0.0];
-        let mut last = f64::INFINITY;
-        for _ in 0..20 {
+        let mut residuals = Vec::new();
+        for _ in 0..400 {
             let y = [-3.0 * x[0] + 1.0];
-            last = it.residual(&x, &y);
+            residuals.push(it.residual(&x, &y));
+            if residuals.last() <= Some(&config.tolerance) {
+                break;
+            }
             it.next_guess(&mut x, &y);
         }
-        assert!(last > 1.0, "{last}");
+        assert_eq!(it.restarts, 1, "{residuals:?}");
+        assert!(
+            residuals[1] > residuals[0],
+            "it diverged first: {residuals:?}"
+        );
+        assert!((x[0] - 0.25).abs() < 1e-9, "{x:?} against 1 / 4");
     }
 
     #[test]
@@ -515,7 +526,7 @@ mod tests {
             ..ImplicitConfig::default()
         };
         let mut memory = Memory::default();
-        let mut count = |b: f64, memory: &mut Memory| {
+        let count = |b: f64, memory: &mut Memory| {
             let mut it = Iteration::new(config, memory);
             let mut x = vec![0.0, 0.0];
             for k in 1..100 {

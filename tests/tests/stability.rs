@@ -96,6 +96,82 @@ fn the_heavy_layer_is_stopped_with_the_added_mass_diagnosis() {
     );
 }
 
+/// The same heavy layer under implicit coupling (IQN-ILS, the defaults) runs past the time the
+/// staggered schemes are stopped at and stays physical: the midspan within three times the static
+/// deflection of the weight it carries (a suddenly applied load reaches twice it), the interface
+/// energy error within 1 % of the energy scale. Measured over the whole 0.1 s scene (release,
+/// 33 s): 6.0 iterations per step, at most 41, largest |w_mid| 1.95 times the static deflection,
+/// energy error 3.2e-8 J, 1.0e-6 of the scale.
+#[test]
+fn the_heavy_layer_stays_physical_under_implicit_coupling() {
+    let out = temp_dir("stability-heavy-implicit");
+    run(
+        "hard-heavy-layer",
+        Mode::Monolithic,
+        &out,
+        &["duration=0.025", "coupling.scheme=\"implicit\""],
+    )
+    .expect("the implicit scheme keeps it physical");
+    let s = summary(&out);
+    assert_eq!(s["stability"]["verdict"], "stable");
+    assert_eq!(s["implicit"]["steps_not_converged"], 0, "{}", s["implicit"]);
+    let rows = gleb_tests::Series::read(&out);
+    let (t, impulse, w) = (
+        rows.col("t"),
+        rows.col("impulse_to_beam_y"),
+        rows.col("beam.w_mid"),
+    );
+    // The weight carried over the last 5 ms, from the impulse handed to the beam.
+    let n = t.len() - 1;
+    let k = t.iter().position(|&x| x >= t[n] - 0.005).unwrap();
+    let carried = -(impulse[n] - impulse[k]) / (t[n] - t[k]);
+    // Clamped-clamped strip under that weight spread over its span: w = F L^3 / (384 E I).
+    let (length, width, thickness, youngs): (f64, f64, f64, f64) = (0.15, 0.01, 0.001, 70e9);
+    let inertia = width * thickness * thickness * thickness / 12.0;
+    let static_w = carried * length.powi(3) / (384.0 * youngs * inertia);
+    let largest = w.iter().fold(0.0_f64, |a, x| a.max(x.abs()));
+    eprintln!(
+        "implicit heavy layer: carries {carried:.3} N, static {static_w:.3e} m, largest |w_mid| \
+         {largest:.3e} m, {}",
+        s["implicit"]
+    );
+    assert!(carried > 0.5, "the layer rests on the beam: {carried} N");
+    assert!(
+        largest < 3.0 * static_w,
+        "{largest} against static {static_w}"
+    );
+    let error = s["energy"]["interface_energy_error_j"].as_f64().unwrap();
+    let scale = s["stability"]["worst"]["energy_scale_j"].as_f64().unwrap();
+    assert!(error.abs() < 0.01 * scale, "{error} J of a scale {scale} J");
+}
+
+/// Implicit coupling with the real solvers: the same bits coupled and monolithic.
+#[test]
+fn implicit_coupling_is_bit_identical_coupled_and_monolithic() {
+    let mut rows = Vec::new();
+    for (mode, name) in [(Mode::Monolithic, "mono"), (Mode::Coupled, "coup")] {
+        let out = temp_dir(&format!("stability-implicit-{name}"));
+        run(
+            SMALL,
+            mode,
+            &out,
+            &[
+                "duration=0.01",
+                "coupling.scheme=\"implicit\"",
+                "output.interval=0.0",
+            ],
+        )
+        .expect("stable");
+        let s = summary(&out);
+        assert!(s["implicit"]["iterations"].as_u64().unwrap() > s["steps"].as_u64().unwrap());
+        rows.push(std::fs::read(out.join("timeseries.csv")).expect("rows"));
+    }
+    assert!(
+        rows[0] == rows[1],
+        "coupled and monolithic implicit runs differ"
+    );
+}
+
 /// A guard threshold that is not positive is a bad scene, named.
 #[test]
 fn bad_guard_thresholds_are_refused_naming_the_field() {
