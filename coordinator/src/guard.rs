@@ -281,16 +281,18 @@ impl Guard {
         let diagnosis = format!(
             "the implicit iteration did not converge: after {} iterations \
              (coupling.max_iterations) the interface force residual is {:.3e} of the force, \
-             more than ten times coupling.tolerance = {:e}. Change: coupling.acceleration = \
-             \"iqn-ils\" (now \"{}\"), a smaller coupling.relaxation (now {}; constant \
-             relaxation converges only below 2 / (1 + the layer/beam mass ratio)), more \
-             coupling.max_iterations, or a shorter coupling.dt (now {:.3e} s)",
+             more than ten times coupling.tolerance = {:e}. The interface map's gain grows \
+             with the contact stiffness times the step squared over the beam's mass per \
+             sample (docs/stability.md). Change: coupling.adaptive = true (retry the step at \
+             shorter windows; each halving divides the gain by four), a shorter coupling.dt \
+             (now {:.3e} s), coupling.acceleration = \"iqn-ils\" (now \"{}\"), more \
+             coupling.max_iterations, or a smaller coupling.relaxation (now {})",
             it.iterations,
             it.residual,
             config.tolerance,
+            self.context.dt,
             config.acceleration.name(),
             config.relaxation,
-            self.context.dt
         );
         let v = Violation {
             t,

@@ -4,7 +4,7 @@
 //!
 //! The runtime is [`scene`] (the file and who owns which table), [`registry`] (the participants
 //! known by name), [`scheme`] (one coupling step; [`implicit`] iterates one), [`mod@run`] (the time loop), [`guard`] (the
-//! stability guard), [`launch`] and [`placement`] (processes and CPUs), [`output`], [`check`],
+//! stability guard), [`rejection`] (retrying a refused step), [`launch`] and [`placement`] (processes and CPUs), [`output`], [`check`],
 //! [`estimate`] and [`conform`] (the conformance suite). [`post`] reads finished runs: studies,
 //! signals, reports, plots, comparisons and sweeps; the runtime never calls it.
 
@@ -19,6 +19,7 @@ pub mod output;
 pub mod placement;
 pub mod post;
 pub mod registry;
+pub mod rejection;
 pub mod run;
 pub mod scene;
 pub mod scheme;

@@ -19,6 +19,7 @@ use serde_json::json;
 
 use crate::guard::{self, Guard, Violation};
 use crate::implicit::{IterationTally, StepIterations};
+use crate::rejection::Rejections;
 use crate::launch::{Death, Fleet, INTERRUPTED};
 use crate::output::{FrameIndex, TimeSeries, participant_figures};
 use crate::placement::{self, Plan, ThreadPin};
@@ -362,21 +363,26 @@ fn check_declarations(beam: &Declaration, dem: &Declaration) -> Result<usize, Ru
 /// tested) and the second value says why, for the summary.
 fn negotiate_routing(
     wanted: Routing,
-    scheme: CouplingScheme,
+    scene: &Scene,
     beam: &interface::client::Handshake,
     dem: &interface::client::Handshake,
 ) -> (Routing, Option<String>) {
     if wanted != Routing::Direct {
         return (wanted, None);
     }
-    if scheme == CouplingScheme::Implicit {
+    let reason = if scene.coupling.scheme == CouplingScheme::Implicit {
+        Some("the implicit scheme forms every guess of the interface force itself")
+    } else if scene.coupling.adaptive().is_some() {
+        Some("step rejection retries a step only when no command of a later one is out")
+    } else {
+        None
+    };
+    if let Some(reason) = reason {
         return (
             Routing::Coordinator,
-            Some(
-                "direct routing asked for, but the implicit scheme forms every guess of the \
-                 interface force itself: every value went through the coordinator"
-                    .into(),
-            ),
+            Some(format!(
+                "direct routing asked for, but {reason}: every value went through the coordinator"
+            )),
         );
     }
     let unable: Vec<String> = [(Role::Beam, beam), (Role::Dem, dem)]
@@ -428,22 +434,28 @@ fn drive<B: Link, D: Link>(
     let n = check_declarations(&beam_hs.declaration, &dem_hs.declaration)?;
     beam.initialize(n).map_err(|e| fail(e, 0))?;
     dem.initialize(n).map_err(|e| fail(e, 0))?;
-    if scene.coupling.scheme == CouplingScheme::Implicit {
+    let rolls_back = [
+        (scene.coupling.scheme == CouplingScheme::Implicit).then_some(
+            "coupling.scheme = \"implicit\" rolls both participants back between iterations",
+        ),
+        scene
+            .coupling
+            .adaptive()
+            .map(|_| "coupling.adaptive = true rolls both participants back to retry a step"),
+    ];
+    for why in rolls_back.into_iter().flatten() {
         for (role, hs) in [(Role::Beam, &beam_hs), (Role::Dem, &dem_hs)] {
             if !hs.marks() {
                 return Err(RunError::Mismatch(format!(
-                    "coupling.scheme = \"implicit\" rolls both participants back between \
-                     iterations, but the {} side ({}) does not announce the mark capability in \
-                     its handshake (docs/protocol.md, Mark and Rollback); use a staggered scheme \
-                     with it",
+                    "{why}, but the {} side ({}) does not announce the mark capability in its \
+                     handshake (docs/protocol.md, Mark and Rollback)",
                     role.name(),
                     hs.name
                 )));
             }
         }
     }
-    let (routing, routing_fallback) =
-        negotiate_routing(routing, scene.coupling.scheme, &beam_hs, &dem_hs);
+    let (routing, routing_fallback) = negotiate_routing(routing, scene, &beam_hs, &dem_hs);
     if routing == Routing::Direct {
         beam.connect(Role::Dem.name()).map_err(|e| fail(e, 0))?;
         dem.connect(Role::Beam.name()).map_err(|e| fail(e, 0))?;
@@ -506,6 +518,10 @@ fn drive<B: Link, D: Link>(
     if implicit.is_some() {
         columns.extend(["coupling.iterations", "coupling.residual"].map(String::from));
     }
+    let adaptive = scene.coupling.adaptive();
+    if adaptive.is_some() {
+        columns.push("coupling.windows".into());
+    }
     let mut series = TimeSeries::create(&opts.out.join("timeseries.csv"), &columns)
         .map_err(io("cannot create timeseries.csv"))?;
     let mut row = Vec::with_capacity(columns.len());
@@ -513,7 +529,8 @@ fn drive<B: Link, D: Link>(
                          beam_obs: &[f64],
                          dem_obs: &[f64],
                          s: &InterfaceState,
-                         it: Option<StepIterations>| {
+                         it: Option<StepIterations>,
+                         windows: Option<u64>| {
         row.clear();
         row.push(step as f64);
         row.push(step as f64 * dt);
@@ -528,6 +545,9 @@ fn drive<B: Link, D: Link>(
             // The first row (before any step) took no iterations.
             let it = it.unwrap_or_default();
             row.extend([f64::from(it.iterations), it.residual]);
+        }
+        if adaptive.is_some() {
+            row.push(windows.unwrap_or(1) as f64);
         }
         series.row(&row).map_err(io("cannot write timeseries.csv"))
     };
@@ -562,6 +582,8 @@ fn drive<B: Link, D: Link>(
         None => Coupler::new(scene.coupling.scheme, routing, first_step, dt),
     };
     let mut tally = implicit.map(IterationTally::new);
+    let mut rejections = Rejections::new(dt);
+    let mut level = 0;
     let mut last_beam_obs = Vec::new();
     let mut last_dem_obs = Vec::new();
     for step in first_step..steps {
@@ -581,28 +603,71 @@ fn drive<B: Link, D: Link>(
             let due = |every: Option<u64>| every.is_some_and(|e| (k + 1).is_multiple_of(e));
             k + 1 >= steps || due(frame_every) || due(checkpoint_every)
         };
-        coupler
-            .step(&mut beam, &mut dem, &mut state, step, stops_after)
-            .map_err(|e| fail(e, step))?;
-        let iterations = coupler.iterations();
-        last_beam_obs.clear();
-        last_beam_obs.extend_from_slice(beam.observables());
-        last_dem_obs.clear();
-        last_dem_obs.extend_from_slice(dem.observables());
-        let t_done = done as f64 * dt;
-        let checked = match (implicit, iterations, &mut tally) {
-            (Some(config), Some(it), Some(tally)) => {
-                tally.add(it);
-                guard.check_iterations(done, t_done, &config, it)
+        // With step rejection, an attempt that a participant discards or the guard refuses is
+        // rolled back (both participants, the interface state, the guard's and the
+        // accelerator's memory) and retried as twice as many windows, up to the limit.
+        let before = adaptive.map(|_| (state.clone(), guard.clone(), tally.clone(), coupler.memory()));
+        let (iterations, checked) = loop {
+            if adaptive.is_some() {
+                beam.mark(scheme::STEP_SLOT).map_err(|e| fail(e, step))?;
+                dem.mark(scheme::STEP_SLOT).map_err(|e| fail(e, step))?;
             }
-            _ => Ok(()),
+            let stepped = match adaptive {
+                Some(_) => coupler.step_windows(&mut beam, &mut dem, &mut state, step, level),
+                None => coupler.step(&mut beam, &mut dem, &mut state, step, stops_after),
+            };
+            let refused = match stepped {
+                Ok(()) => None,
+                Err(e @ CallError::Discarded { .. }) => Some(Err(e)),
+                Err(e) => return Err(fail(e, step)),
+            };
+            let iterations = coupler.iterations();
+            let checked = match refused {
+                Some(discard) => discard.map(|()| Ok(())),
+                None => {
+                    last_beam_obs.clear();
+                    last_beam_obs.extend_from_slice(beam.observables());
+                    last_dem_obs.clear();
+                    last_dem_obs.extend_from_slice(dem.observables());
+                    let t_done = done as f64 * dt;
+                    Ok(match (implicit, iterations, &mut tally) {
+                        (Some(config), Some(it), Some(tally)) => {
+                            tally.add(it);
+                            guard.check_iterations(done, t_done, &config, it)
+                        }
+                        _ => Ok(()),
+                    }
+                    .and_then(|()| {
+                        guard.check(done, t_done, &last_beam_obs, &last_dem_obs, &state)
+                    }))
+                }
+            };
+            let failed = !matches!(checked, Ok(Ok(())));
+            match (adaptive, &before) {
+                (Some(a), Some((s0, g0, t0, m0))) if failed && level < a.max_halvings => {
+                    beam.rollback(scheme::STEP_SLOT).map_err(|e| fail(e, step))?;
+                    dem.rollback(scheme::STEP_SLOT).map_err(|e| fail(e, step))?;
+                    state.clone_from(s0);
+                    guard = g0.clone();
+                    tally.clone_from(t0);
+                    coupler.set_memory(m0.clone());
+                    rejections.reject(step, &checked, level);
+                    level += 1;
+                }
+                (Some(a), _) if failed => break (iterations, exhausted(checked, a, dt)),
+                _ => break (iterations, checked),
+            }
+        };
+        let checked = checked.map_err(|e| fail(e, step))?;
+        let windows = adaptive.map(|_| 1u64 << level);
+        if adaptive.is_some() && checked.is_ok() {
+            level = rejections.accept(level);
         }
-        .and_then(|()| guard.check(done, t_done, &last_beam_obs, &last_dem_obs, &state));
         if let Err(v) = checked {
             // The step that violated is the last row. The commands already sent ahead are
             // finished (in every mode the same steps: the participants end in one state) and
             // not recorded.
-            write_row(done, &last_beam_obs, &last_dem_obs, &state, iterations)?;
+            write_row(done, &last_beam_obs, &last_dem_obs, &state, iterations, windows)?;
             let at_violation = state.clone();
             let drained = (done..=step + scheme::sent_ahead(step, stops_after)).try_for_each(|k| {
                 coupler
@@ -621,7 +686,7 @@ fn drive<B: Link, D: Link>(
             break;
         }
         if done % row_every == 0 || done == steps {
-            write_row(done, &last_beam_obs, &last_dem_obs, &state, iterations)?;
+            write_row(done, &last_beam_obs, &last_dem_obs, &state, iterations, windows)?;
         }
         if let Some(k) = frame_every
             && (done % k == 0 || done == steps)
@@ -706,6 +771,7 @@ fn drive<B: Link, D: Link>(
         "energy": energy_summary(&beam_final, &dem_final),
         "stability": guard.summary(),
         "implicit": tally.as_ref().map(IterationTally::summary),
+        "adaptive": adaptive.map(|a| rejections.summary(a)),
         "steps_done": unstable.as_ref().map_or(steps, |(done, _)| *done),
         "final": { "beam": beam_final, "dem": dem_final },
         "figures": {
@@ -730,6 +796,32 @@ fn drive<B: Link, D: Link>(
         summary,
         out: opts.out.clone(),
     })
+}
+
+/// A step that still fails at the finest windows step rejection allows: the discard or the
+/// violation, saying how far it was retried.
+fn exhausted(
+    checked: Result<Result<(), Violation>, CallError>,
+    a: crate::rejection::AdaptiveConfig,
+    dt: f64,
+) -> Result<Result<(), Violation>, CallError> {
+    let retried = format!(
+        "retried down to {} windows of {:.3e} s (coupling.max_halvings = {})",
+        1u64 << a.max_halvings,
+        dt / f64::from(1u32 << a.max_halvings),
+        a.max_halvings
+    );
+    match checked {
+        Err(CallError::Discarded { who, reason }) => Err(CallError::Discarded {
+            who,
+            reason: format!("{reason} ({retried})"),
+        }),
+        Ok(Err(v)) => Ok(Err(Violation {
+            diagnosis: format!("{} (the step was {retried})", v.diagnosis),
+            ..v
+        })),
+        other => other,
+    }
 }
 
 /// What the guard knows of the run for its diagnoses: the scheme and steps, and what the

@@ -88,6 +88,11 @@ pub fn sample_beam<B: Link>(
     copy_field(beam, Field::Velocity, &mut state.velocity)
 }
 
+/// The mark slot of the implicit scheme's iterations.
+pub const ITERATION_SLOT: u64 = 0;
+/// The mark slot of step rejection: the start of a coupling step.
+pub const STEP_SLOT: u64 = 1;
+
 /// Why the staggered code paths never see the implicit scheme.
 const ITERATED: &str = "the implicit scheme iterates its steps in step_implicit";
 
@@ -183,6 +188,50 @@ impl Coupler {
             implicit: Some((config, memory)),
             iterations: None,
         }
+    }
+
+    /// Return the accelerator's memory to `memory` (a rejected step's retry starts from what the
+    /// steps before it left).
+    pub fn set_memory(&mut self, memory: Memory) {
+        if let Some((_, m)) = &mut self.implicit {
+            *m = memory;
+        }
+    }
+
+    /// Advance over coupling step `n` as `2^level` windows of `dt / 2^level` each (step
+    /// rejection's retry; level 0 is the step itself), every value through the coordinator.
+    pub fn step_windows<B: Link, D: Link>(
+        &mut self,
+        beam: &mut Client<B>,
+        dem: &mut Client<D>,
+        state: &mut InterfaceState,
+        n: u64,
+        level: u32,
+    ) -> Result<(), CallError> {
+        let windows = 1u64 << level;
+        let dt = self.dt / windows as f64;
+        let mut total: Option<StepIterations> = None;
+        for i in 0..windows {
+            let t = self.time(n) + i as f64 * dt;
+            match &mut self.implicit {
+                Some((config, memory)) => {
+                    let it =
+                        step_implicit(*config, memory, beam, dem, state, &mut self.scratch, t, dt)?;
+                    let sum = total.get_or_insert(StepIterations {
+                        converged: true,
+                        ..StepIterations::default()
+                    });
+                    sum.iterations += it.iterations;
+                    sum.residual = sum.residual.max(it.residual);
+                    sum.converged &= it.converged;
+                }
+                None => {
+                    step_via_coordinator(self.scheme, beam, dem, state, &mut self.scratch, t, dt)?
+                }
+            }
+        }
+        self.iterations = total;
+        Ok(())
     }
 
     /// What iterating the last step took (implicit scheme only).
@@ -468,8 +517,8 @@ fn step_implicit<B: Link, D: Link>(
 ) -> Result<StepIterations, CallError> {
     let kinematics = FieldSet::of(&[Field::Position, Field::Velocity]);
     let force = FieldSet::of(&[Field::Force]);
-    beam.mark()?;
-    dem.mark()?;
+    beam.mark(ITERATION_SLOT)?;
+    dem.mark(ITERATION_SLOT)?;
     scratch.window_start.clone_from(&state.position);
     let mut guess: Vec<f64> = state.force.iter().flatten().copied().collect();
     let mut pairs = state.force.clone();
@@ -480,8 +529,8 @@ fn step_implicit<B: Link, D: Link>(
     let mut best = (f64::INFINITY, 0);
     loop {
         if done.iterations > 0 {
-            beam.rollback()?;
-            dem.rollback()?;
+            beam.rollback(ITERATION_SLOT)?;
+            dem.rollback(ITERATION_SLOT)?;
         }
         done.iterations += 1;
         for (p, g) in pairs.iter_mut().zip(guess.chunks_exact(2)) {

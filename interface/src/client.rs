@@ -530,14 +530,18 @@ impl<L: Link> Client<L> {
         self.call(h)
     }
 
-    /// Have the participant keep its full state in memory (see [`Kind::Mark`]).
-    pub fn mark(&mut self) -> Result<(), CallError> {
-        self.call(Header::new(Kind::Mark))
+    /// Have the participant keep its full state in memory in `slot` (see [`Kind::Mark`]).
+    pub fn mark(&mut self, slot: u64) -> Result<(), CallError> {
+        let mut h = Header::new(Kind::Mark);
+        h.arg = slot;
+        self.call(h)
     }
 
-    /// Return the participant to its last marked state (see [`Kind::Rollback`]).
-    pub fn rollback(&mut self) -> Result<(), CallError> {
-        self.call(Header::new(Kind::Rollback))
+    /// Return the participant to the state it marked in `slot` (see [`Kind::Rollback`]).
+    pub fn rollback(&mut self, slot: u64) -> Result<(), CallError> {
+        let mut h = Header::new(Kind::Rollback);
+        h.arg = slot;
+        self.call(h)
     }
 
     /// Write ParaView frame `index`.

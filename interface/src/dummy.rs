@@ -17,6 +17,9 @@ pub struct Fault {
     pub at: f64,
     /// What the failing step reports.
     pub outcome: FaultOutcome,
+    /// Only steps longer than this fail, s (a solver that cannot take a long step, as FMI's
+    /// discard is meant for); `None`: every step.
+    pub longer_than: Option<f64>,
 }
 
 /// What a planted [`Fault`] makes a step report (`"error"` or `"discard"` in a scene).
@@ -32,10 +35,13 @@ pub enum FaultOutcome {
 impl Fault {
     /// What the step from `t` of size `dt` reports, if the fault strikes it.
     fn strike(&self, t: f64, dt: f64) -> Option<Result<StepOutcome, ParticipantError>> {
-        if t + dt <= self.at {
+        if t + dt <= self.at || self.longer_than.is_some_and(|limit| dt <= limit) {
             return None;
         }
-        let why = format!("planted fault at t = {:e} s", self.at);
+        let why = match self.longer_than {
+            None => format!("planted fault at t = {:e} s", self.at),
+            Some(l) => format!("planted fault at t = {:e} s for steps longer than {l:e} s", self.at),
+        };
         Some(match self.outcome {
             FaultOutcome::Error => Err(ParticipantError::new(why)),
             FaultOutcome::Discard => Ok(StepOutcome::Discard(why)),

@@ -19,8 +19,8 @@ pub struct Server<P: Participant> {
     vertices: Option<usize>,
     terminated: bool,
     capabilities: u32,
-    /// The state kept by the last `Mark`, for `Rollback`.
-    mark: Option<Vec<u8>>,
+    /// The states kept by `Mark`, per slot, for `Rollback`.
+    marks: [Option<Vec<u8>>; crate::wire::MARK_SLOTS as usize],
 }
 
 impl<P: Participant> Server<P> {
@@ -39,7 +39,7 @@ impl<P: Participant> Server<P> {
             vertices: None,
             terminated: false,
             capabilities,
-            mark: None,
+            marks: Default::default(),
         }
     }
 
@@ -219,16 +219,25 @@ impl<P: Participant> Server<P> {
                 p.restore_state(&bytes).map_err(|e| e.message)?;
                 Ok(None)
             }
-            Kind::Mark => {
-                self.mark = Some(p.save_state());
-                Ok(None)
-            }
-            Kind::Rollback => {
-                let state = self
-                    .mark
-                    .as_ref()
-                    .ok_or("asked to roll back, but no state was marked")?;
-                p.restore_state(state).map_err(|e| e.message)?;
+            Kind::Mark | Kind::Rollback => {
+                let slot = usize::try_from(cmd.arg)
+                    .ok()
+                    .filter(|&s| s < self.marks.len())
+                    .ok_or_else(|| {
+                        format!(
+                            "mark slot {} does not exist (0 to {})",
+                            cmd.arg,
+                            self.marks.len() - 1
+                        )
+                    })?;
+                if kind == Kind::Mark {
+                    self.marks[slot] = Some(p.save_state());
+                } else {
+                    let state = self.marks[slot]
+                        .as_ref()
+                        .ok_or_else(|| format!("asked to roll back to slot {slot}, never marked"))?;
+                    p.restore_state(state).map_err(|e| e.message)?;
+                }
                 Ok(None)
             }
             Kind::Frame => {

@@ -44,6 +44,11 @@ pub const CAPABILITY_ROUTES: u32 = 1;
 /// those schemes for this participant before the first step.
 pub const CAPABILITY_MARK: u32 = 2;
 
+/// Slots a participant with [`CAPABILITY_MARK`] keeps marked states in: the coordinator's step
+/// rejection marks the start of a coupling step in slot 1, the implicit scheme each iterated
+/// (sub-)step in slot 0.
+pub const MARK_SLOTS: u64 = 2;
+
 /// Bytes of text a header can carry (reasons, file paths, observable names).
 pub const TEXT_CAPACITY: usize = 2048;
 
@@ -76,12 +81,13 @@ pub enum Kind {
     /// Command: subscribe to the replies of the partner named in the text, so later commands
     /// can route their inputs from them (coupled transport only).
     Connect = 9,
-    /// Command: keep the full state in memory (the participant's own copy, replacing any earlier
-    /// mark), so that [`Kind::Rollback`] can return to it. Only sent to a participant announcing
+    /// Command: keep the full state in memory in slot `arg` (0 to [`MARK_SLOTS`] - 1; the
+    /// participant's own copy, replacing any earlier mark in that slot), so that
+    /// [`Kind::Rollback`] can return to it. Only sent to a participant announcing
     /// [`CAPABILITY_MARK`].
     Mark = 10,
-    /// Command: return to the state of the last [`Kind::Mark`], bit for bit; the mark stays, so
-    /// the same step can be retried any number of times.
+    /// Command: return to the state marked in slot `arg`, bit for bit; the mark stays, so the
+    /// same step can be retried any number of times.
     Rollback = 11,
     /// Reply: done.
     Ok = 100,

@@ -61,6 +61,9 @@ pub struct FaultConfig {
     pub at: f64,
     /// `"error"` or `"discard"`.
     pub outcome: FaultOutcome,
+    /// Only steps longer than this fail, s (default: every step from `at`).
+    #[serde(default)]
+    pub longer_than: Option<f64>,
 }
 
 /// The dummy a [`FaultConfig`] is planted in.
@@ -99,6 +102,9 @@ impl DummyConfig {
             if c.vertices < 2 {
                 return Err(FieldError::new("dummy.vertices", "must be at least 2"));
             }
+            if let Some(l) = c.fault.as_ref().and_then(|f| f.longer_than) {
+                positive("dummy.fault.longer_than", l)?;
+            }
             if let Some(f) = &c.fault
                 && !(f.at.is_finite() && f.at >= 0.0)
             {
@@ -119,6 +125,7 @@ impl DummyConfig {
         Some(Fault {
             at: f.at,
             outcome: f.outcome,
+            longer_than: f.longer_than,
         })
     }
 }

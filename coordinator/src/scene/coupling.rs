@@ -4,6 +4,7 @@ use interface::FieldError;
 use serde::Deserialize;
 
 use crate::implicit::{Acceleration, ImplicitConfig};
+use crate::rejection::AdaptiveConfig;
 
 /// How the two participants take turns within a coupling step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -114,6 +115,11 @@ pub struct CouplingConfig {
     pub filter: Option<f64>,
     /// Implicit scheme: quasi-Newton columns at most (default 60).
     pub max_columns: Option<u32>,
+    /// Step rejection: retry a discarded or refused step at shorter windows (default false).
+    #[serde(default)]
+    pub adaptive: bool,
+    /// Step rejection: halvings of the step at most (default 4).
+    pub max_halvings: Option<u32>,
 }
 
 impl CouplingConfig {
@@ -129,6 +135,30 @@ impl CouplingConfig {
             filter: self.filter.unwrap_or(d.filter),
             max_columns: self.max_columns.unwrap_or(d.max_columns),
         })
+    }
+
+    /// Step rejection's settings, when `adaptive = true`.
+    pub fn adaptive(&self) -> Option<AdaptiveConfig> {
+        self.adaptive.then(|| AdaptiveConfig {
+            max_halvings: self
+                .max_halvings
+                .unwrap_or(AdaptiveConfig::default().max_halvings),
+        })
+    }
+
+    /// Refuse a step-rejection limit without step rejection, or out of range, naming the key.
+    pub fn validate_adaptive(&self) -> Result<(), FieldError> {
+        match (self.adaptive, self.max_halvings) {
+            (false, Some(_)) => Err(FieldError::new(
+                "coupling.max_halvings",
+                "is read only with coupling.adaptive = true",
+            )),
+            (true, Some(n)) if !(1..=20).contains(&n) => Err(FieldError::new(
+                "coupling.max_halvings",
+                format!("must be 1 to 20 (a step of dt / 2^20 at the finest), got {n}"),
+            )),
+            _ => Ok(()),
+        }
     }
 
     /// Refuse implicit settings out of range, or given to another scheme (where they would do

@@ -139,6 +139,7 @@ impl Scene {
         }
         non_negative("coupling.spin_us", c.spin_us)?;
         c.validate_implicit()?;
+        c.validate_adaptive()?;
         non_negative("output.interval", self.output.interval)?;
         non_negative("output.frame_interval", self.output.frame_interval)?;
         non_negative(
