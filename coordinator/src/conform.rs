@@ -11,6 +11,10 @@
 //! with a load, not against it; its reported velocities agree with the change of its reported
 //! positions over a step; the work of the interface forces matches the change of its reported
 //! energy; routed and unrouted inputs give the same bits.
+//!
+//! The granular side's suite is [`dem`]; the report types and the raw command are shared.
+
+pub mod dem;
 
 use std::fmt;
 use std::path::Path;

@@ -177,16 +177,23 @@ enum Command {
         #[arg(long)]
         allow_large: bool,
     },
-    /// Check a beam participant against the protocol and the physics a coupling relies on
-    /// (docs/protocol.md): exit status 0 if every check passes, 1 if one fails, 2 if it cannot
-    /// be run.
+    /// Check a beam or a granular participant against the protocol and the physics a coupling
+    /// relies on (docs/protocol.md): exit status 0 if every check passes, 1 if one fails, 2 if
+    /// it cannot be run.
+    #[command(group = clap::ArgGroup::new("side").required(true).args(["beam", "dem"]))]
     Conform {
         /// The beam: an executable speaking the participant protocol, or a built-in name
-        /// (fem-solver, dummy-beam).
+        /// (fem-solver, modal-beam, dummy-beam).
         #[arg(long)]
-        beam: String,
-        /// The scene it is started with (a file or built-in name; default: a 0.5 m clamped
-        /// aluminium strip, steps of 0.1 ms). Its coupling.dt is the step.
+        beam: Option<String>,
+        /// The granular side: an executable speaking the participant protocol, or a built-in
+        /// name (dem-solver, dummy-layer).
+        #[arg(long)]
+        dem: Option<String>,
+        /// The scene it is started with (a file or built-in name; default for a beam: a 0.5 m
+        /// clamped aluminium strip, steps of 0.1 ms; for a DEM: dem-solver's conformance scene,
+        /// a walled layer of about 75 disks on a 5 cm strip). Its coupling.dt is the step; a
+        /// DEM's boundary is its [beam]'s surface at rest.
         #[arg(long)]
         scene: Option<String>,
         /// Override a scene value (repeatable).
@@ -208,6 +215,16 @@ enum Command {
         /// Allowed share of the interface work not found in the reported energy.
         #[arg(long, default_value_t = 0.01)]
         energy_tolerance: f64,
+        /// The granular layer's mass, kg, for the weight and momentum checks of an outside
+        /// DEM (a registered one says itself).
+        #[arg(long)]
+        layer_mass: Option<f64>,
+        /// How far the DEM suite pulls the boundary away from the layer, m.
+        #[arg(long, default_value_t = 2e-3)]
+        gap: f64,
+        /// How far the DEM suite pushes the boundary into the layer, m.
+        #[arg(long, default_value_t = 1e-5)]
+        push: f64,
     },
     /// Serve a built-in dummy participant (started by the coordinator itself).
     #[command(hide = true)]
@@ -260,6 +277,67 @@ fn verdict(passed: bool) -> ExitCode {
         ExitCode::SUCCESS
     } else {
         ExitCode::FAILURE
+    }
+}
+
+/// `coordinator conform --dem`: the granular side's suite on `dem` as a process.
+fn conform_dem(
+    dem: &str,
+    scene: Option<String>,
+    set: &[String],
+    out: Option<PathBuf>,
+    layer_mass: Option<f64>,
+    gap: f64,
+    push: f64,
+) -> ExitCode {
+    let loaded = match &scene {
+        Some(s) => Scene::load(s, set),
+        // The dummy reads its layer from the [dummy] table of its own scene.
+        None if dem == "dummy-layer" => Scene::load("dummy-oscillator", set),
+        None => Scene::from_text("conform-dem", dem_solver::CONFORMANCE_SCENE, set),
+    };
+    let mut loaded = match loaded {
+        Ok(s) => s,
+        Err(e) => return bad_input(e),
+    };
+    // The DEM is the one under test, whatever the scene names.
+    loaded.set_solver(registry::Role::Dem, dem);
+    for (name, v) in [("--gap", gap), ("--push", push)] {
+        if !(v.is_finite() && v > 0.0) {
+            return bad_input(format!("{name} must be a positive length in m, got {v}"));
+        }
+    }
+    if let Some(m) = layer_mass
+        && !(m.is_finite() && m > 0.0)
+    {
+        return bad_input(format!(
+            "--layer-mass must be a positive mass in kg, got {m}"
+        ));
+    }
+    let mut case = match coordinator::conform::dem::case_for(&loaded, layer_mass) {
+        Ok(c) => c,
+        Err(e) => return bad_input(e),
+    };
+    case.gap = gap;
+    case.push = push;
+    launch::install_interrupt_handler();
+    let dir = out.unwrap_or_else(|| {
+        std::env::temp_dir().join(format!("gleb-conform-{}", std::process::id()))
+    });
+    println!(
+        "conformance of granular side `{dem}` (docs/protocol.md), windows of {:e} s, {} boundary \
+         vertices, layer mass {}",
+        case.dt,
+        case.boundary.len(),
+        case.mass
+            .map_or_else(|| "not known".to_string(), |m| format!("{m:.6e} kg"))
+    );
+    match coordinator::conform::dem::dem_process(dem, &loaded, &dir, &case) {
+        Ok(report) => {
+            println!("{report}");
+            verdict(report.passed())
+        }
+        Err(e) => bad_input(e),
     }
 }
 
@@ -423,6 +501,16 @@ fn main() -> ExitCode {
             }
         }
         Command::Conform {
+            dem: Some(dem),
+            scene,
+            set,
+            out,
+            layer_mass,
+            gap,
+            push,
+            ..
+        } => conform_dem(&dem, scene, &set, out, layer_mass, gap, push),
+        Command::Conform {
             beam,
             scene,
             set,
@@ -431,7 +519,9 @@ fn main() -> ExitCode {
             force,
             velocity_tolerance,
             energy_tolerance,
+            ..
         } => {
+            let beam = beam.unwrap_or_default();
             let loaded = match &scene {
                 Some(s) => Scene::load(s, &set),
                 // The dummy reads its plate from the [dummy] table of its own scene.

@@ -31,6 +31,10 @@ pub const SOURCE_ID: u64 = match u64::from_str_radix(env!("GLEB_SOURCE_ID"), 16)
     Err(_) => 0,
 };
 
+/// The coupled scene `coordinator conform --dem dem-solver` runs the DEM with by default: a
+/// small walled layer on a 5 cm strip (`scenes/conformance.toml`).
+pub const CONFORMANCE_SCENE: &str = include_str!("../scenes/conformance.toml");
+
 pub mod body;
 pub mod boundary;
 pub mod broad_phase;

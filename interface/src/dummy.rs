@@ -313,6 +313,10 @@ impl Participant for DummyLayer {
     }
 
     fn do_step(&mut self, t: f64, dt: f64) -> Result<StepOutcome, ParticipantError> {
+        // A window of no length has no boundary velocity (0 / 0): refuse it, as the plate does.
+        if dt.is_nan() || dt <= 0.0 {
+            return Ok(StepOutcome::Discard(format!("step {dt} is not positive")));
+        }
         if let Some(struck) = self.fault.and_then(|f| f.strike(t, dt)) {
             return struck;
         }

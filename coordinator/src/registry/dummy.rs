@@ -191,6 +191,9 @@ fn substeps(scene: &Scene) -> Result<usize, SceneError> {
 fn describe(scene: &Scene, role: Role) -> Result<Facts, SceneError> {
     let c = DummyConfig::from_scene(scene)?;
     let mut facts = Facts::default();
+    if role == Role::Dem {
+        facts.mass = Some(c.layer_mass);
+    }
     if role == Role::Beam || scene.solver(Role::Beam) != BEAM.name {
         let (f1, f2) = two_mass_frequencies(
             c.plate_mass,
