@@ -508,11 +508,17 @@ fn suite<L: Link>(
         ),
     }
 
-    // Push the boundary into the layer, hold, return, hold.
-    if let Err(e) = c.restore(&settled_state) {
-        return stop(r, "physics.pushed-boundary-opposed", &e);
-    }
+    // Push the boundary into the layer, hold, return, hold; against the same windows with the
+    // boundary left at rest, from the same state, so the layer's own motion drops out.
     let m = case.push_steps;
+    let still = c
+        .restore(&settled_state)
+        .and_then(|()| path(c, case, t_rest, up, &vec![0.0; m + 1]))
+        .and_then(|w| c.restore(&settled_state).map(|()| w));
+    let still = match still {
+        Ok(w) => w,
+        Err(e) => return stop(r, "physics.pushed-boundary-opposed", &e),
+    };
     let mut offsets = vec![0.0];
     offsets.extend((1..=m).map(|k| case.push * k as f64 / m as f64));
     offsets.extend(std::iter::repeat_n(case.push, m));
@@ -522,19 +528,22 @@ fn suite<L: Link>(
         Ok(w) => w,
         Err(e) => return stop(r, "physics.pushed-boundary-opposed", &e),
     };
-    let mean_push = push[..m].iter().fold([0.0; 2], |a, (_, _, w)| {
-        let s = layout.support(w);
-        [a[0] + s[0] / m as f64, a[1] + s[1] / m as f64]
-    });
-    let change = (mean_push[0] - mean_rest[0]) * up[0] + (mean_push[1] - mean_rest[1]) * up[1];
+    let change = push[..m]
+        .iter()
+        .zip(&still)
+        .map(|((_, _, p), (_, _, q))| {
+            let (a, b) = (layout.support(p), layout.support(q));
+            ((a[0] - b[0]) * up[0] + (a[1] - b[1]) * up[1]) / m as f64
+        })
+        .sum::<f64>();
     let speed = case.push / (m as f64 * dt);
     r.record(
         "physics.pushed-boundary-opposed",
         change < 0.0,
         format!(
             "pushed {:.1e} m into the layer over {m} windows ({speed:.3e} m/s): the support \
-             force changed by {change:.4e} N along the push (must be < 0: the layer resists, \
-             it does not pull){}",
+             force differs from that of the same windows at rest by {change:.4e} N along the \
+             push, on average (must be < 0: the layer resists, it does not pull){}",
             case.push,
             case.mass.map_or(String::new(), |m| format!(
                 "; for scale, bringing the whole layer to the boundary's speed over the push \
