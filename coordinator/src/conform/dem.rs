@@ -170,6 +170,9 @@ fn shifted(rest: &[[f64; 2]], u: [f64; 2], d: f64) -> Vec<[f64; 2]> {
         .collect()
 }
 
+/// A window's boundary at its start and end, and the reply.
+type Moved = (Vec<[f64; 2]>, Vec<[f64; 2]>, Window);
+
 /// Windows along a path of boundary offsets `d[0] -> d[1] -> ...` along `u`, from `t0`.
 fn path<L: Link>(
     c: &mut Client<L>,
@@ -177,7 +180,7 @@ fn path<L: Link>(
     t0: f64,
     u: [f64; 2],
     offsets: &[f64],
-) -> Result<Vec<(Vec<[f64; 2]>, Vec<[f64; 2]>, Window)>, CallError> {
+) -> Result<Vec<Moved>, CallError> {
     let mut out = Vec::new();
     for (k, d) in offsets.windows(2).enumerate() {
         let a = shifted(&case.boundary, u, d[0]);
