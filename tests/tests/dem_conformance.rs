@@ -362,3 +362,39 @@ fn a_layer_handing_over_sampled_forces_fails_the_averaging_check() {
         "off the rest force times the time by 4.981e-5 N s, allowed 1.121e-5 N s",
     );
 }
+
+/// `coordinator conform --dem`: exit status 0 when every check passes, 2 for bad options.
+#[test]
+fn the_command_passes_the_dummy_layer_and_refuses_bad_options() {
+    use std::process::Command;
+    let exe = coordinator::launch::find_executable("coordinator").expect("coordinator executable");
+    let dir = temp_dir("dconf-cli");
+    let out = Command::new(&exe)
+        .args(["conform", "--dem", "dummy-layer", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    assert!(text.contains("15 passed, 0 failed, 1 skipped"), "{text}");
+    for bad in [
+        ["--gap", "-1"],
+        ["--layer-mass", "0"],
+        ["--beam", "fem-solver"],
+    ] {
+        let out = Command::new(&exe)
+            .args(["conform", "--dem", "dummy-layer"])
+            .args(bad)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{bad:?}: {out:?}");
+    }
+    // A small gap: the layer could fall it within a window, and the check says so.
+    let out = Command::new(&exe)
+        .args(["conform", "--dem", "dummy-layer", "--gap", "1e-9"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{text}");
+    assert!(text.contains("raise --gap"), "{text}");
+}

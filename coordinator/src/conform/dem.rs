@@ -466,6 +466,11 @@ fn suite<L: Link>(
                 w.force.iter().map(|f| norm(*f)).fold(0.0, f64::max),
                 fall
             ),
+            None if free == 0 => format!(
+                "the layer could fall the gap of {:.1e} m within a window ({:.3e} s): nothing to \
+                 judge; raise --gap",
+                case.gap, fall
+            ),
             None => format!(
                 "the boundary pulled {:.1e} m away from the layer and held: the {free} windows \
                  after the pull (until half the fall time {:.3e} s) have force 0 exactly",
