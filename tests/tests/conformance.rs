@@ -1,6 +1,6 @@
 //! The beam-side conformance suite (`coordinator::conform`), instantiated for every beam
 //! participant and every transport, and against deliberately broken beams: each physics check
-//! has one that trips it.
+//! has one that trips it (the energy check one on each side of its band).
 
 use coordinator::Scene;
 use coordinator::conform::{self, BeamCase, Report, Status};
@@ -101,6 +101,8 @@ enum Flaw {
     CreatesEnergy,
     /// Creeps up by 1 nm a step while unloaded.
     Creeps,
+    /// Reports 90 % of its elastic energy (energy lost beyond the tolerance).
+    LosesEnergy,
 }
 
 /// A dummy beam with one flaw.
@@ -149,8 +151,10 @@ impl Participant for Broken {
     }
     fn observe(&self, out: &mut [f64]) {
         self.inner.observe(out);
-        if self.flaw == Flaw::CreatesEnergy {
-            out[2] *= 0.5; // interface_work
+        match self.flaw {
+            Flaw::CreatesEnergy => out[2] *= 0.5, // interface_work
+            Flaw::LosesEnergy => out[1] *= 0.9,   // elastic_energy
+            _ => {}
         }
     }
     fn save_state(&self) -> Vec<u8> {
@@ -189,6 +193,11 @@ fn each_physics_check_fails_its_broken_beam_and_says_by_how_much() {
             Flaw::Creeps,
             "physics.at-rest-stays-at-rest",
             "largest displacement 1.000e-8 m",
+        ),
+        (
+            Flaw::LosesEnergy,
+            "physics.work-matches-energy",
+            "9.1963 % lost",
         ),
     ];
     for (flaw, check, says) in cases {
