@@ -3,7 +3,8 @@
 //! the beam (a scripted boundary), so it runs the same in process, behind iceoryx2 and on an
 //! outside executable.
 //!
-//! Protocol checks as the beam suite's. Physics checks, each with a closed-form bound
+//! Protocol checks as the beam suite's, and replies in order to commands sent ahead (the
+//! lookahead). Physics checks, each with a closed-form bound
 //! (docs/coordinator.md, Conformance): the force on a boundary at rest under a resting layer
 //! balances the layer's weight within what its momentum allows; a boundary pulled away from the
 //! layer gets exactly zero force until the layer could have fallen onto it; the impulse handed
@@ -590,6 +591,7 @@ fn suite<L: Link>(
     );
 
     // Routed and unrouted inputs give the same bits.
+    let partner_present = partner.is_some();
     if let Err(e) = c.restore(&settled_state) {
         return stop(r, "protocol.routed-equals-unrouted", &e);
     }
@@ -617,6 +619,30 @@ fn suite<L: Link>(
             }
             Err(e) => return stop(r, "protocol.routed-equals-unrouted", &e),
         },
+    }
+
+    // Commands sent ahead of the replies, as the coordinator's lookahead sends them.
+    if partner_present {
+        match lookahead(c, case, &settled_state, t_rest) {
+            Ok((a, b)) => {
+                let differ = a.iter().zip(&b).filter(|(x, y)| x != y).count();
+                r.record(
+                    "protocol.lookahead-in-order",
+                    a == b,
+                    format!(
+                        "3 windows sent before the first reply was collected, against the same \
+                         windows one at a time: replies in order, {differ} of {} values differ",
+                        a.len()
+                    ),
+                );
+            }
+            Err(e) => return stop(r, "protocol.lookahead-in-order", &e),
+        }
+    } else {
+        r.skip(
+            "protocol.lookahead-in-order",
+            "needs the coupled transport (in process a command is answered when it is sent)".into(),
+        );
     }
 
     // An impossible step is refused and changes nothing.
@@ -738,6 +764,49 @@ fn routed_equals_unrouted<L: Link>(
     }
     c.restore(state).map_err(e)?;
     Ok((carried, routed))
+}
+
+/// From `state`, 3 windows of a rising boundary one at a time, and again (restored) all three
+/// sent before the first reply is collected: the bits of both. Ends restored.
+fn lookahead<L: Link>(
+    c: &mut Client<L>,
+    case: &DemCase,
+    state: &Path,
+    t0: f64,
+) -> Result<(Vec<u64>, Vec<u64>), String> {
+    let e = |e: CallError| e.to_string();
+    let step = case.push / case.push_steps as f64;
+    let up = case.up();
+    let at = |k: usize| shifted(&case.boundary, up, step * k as f64);
+    let t = |k: usize| t0 + k as f64 * case.dt;
+    let mut one = Vec::new();
+    for k in 0..3 {
+        one.extend(bits(
+            &window(c, t(k), case.dt, &at(k), &at(k + 1)).map_err(e)?,
+        ));
+    }
+    c.restore(state).map_err(e)?;
+    for k in 0..3 {
+        let (a, b) = (at(k), at(k + 1));
+        c.start(
+            true,
+            t(k),
+            case.dt,
+            &[(Field::WindowStart, &a), (Field::WindowEnd, &b)],
+            window_fields(),
+        )
+        .map_err(e)?;
+    }
+    let mut ahead = Vec::new();
+    for _ in 0..3 {
+        c.finish().map_err(e)?;
+        ahead.extend(bits(&Window {
+            force: c.field(Field::Force).unwrap_or_default().to_vec(),
+            observables: c.observables().to_vec(),
+        }));
+    }
+    c.restore(state).map_err(e)?;
+    Ok((one, ahead))
 }
 
 /// Whether a check passed (for the process's report).
