@@ -79,3 +79,66 @@ fn check_prints_the_study_prediction() {
         assert!((printed - f).abs() < 2e-3 + 1e-4 * f, "{n}: {line} vs {f}");
     }
 }
+
+/// The free-vibration study's prediction is the beam's own when its solver can compute one
+/// (modal-beam's closed form, fem-solver's modal analysis), and says which it used; a beam that
+/// cannot (the dummy plate, an outside executable) gets fem-solver's of the strip, saying so.
+#[test]
+fn the_study_uses_the_beam_s_own_mass_loaded_frequency_and_says_which() {
+    use coordinator::registry::{self, Role};
+    let layer_mass = 0.05;
+    for (solver, own) in [
+        ("fem-solver", true),
+        ("modal-beam", true),
+        ("dummy-beam", false),
+    ] {
+        let set = vec![format!("beam.solver=\"{solver}\"")];
+        let scene = Scene::load("gleb-free-vibration", &set).expect("scene");
+        // A finished run's folder: the layer's figures and a ringing midspan after the release.
+        let dir =
+            std::env::temp_dir().join(format!("gleb-mass-loaded-{}-{solver}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("summary.json"), "{}").unwrap();
+        std::fs::write(
+            dir.join("dem.json"),
+            format!("{{\"total_mass\": {layer_mass}}}"),
+        )
+        .unwrap();
+        let mut csv = String::from("t,beam.w_mid\n");
+        for k in 0..1000 {
+            let t = k as f64 * 7.5e-4;
+            let w = if t < 0.45 {
+                -1e-5
+            } else {
+                -1e-5 + 1e-5 * (-(t - 0.45) * 2.0).exp() * (2.0 * PI * 60.0 * (t - 0.45)).cos()
+            };
+            csv.push_str(&format!("{t},{w}\n"));
+        }
+        std::fs::write(dir.join("timeseries.csv"), csv).unwrap();
+        let summary = coordinator::post::finish(&scene, &dir).expect("post processing");
+        let f = &summary["figures"]["scene"];
+        let loaded = f["mass_loaded_frequency_hz"]
+            .as_f64()
+            .expect("a prediction");
+        let reference = f["mass_loaded_reference"].as_str().expect("its reference");
+        let length = 0.2;
+        if own {
+            let hz = registry::entry(Role::Beam, &scene)
+                .and_then(|e| e.mass_loaded_hz)
+                .expect("it computes its own");
+            assert_eq!(loaded, hz(&scene, layer_mass / length).unwrap(), "{solver}");
+            assert_eq!(reference, format!("{solver}'s own model of [beam]"));
+        } else {
+            let (beam, _) = fem_solver::coupled_scene::beam_tables(&scene.source, &scene.table)
+                .expect("the strip");
+            assert_eq!(loaded, first_frequency(&beam, layer_mass / length).unwrap());
+            assert!(
+                reference.starts_with("fem-solver's modal analysis"),
+                "{reference}"
+            );
+            assert!(reference.contains("cannot compute its own"), "{reference}");
+        }
+        println!("{solver}: {loaded} Hz ({reference})");
+    }
+}

@@ -41,8 +41,19 @@ pub fn finish(scene: &Scene, out: &Path) -> Result<Value, String> {
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut summary: Value =
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let entry = crate::registry::entry(crate::registry::Role::Beam, scene);
+    let own_hz = entry
+        .and_then(|e| e.mass_loaded_hz)
+        .map(|f| move |kg_per_m: f64| f(scene, kg_per_m));
+    let own = match (entry, &own_hz) {
+        (Some(e), Some(hz)) => Some(study::OwnFrequency {
+            name: e.name,
+            hz: hz as &dyn Fn(f64) -> Result<f64, String>,
+        }),
+        _ => None,
+    };
     let figures = match study_of(scene).map_err(|e| e.to_string())? {
-        Some(s) => study::figures(&s, &scene.table, out)
+        Some(s) => study::figures(&s, &scene.table, out, own)
             .unwrap_or_else(|e| json!({ "study": s.name(), "error": e })),
         None => Value::Null,
     };

@@ -11,7 +11,8 @@
 //!   with the layer's mass per length added and no stiffness from the layer.
 //!
 //! The beam closed forms come from our FEM model of the scene's `[beam]` (static and modal
-//! analyses), so they hold for any supports and mesh the scene chooses.
+//! analyses), so they hold for any supports and mesh the scene chooses; the mass-loaded
+//! frequency is the beam solver's own when it can compute one ([`OwnFrequency`]).
 
 use std::path::Path;
 
@@ -148,8 +149,23 @@ fn reference_beam(table: &toml::Table) -> Result<(BeamConfig, Option<String>), S
     ))
 }
 
-/// Compute the study's figures from the run in `dir`; `table` is the resolved scene.
-pub fn figures(study: &Study, table: &toml::Table, dir: &Path) -> Result<Value, String> {
+/// A beam that computes its own first bending frequency with a mass per length added (a
+/// registered solver's `mass_loaded_hz`): the free-vibration study's prediction is then its own.
+pub struct OwnFrequency<'a> {
+    /// The beam solver's name, for `mass_loaded_reference`.
+    pub name: &'a str,
+    /// Its first bending frequency with this many kg/m added, Hz.
+    pub hz: &'a dyn Fn(f64) -> Result<f64, String>,
+}
+
+/// Compute the study's figures from the run in `dir`; `table` is the resolved scene; `own` the
+/// beam's own mass-loaded frequency, when it can compute one.
+pub fn figures(
+    study: &Study,
+    table: &toml::Table,
+    dir: &Path,
+    own: Option<OwnFrequency>,
+) -> Result<Value, String> {
     let (beam, reference) = reference_beam(table)?;
     let g = table
         .get("gravity")
@@ -244,10 +260,24 @@ pub fn figures(study: &Study, table: &toml::Table, dir: &Path) -> Result<Value, 
             }
         }
         Study::FreeVibration { release_time, .. } => {
-            let bare = first_frequency(&beam, 0.0)?;
-            let loaded = first_frequency(&beam, layer_mass / length)?;
+            // The beam's own prediction when it can make one, else fem-solver's of the strip.
+            let (bare, loaded, reference) = match &own {
+                Some(m) => (
+                    (m.hz)(0.0)?,
+                    (m.hz)(layer_mass / length)?,
+                    format!("{}'s own model of [beam]", m.name),
+                ),
+                None => (
+                    first_frequency(&beam, 0.0)?,
+                    first_frequency(&beam, layer_mass / length)?,
+                    "fem-solver's modal analysis of the strip in [beam]: the beam that ran \
+                     cannot compute its own"
+                        .to_string(),
+                ),
+            };
             out.insert("bare_beam_frequency_hz".into(), json!(bare));
             out.insert("mass_loaded_frequency_hz".into(), json!(loaded));
+            out.insert("mass_loaded_reference".into(), json!(reference));
             // Skip the first few samples after the release: the load drops within one step.
             let start = release_time + 2.0 * (t.get(1).copied().unwrap_or(0.0) - t[0]).abs();
             let (tv, wv): (Vec<f64>, Vec<f64>) = t
