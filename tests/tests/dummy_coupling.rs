@@ -648,3 +648,64 @@ fn implicit_runs_are_bit_identical_coupled_and_monolithic_and_restart_exactly() 
         Mode::Coupled,
     );
 }
+
+/// Step rejection: a layer that discards every step longer than 6e-5 s from t = 0.02 s on (a
+/// solver's own step limit, FMI's discard) is retried at two windows of 5e-5 s, the run
+/// completes, and coupled equals monolithic bit for bit; with a limit below the finest window
+/// allowed the run stops with the discard and says how far it was retried.
+#[test]
+fn a_discarded_step_is_retried_at_shorter_windows_identically_in_both_modes() {
+    for scheme in ["serial-dem-first", "serial-beam-first", "parallel", "implicit"] {
+        let sets = [
+            "duration=0.03".to_string(),
+            "output.interval=0.0".to_string(),
+            "coupling.adaptive=true".to_string(),
+            format!("coupling.scheme=\"{scheme}\""),
+            "dummy.fault={in=\"layer\",at=0.02,outcome=\"discard\",longer_than=6e-5}".to_string(),
+        ];
+        let a = out_dir(&format!("adaptive-mono-{scheme}"));
+        let b = out_dir(&format!("adaptive-coup-{scheme}"));
+        let mono = run_dummy(Mode::Monolithic, &a, &sets);
+        let coupled = run_dummy(Mode::Coupled, &b, &sets);
+        let adaptive = &mono["adaptive"];
+        // 100 steps after the fault, each taken as two windows; after 4 calm steps the next one
+        // is tried whole again and rejected: 100 / 4 rejections.
+        assert_eq!(adaptive["refined_steps"], 100, "{scheme}: {adaptive}");
+        assert_eq!(adaptive["rejections"], 25, "{scheme}: {adaptive}");
+        assert_eq!(adaptive["smallest_dt_s"], 5e-5, "{scheme}: {adaptive}");
+        assert_eq!(mono["steps_done"], 300);
+        assert_eq!(mono["adaptive"], coupled["adaptive"], "{scheme}");
+        assert!(
+            std::fs::read(a.join("timeseries.csv")).unwrap()
+                == std::fs::read(b.join("timeseries.csv")).unwrap(),
+            "{scheme}: coupled and monolithic runs with rejections differ"
+        );
+        let windows = Series::read(&a);
+        let w = windows.col("coupling.windows");
+        assert_eq!(w[199], 1.0, "{scheme}: before the fault");
+        assert_eq!(w[250], 2.0, "{scheme}: after it");
+    }
+    let sets = [
+        "duration=0.05",
+        "coupling.adaptive=true",
+        "dummy.fault={in=\"layer\",at=0.02,outcome=\"discard\",longer_than=6e-6}",
+    ]
+    .map(String::from);
+    let scene = coordinator::Scene::load("dummy-oscillator", &sets).unwrap();
+    let opts = coordinator::RunOptions {
+        mode: Mode::Monolithic,
+        out: out_dir("adaptive-exhausted"),
+        progress: false,
+        restart: None,
+    };
+    match coordinator::run(&scene, &opts) {
+        Err(e @ coordinator::RunError::Participant { step: 200, .. }) => {
+            let m = e.to_string();
+            assert!(
+                m.contains("discarded the step") && m.contains("retried down to 16 windows"),
+                "{m}"
+            );
+        }
+        other => panic!("expected the discard after four halvings, got {other:?}"),
+    }
+}
