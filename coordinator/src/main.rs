@@ -109,6 +109,32 @@ enum Command {
         #[arg(long, value_name = "SECONDS")]
         case_timeout: Option<f64>,
     },
+    /// Each scene with each coupling scheme (default: the hard-case suite with the three
+    /// staggered schemes and the implicit one with each acceleration): verdict, first violation,
+    /// worst energy errors, iterations, rejections and wall time (stability.md).
+    Stability {
+        /// Scene files or built-in scene names (default: every built-in hard-* scene).
+        scenes: Vec<String>,
+        /// A scheme, or implicit:ACCELERATION (repeatable; default: serial-dem-first,
+        /// serial-beam-first, parallel, implicit, implicit:aitken, implicit:constant).
+        #[arg(long = "scheme", value_name = "SCHEME")]
+        schemes: Vec<String>,
+        /// Override a scene value in every run (repeatable), e.g. coupling.adaptive=true.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Output folder.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Runs at once.
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
+        /// Where each run's participants run.
+        #[arg(long, value_enum, default_value = "monolithic")]
+        mode: ModeArg,
+        /// Stop a run still going after this many seconds (reported as timed out).
+        #[arg(long, value_name = "SECONDS")]
+        case_timeout: Option<f64>,
+    },
     /// A work-precision study: each knob refined against a reference run, errors against wall
     /// time, the Pareto front and the cheapest settings within the tolerance (accuracy.md).
     Accuracy {
@@ -675,6 +701,73 @@ fn main() -> ExitCode {
                 Ok(md) => {
                     println!("accuracy study written to {}", md.display());
                     ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
+        Command::Stability {
+            scenes,
+            schemes,
+            set,
+            out,
+            jobs,
+            mode,
+            case_timeout,
+        } => {
+            let case_timeout = match timeout(case_timeout) {
+                Ok(t) => t,
+                Err(status) => return status,
+            };
+            let scenes = if scenes.is_empty() {
+                coordinator::builtin::SCENES
+                    .iter()
+                    .filter(|b| b.name.starts_with("hard-"))
+                    .map(|b| b.name.to_string())
+                    .collect()
+            } else {
+                scenes
+            };
+            for scene in &scenes {
+                if let Err(status) = load(scene, &set) {
+                    return status;
+                }
+            }
+            let schemes = if schemes.is_empty() {
+                post::stability::SCHEMES
+                    .iter()
+                    .map(|s| s.to_string())
+                    .collect()
+            } else {
+                schemes
+            };
+            let exe = match post::sweep::coordinator_executable() {
+                Ok(e) => e,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::FAILURE;
+                }
+            };
+            let out = out.unwrap_or_else(|| PathBuf::from("out").join("stability"));
+            let opts = post::sweep::SweepOptions {
+                jobs,
+                mode: match mode {
+                    ModeArg::Coupled => "coupled",
+                    ModeArg::Monolithic => "monolithic",
+                }
+                .to_string(),
+                case_timeout,
+            };
+            match post::stability::stability(&exe, &scenes, &schemes, &set, &out, &opts) {
+                Ok(md) => {
+                    println!("stability table written to {}", md.display());
+                    ExitCode::SUCCESS
+                }
+                Err(post::sweep::SweepError::Invalid(m)) => {
+                    eprintln!("error: {m}");
+                    ExitCode::from(2)
                 }
                 Err(e) => {
                     eprintln!("error: {e}");

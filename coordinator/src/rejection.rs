@@ -64,7 +64,12 @@ impl Rejections {
 
     /// Count an attempt of step `step` (0-based) at `level` halvings that was rejected: by a
     /// participant's discard or by the guard's violation.
-    pub fn reject(&mut self, step: u64, why: &Result<Result<(), Violation>, CallError>, level: u32) {
+    pub fn reject(
+        &mut self,
+        step: u64,
+        why: &Result<Result<(), Violation>, CallError>,
+        level: u32,
+    ) {
         self.rejected += 1;
         self.calm = 0;
         let reason = match why {
@@ -74,14 +79,21 @@ impl Rejections {
             }
             Ok(Err(v)) => {
                 self.refused += 1;
-                format!("the guard's {} check ({:.3e} over {})", v.metric, v.value, v.limit)
+                format!(
+                    "the guard's {} check ({:.3e} over {})",
+                    v.metric, v.value, v.limit
+                )
             }
             Ok(Ok(())) => return,
         };
         self.first.get_or_insert_with(|| {
             (
                 step,
-                format!("{reason}, at {} window(s) of {:.3e} s", 1u64 << level, self.dt / f64::from(1u32 << level)),
+                format!(
+                    "{reason}, at {} window(s) of {:.3e} s",
+                    1u64 << level,
+                    self.dt / f64::from(1u32 << level)
+                ),
             )
         });
     }

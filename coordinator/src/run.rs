@@ -19,11 +19,11 @@ use serde_json::json;
 
 use crate::guard::{self, Guard, Violation};
 use crate::implicit::{IterationTally, StepIterations};
-use crate::rejection::Rejections;
 use crate::launch::{Death, Fleet, INTERRUPTED};
 use crate::output::{FrameIndex, TimeSeries, participant_figures};
 use crate::placement::{self, Plan, ThreadPin};
 use crate::registry::{self, Role};
+use crate::rejection::Rejections;
 use crate::scene::{CouplingScheme, Placement, Routing, Scene};
 use crate::scheme::{self, Coupler, InterfaceState};
 
@@ -606,7 +606,14 @@ fn drive<B: Link, D: Link>(
         // With step rejection, an attempt that a participant discards or the guard refuses is
         // rolled back (both participants, the interface state, the guard's and the
         // accelerator's memory) and retried as twice as many windows, up to the limit.
-        let before = adaptive.map(|_| (state.clone(), guard.clone(), tally.clone(), coupler.memory()));
+        let before = adaptive.map(|_| {
+            (
+                state.clone(),
+                guard.clone(),
+                tally.clone(),
+                coupler.memory(),
+            )
+        });
         let (iterations, checked) = loop {
             if adaptive.is_some() {
                 beam.mark(scheme::STEP_SLOT).map_err(|e| fail(e, step))?;
@@ -645,7 +652,8 @@ fn drive<B: Link, D: Link>(
             let failed = !matches!(checked, Ok(Ok(())));
             match (adaptive, &before) {
                 (Some(a), Some((s0, g0, t0, m0))) if failed && level < a.max_halvings => {
-                    beam.rollback(scheme::STEP_SLOT).map_err(|e| fail(e, step))?;
+                    beam.rollback(scheme::STEP_SLOT)
+                        .map_err(|e| fail(e, step))?;
                     dem.rollback(scheme::STEP_SLOT).map_err(|e| fail(e, step))?;
                     state.clone_from(s0);
                     guard = g0.clone();
@@ -667,7 +675,14 @@ fn drive<B: Link, D: Link>(
             // The step that violated is the last row. The commands already sent ahead are
             // finished (in every mode the same steps: the participants end in one state) and
             // not recorded.
-            write_row(done, &last_beam_obs, &last_dem_obs, &state, iterations, windows)?;
+            write_row(
+                done,
+                &last_beam_obs,
+                &last_dem_obs,
+                &state,
+                iterations,
+                windows,
+            )?;
             let at_violation = state.clone();
             let drained = (done..=step + scheme::sent_ahead(step, stops_after)).try_for_each(|k| {
                 coupler
@@ -686,7 +701,14 @@ fn drive<B: Link, D: Link>(
             break;
         }
         if done % row_every == 0 || done == steps {
-            write_row(done, &last_beam_obs, &last_dem_obs, &state, iterations, windows)?;
+            write_row(
+                done,
+                &last_beam_obs,
+                &last_dem_obs,
+                &state,
+                iterations,
+                windows,
+            )?;
         }
         if let Some(k) = frame_every
             && (done % k == 0 || done == steps)

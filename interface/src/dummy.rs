@@ -40,7 +40,10 @@ impl Fault {
         }
         let why = match self.longer_than {
             None => format!("planted fault at t = {:e} s", self.at),
-            Some(l) => format!("planted fault at t = {:e} s for steps longer than {l:e} s", self.at),
+            Some(l) => format!(
+                "planted fault at t = {:e} s for steps longer than {l:e} s",
+                self.at
+            ),
         };
         Some(match self.outcome {
             FaultOutcome::Error => Err(ParticipantError::new(why)),

@@ -233,9 +233,9 @@ impl<P: Participant> Server<P> {
                 if kind == Kind::Mark {
                     self.marks[slot] = Some(p.save_state());
                 } else {
-                    let state = self.marks[slot]
-                        .as_ref()
-                        .ok_or_else(|| format!("asked to roll back to slot {slot}, never marked"))?;
+                    let state = self.marks[slot].as_ref().ok_or_else(|| {
+                        format!("asked to roll back to slot {slot}, never marked")
+                    })?;
                     p.restore_state(state).map_err(|e| e.message)?;
                 }
                 Ok(None)

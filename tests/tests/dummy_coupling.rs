@@ -655,7 +655,12 @@ fn implicit_runs_are_bit_identical_coupled_and_monolithic_and_restart_exactly() 
 /// allowed the run stops with the discard and says how far it was retried.
 #[test]
 fn a_discarded_step_is_retried_at_shorter_windows_identically_in_both_modes() {
-    for scheme in ["serial-dem-first", "serial-beam-first", "parallel", "implicit"] {
+    for scheme in [
+        "serial-dem-first",
+        "serial-beam-first",
+        "parallel",
+        "implicit",
+    ] {
         let sets = [
             "duration=0.03".to_string(),
             "output.interval=0.0".to_string(),

@@ -17,6 +17,7 @@ pub mod compare;
 pub mod plot;
 pub mod report;
 pub mod signal;
+pub mod stability;
 pub mod study;
 pub mod sweep;
 pub mod table;

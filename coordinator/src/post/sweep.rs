@@ -77,7 +77,7 @@ pub fn as_toml_value(value: &str) -> String {
     }
 }
 
-fn folder_safe(text: &str) -> String {
+pub(crate) fn folder_safe(text: &str) -> String {
     text.chars()
         .map(|c| {
             if c.is_ascii_alphanumeric() || "=.-+".contains(c) {

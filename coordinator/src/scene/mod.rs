@@ -257,6 +257,36 @@ mod tests {
     }
 
     #[test]
+    fn implicit_and_rejection_keys_are_refused_where_they_would_do_nothing() {
+        let refused = |sets: &[&str]| {
+            let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+            Scene::from_text("x.toml", MINIMAL, &sets).unwrap_err().to_string()
+        };
+        let m = refused(&["coupling.acceleration=\"aitken\""]);
+        assert!(m.contains("coupling.acceleration") && m.contains("implicit"), "{m}");
+        let m = refused(&["coupling.max_halvings=3"]);
+        assert!(m.contains("coupling.max_halvings") && m.contains("adaptive"), "{m}");
+        let m = refused(&["coupling.scheme=\"implicit\"", "coupling.relaxation=2.5"]);
+        assert!(m.contains("coupling.relaxation"), "{m}");
+        let m = refused(&["coupling.scheme=\"implicit\"", "coupling.tolerance=0.0"]);
+        assert!(m.contains("coupling.tolerance"), "{m}");
+        let ok = Scene::from_text(
+            "x.toml",
+            MINIMAL,
+            &[
+                "coupling.scheme=\"implicit\"".into(),
+                "coupling.acceleration=\"constant\"".into(),
+                "coupling.adaptive=true".into(),
+                "coupling.max_halvings=2".into(),
+            ],
+        )
+        .unwrap();
+        let c = ok.coupling.implicit().unwrap();
+        assert_eq!(c.acceleration, crate::implicit::Acceleration::Constant);
+        assert_eq!(ok.coupling.adaptive().unwrap().max_halvings, 2);
+    }
+
+    #[test]
     fn step_count_covers_the_duration() {
         let s = Scene::from_text("t", MINIMAL, &[]).unwrap();
         assert_eq!(s.steps(), 100);
