@@ -519,6 +519,44 @@ fn suite<L: Link>(
         Err(e) => return stop(r, "protocol.save-restore-bit-identical", &e),
     };
 
+    // Mark both slots, continue; then roll back to each slot twice, continuing each time: the
+    // same bits every time (what the implicit scheme and step rejection rely on). Ends back at
+    // the mark, where the next checks start.
+    let tm = t2 + 20.0 * case.dt;
+    if hs.marks() {
+        let rolled = c.mark(0).and_then(|()| c.mark(1)).and_then(|()| {
+            let first = drive(c, tm, case.dt, 10, &load)?.bits;
+            let mut differ = 0;
+            for slot in [0, 1, 0, 1] {
+                c.rollback(slot)?;
+                let again = drive(c, tm, case.dt, 10, &load)?.bits;
+                differ += first.iter().zip(&again).filter(|(x, y)| x != y).count()
+                    + first.len().abs_diff(again.len());
+            }
+            c.rollback(0)?;
+            Ok((differ, first.len()))
+        });
+        match rolled {
+            Ok((differ, n)) => r.record(
+                "protocol.mark-rollback-bit-identical",
+                differ == 0 && n > 0,
+                format!(
+                    "10 steps after a mark and after each of four rollbacks (slots 0, 1, 0, 1): \
+                     {differ} of {} values differ",
+                    4 * n
+                ),
+            ),
+            Err(e) => return stop(r, "protocol.mark-rollback-bit-identical", &e),
+        };
+    } else {
+        r.skip(
+            "protocol.mark-rollback-bit-identical",
+            "no mark capability in the handshake: the implicit scheme and step rejection will \
+             refuse this participant"
+                .into(),
+        );
+    }
+
     // Routed and unrouted inputs give the same bits.
     let t3 = t2 + 20.0 * case.dt;
     match partner {

@@ -103,6 +103,9 @@ enum Flaw {
     Creeps,
     /// Reports 90 % of its elastic energy (energy lost beyond the tolerance).
     LosesEnergy,
+    /// Honours a state only the first time it is restored (a solver that consumes its backup):
+    /// a checkpoint restart works, a step retried twice from one mark does not.
+    RestoresOnce,
 }
 
 /// A dummy beam with one flaw.
@@ -111,6 +114,7 @@ struct Broken {
     flaw: Flaw,
     unloaded: bool,
     creep: f64,
+    restored: Vec<Vec<u8>>,
 }
 
 impl Participant for Broken {
@@ -161,6 +165,12 @@ impl Participant for Broken {
         self.inner.save_state()
     }
     fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ParticipantError> {
+        if self.flaw == Flaw::RestoresOnce {
+            if self.restored.iter().any(|b| b == bytes) {
+                return Ok(());
+            }
+            self.restored.push(bytes.to_vec());
+        }
         self.inner.restore_state(bytes)
     }
     fn write_frame(&mut self, index: u64) -> Result<(), ParticipantError> {
@@ -199,6 +209,11 @@ fn each_physics_check_fails_its_broken_beam_and_says_by_how_much() {
             "physics.work-matches-energy",
             "9.1963 % lost",
         ),
+        (
+            Flaw::RestoresOnce,
+            "protocol.mark-rollback-bit-identical",
+            "of 960 values differ",
+        ),
     ];
     for (flaw, check, says) in cases {
         let beam = Broken {
@@ -206,6 +221,7 @@ fn each_physics_check_fails_its_broken_beam_and_says_by_how_much() {
             flaw,
             unloaded: true,
             creep: 0.0,
+            restored: Vec::new(),
         };
         let mut c = Client::new("beam", LocalLink::new(beam));
         let dir = temp_dir(&format!("conf-broken-{flaw:?}"));

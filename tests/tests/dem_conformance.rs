@@ -376,7 +376,7 @@ fn the_command_passes_the_dummy_layer_and_refuses_bad_options() {
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{text}");
-    assert!(text.contains("16 passed, 0 failed, 1 skipped"), "{text}");
+    assert!(text.contains("17 passed, 0 failed, 1 skipped"), "{text}");
     for bad in [
         ["--gap", "-1"],
         ["--layer-mass", "0"],

@@ -260,12 +260,20 @@ mod tests {
     fn implicit_and_rejection_keys_are_refused_where_they_would_do_nothing() {
         let refused = |sets: &[&str]| {
             let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-            Scene::from_text("x.toml", MINIMAL, &sets).unwrap_err().to_string()
+            Scene::from_text("x.toml", MINIMAL, &sets)
+                .unwrap_err()
+                .to_string()
         };
         let m = refused(&["coupling.acceleration=\"aitken\""]);
-        assert!(m.contains("coupling.acceleration") && m.contains("implicit"), "{m}");
+        assert!(
+            m.contains("coupling.acceleration") && m.contains("implicit"),
+            "{m}"
+        );
         let m = refused(&["coupling.max_halvings=3"]);
-        assert!(m.contains("coupling.max_halvings") && m.contains("adaptive"), "{m}");
+        assert!(
+            m.contains("coupling.max_halvings") && m.contains("adaptive"),
+            "{m}"
+        );
         let m = refused(&["coupling.scheme=\"implicit\"", "coupling.relaxation=2.5"]);
         assert!(m.contains("coupling.relaxation"), "{m}");
         let m = refused(&["coupling.scheme=\"implicit\"", "coupling.tolerance=0.0"]);
