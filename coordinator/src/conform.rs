@@ -164,6 +164,59 @@ fn kinematics() -> FieldSet {
 type Kinematics = (Vec<[f64; 2]>, Vec<[f64; 2]>);
 
 /// The bits and values of the replies of a stepped run.
+/// Mark both slots, `run`; then roll back to each slot twice, running again each time: the same
+/// bits every time (what the implicit scheme and step rejection rely on). Ends back at the mark,
+/// so the next checks start where they would have; skipped, with what it means, for a
+/// participant without the mark capability. `what` names `run`'s ten units in the detail.
+pub(crate) fn mark_rollback<L: Link>(
+    c: &mut Client<L>,
+    r: &mut Report,
+    marks: bool,
+    what: &str,
+    mut run: impl FnMut(&mut Client<L>) -> Result<Vec<u64>, CallError>,
+) -> Result<(), ()> {
+    const CHECK: &str = "protocol.mark-rollback-bit-identical";
+    if !marks {
+        r.skip(
+            CHECK,
+            "no mark capability in the handshake: the implicit scheme and step rejection will \
+             refuse this participant"
+                .into(),
+        );
+        return Ok(());
+    }
+    let rolled = c.mark(0).and_then(|()| c.mark(1)).and_then(|()| {
+        let first = run(c)?;
+        let mut differ = 0;
+        for slot in [0, 1, 0, 1] {
+            c.rollback(slot)?;
+            let again = run(c)?;
+            differ += first.iter().zip(&again).filter(|(x, y)| x != y).count()
+                + first.len().abs_diff(again.len());
+        }
+        c.rollback(0)?;
+        Ok((differ, first.len()))
+    });
+    match rolled {
+        Ok((differ, n)) => {
+            r.record(
+                CHECK,
+                differ == 0 && n > 0,
+                format!(
+                    "10 {what} after a mark and after each of four rollbacks (slots 0, 1, 0, 1): \
+                     {differ} of {} values differ",
+                    4 * n
+                ),
+            );
+            Ok(())
+        }
+        Err(e) => {
+            r.record(CHECK, false, format!("{e}"));
+            Err(())
+        }
+    }
+}
+
 struct Run {
     bits: Vec<u64>,
     /// Per step: positions and velocities after it.
@@ -519,43 +572,10 @@ fn suite<L: Link>(
         Err(e) => return stop(r, "protocol.save-restore-bit-identical", &e),
     };
 
-    // Mark both slots, continue; then roll back to each slot twice, continuing each time: the
-    // same bits every time (what the implicit scheme and step rejection rely on). Ends back at
-    // the mark, where the next checks start.
     let tm = t2 + 20.0 * case.dt;
-    if hs.marks() {
-        let rolled = c.mark(0).and_then(|()| c.mark(1)).and_then(|()| {
-            let first = drive(c, tm, case.dt, 10, &load)?.bits;
-            let mut differ = 0;
-            for slot in [0, 1, 0, 1] {
-                c.rollback(slot)?;
-                let again = drive(c, tm, case.dt, 10, &load)?.bits;
-                differ += first.iter().zip(&again).filter(|(x, y)| x != y).count()
-                    + first.len().abs_diff(again.len());
-            }
-            c.rollback(0)?;
-            Ok((differ, first.len()))
-        });
-        match rolled {
-            Ok((differ, n)) => r.record(
-                "protocol.mark-rollback-bit-identical",
-                differ == 0 && n > 0,
-                format!(
-                    "10 steps after a mark and after each of four rollbacks (slots 0, 1, 0, 1): \
-                     {differ} of {} values differ",
-                    4 * n
-                ),
-            ),
-            Err(e) => return stop(r, "protocol.mark-rollback-bit-identical", &e),
-        };
-    } else {
-        r.skip(
-            "protocol.mark-rollback-bit-identical",
-            "no mark capability in the handshake: the implicit scheme and step rejection will \
-             refuse this participant"
-                .into(),
-        );
-    }
+    mark_rollback(c, r, hs.marks(), "steps", |c| {
+        Ok(drive(c, tm, case.dt, 10, &load)?.bits)
+    })?;
 
     // Routed and unrouted inputs give the same bits.
     let t3 = t2 + 20.0 * case.dt;

@@ -345,49 +345,13 @@ fn suite<L: Link>(
         }
         Err(e) => return stop(r, "protocol.save-restore-bit-identical", &e),
     };
-    // Mark both slots, step; then roll back to each slot twice, stepping each time: the same
-    // bits every time (what the implicit scheme and step rejection rely on). Ends back at the
-    // mark, where the next checks start.
-    if hs.marks() {
-        let run = |c: &mut Client<L>| -> Result<Vec<u64>, CallError> {
-            let mut v = Vec::new();
-            for k in 20..30 {
-                v.extend(bits(&window(c, k as f64 * dt, dt, rest, rest)?));
-            }
-            Ok(v)
-        };
-        let rolled = c.mark(0).and_then(|()| c.mark(1)).and_then(|()| {
-            let first = run(c)?;
-            let mut differ = 0;
-            for slot in [0, 1, 0, 1] {
-                c.rollback(slot)?;
-                let again = run(c)?;
-                differ += first.iter().zip(&again).filter(|(x, y)| x != y).count()
-                    + first.len().abs_diff(again.len());
-            }
-            c.rollback(0)?;
-            Ok((differ, first.len()))
-        });
-        match rolled {
-            Ok((differ, n)) => r.record(
-                "protocol.mark-rollback-bit-identical",
-                differ == 0 && n > 0,
-                format!(
-                    "10 windows after a mark and after each of four rollbacks (slots 0, 1, 0, 1): \
-                     {differ} of {} values differ",
-                    4 * n
-                ),
-            ),
-            Err(e) => return stop(r, "protocol.mark-rollback-bit-identical", &e),
-        };
-    } else {
-        r.skip(
-            "protocol.mark-rollback-bit-identical",
-            "no mark capability in the handshake: the implicit scheme and step rejection will \
-             refuse this participant"
-                .into(),
-        );
-    }
+    super::mark_rollback(c, r, hs.marks(), "windows", |c| {
+        let mut v = Vec::new();
+        for k in 20..30 {
+            v.extend(bits(&window(c, k as f64 * dt, dt, rest, rest)?));
+        }
+        Ok(v)
+    })?;
     let mut t = 20.0 * dt;
 
     // Settle, then weigh.
