@@ -68,12 +68,56 @@ pub enum TimeFunction {
         #[serde(default)]
         phase: f64,
     },
+    /// A harmonic drive stepped in frequency, for measuring a resonance curve: from `start`,
+    /// each of `frequencies` (Hz) in turn for `dwell` s, the whole list once per entry of
+    /// `amplitudes` (the multiplier's amplitude; default `[1]`); 0 before `start` and after the
+    /// last step. The phase runs on continuously across the steps, so the force never jumps
+    /// within a sweep and each step starts from the previous steady state.
+    SteppedSine {
+        /// When the first step begins, s.
+        start: f64,
+        /// How long each frequency is held, s.
+        dwell: f64,
+        /// The frequencies of one sweep, Hz, in order.
+        frequencies: Vec<f64>,
+        /// One sweep per amplitude, in order.
+        #[serde(default = "unit_amplitude")]
+        amplitudes: Vec<f64>,
+    },
     /// Piecewise-linear through `points = [[t, value], ...]` (t increasing), held constant
     /// beyond the first and last point.
     Table {
         /// `[t (s), value]` pairs.
         points: Vec<[f64; 2]>,
     },
+}
+
+fn unit_amplitude() -> Vec<f64> {
+    vec![1.0]
+}
+
+/// Where a stepped sine is at time `t`: `(step, amplitude, frequency, phase)` with the step's
+/// number over all sweeps and the phase of `sin`; `None` before the start or after the end.
+pub fn stepped_sine_state(
+    start: f64,
+    dwell: f64,
+    frequencies: &[f64],
+    amplitudes: &[f64],
+    t: f64,
+) -> Option<(usize, f64, f64, f64)> {
+    let n = frequencies.len();
+    if t < start || n == 0 || dwell <= 0.0 {
+        return None;
+    }
+    let k = ((t - start) / dwell).floor() as usize;
+    if k >= n * amplitudes.len() {
+        return None;
+    }
+    // The phase reached at the step's start: the sum over the earlier steps.
+    let before: f64 = (0..k).map(|j| frequencies[j % n]).sum::<f64>() * dwell;
+    let f = frequencies[k % n];
+    let phase = 2.0 * std::f64::consts::PI * (before + f * (t - start - k as f64 * dwell));
+    Some((k, amplitudes[k / n], f, phase))
 }
 
 impl TimeFunction {
@@ -85,6 +129,13 @@ impl TimeFunction {
             TimeFunction::Sine { frequency, phase } => {
                 (2.0 * std::f64::consts::PI * frequency * t + phase).sin()
             }
+            TimeFunction::SteppedSine {
+                start,
+                dwell,
+                frequencies,
+                amplitudes,
+            } => stepped_sine_state(*start, *dwell, frequencies, amplitudes, t)
+                .map_or(0.0, |(_, a, _, phase)| a * phase.sin()),
             TimeFunction::Table { points } => {
                 let (first, last) = (points[0], points[points.len() - 1]);
                 if t <= first[0] {
@@ -110,6 +161,34 @@ impl TimeFunction {
             TimeFunction::Sine { frequency, phase } => {
                 non_negative("frequency", *frequency)?;
                 finite("phase", *phase)
+            }
+            TimeFunction::SteppedSine {
+                start,
+                dwell,
+                frequencies,
+                amplitudes,
+            } => {
+                finite("start", *start)?;
+                positive("dwell", *dwell)?;
+                if frequencies.is_empty() {
+                    return Err(FieldError::new(
+                        "frequencies",
+                        "needs at least one frequency",
+                    ));
+                }
+                if amplitudes.is_empty() {
+                    return Err(FieldError::new(
+                        "amplitudes",
+                        "needs at least one amplitude",
+                    ));
+                }
+                for (i, f) in frequencies.iter().enumerate() {
+                    positive(&format!("frequencies[{i}]"), *f)?;
+                }
+                for (i, a) in amplitudes.iter().enumerate() {
+                    finite(&format!("amplitudes[{i}]"), *a)?;
+                }
+                Ok(())
             }
             TimeFunction::Table { points } => {
                 if points.is_empty() {
@@ -678,6 +757,39 @@ mod tests {
             points: vec![[0.0, 0.0], [0.0, 1.0]],
         };
         assert_eq!(bad.validate().unwrap_err().field, "points[1]");
+    }
+
+    /// The stepped sine keeps its phase across steps (no jump in the force), takes each sweep's
+    /// amplitude, and is off outside its steps.
+    #[test]
+    fn a_stepped_sine_is_continuous_and_off_outside_its_steps() {
+        let f = TimeFunction::SteppedSine {
+            start: 1.0,
+            dwell: 0.13,
+            frequencies: vec![10.0, 17.0, 23.0],
+            amplitudes: vec![1.0, 3.0],
+        };
+        f.validate().unwrap();
+        assert_eq!(f.value(0.99), 0.0);
+        assert_eq!(f.value(1.0 + 6.0 * 0.13 + 1e-9), 0.0);
+        for k in 1..6 {
+            let edge = 1.0 + k as f64 * 0.13;
+            let (a, b) = (f.value(edge - 1e-9), f.value(edge + 1e-9));
+            let ratio = if k == 3 { 3.0 } else { 1.0 };
+            // Across a sweep's boundary only the amplitude changes: b = 3 a.
+            assert!((b - ratio * a).abs() < 1e-6, "step {k}: {a} then {b}");
+        }
+        // Inside the fifth step (second sweep, 17 Hz): amplitude 3 at that frequency.
+        let (k, a, fr, _) =
+            stepped_sine_state(1.0, 0.13, &[10.0, 17.0, 23.0], &[1.0, 3.0], 1.6).unwrap();
+        assert_eq!((k, a, fr), (4, 3.0, 17.0));
+        let bad = TimeFunction::SteppedSine {
+            start: 0.0,
+            dwell: 0.1,
+            frequencies: vec![10.0, 0.0],
+            amplitudes: vec![1.0],
+        };
+        assert_eq!(bad.validate().unwrap_err().field, "frequencies[1]");
     }
 
     #[test]

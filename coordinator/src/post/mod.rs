@@ -5,6 +5,7 @@
 //!
 //! - [`study`]: the figures of a scene's `[study]` (the paper's experiments), added to
 //!   `summary.json` by [`finish`];
+//! - [`arches`]: the arch measure of each frame's force network (`arches.csv`);
 //! - [`signal`]: spectra, damped-sine and line fits, load cycles;
 //! - [`report`]: `report.md` and its plots ([`plot`]);
 //! - [`compare`]: two runs against each other, series by series;
@@ -13,6 +14,7 @@
 //! - [`table`]: the CSV reader all of them use.
 
 pub mod accuracy;
+pub mod arches;
 pub mod compare;
 pub mod plot;
 pub mod report;
@@ -41,6 +43,8 @@ pub fn finish(scene: &Scene, out: &Path) -> Result<Value, String> {
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut summary: Value =
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    // The per-frame arch measure beside the time series, for any run that wrote frames.
+    arches::write_csv(out).map_err(|e| format!("{}: {e}", out.join("arches.csv").display()))?;
     let figures = match study_of(scene).map_err(|e| e.to_string())? {
         Some(s) => study::figures(&s, &scene.table, out)
             .unwrap_or_else(|e| json!({ "study": s.name(), "error": e })),

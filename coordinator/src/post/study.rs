@@ -22,6 +22,7 @@ use serde_json::{Value, json};
 
 use super::table::Table;
 use crate::output::participant_figures;
+use crate::post::arches;
 use crate::post::signal;
 use crate::registry::{applied_point_load, first_frequency};
 
@@ -193,6 +194,11 @@ pub fn figures(study: &Study, table: &toml::Table, dir: &Path) -> Result<Value, 
         let (a, b) = (value_at(&t, &i, lo)?, value_at(&t, &i, hi)?);
         Some(-(b - a) / (hi - lo) / weight)
     });
+    let frames = arches::frames(dir);
+    let thrust = wall_thrust(&s);
+    if matches!(study, Study::Settle { .. } | Study::Bending { .. }) {
+        settled_arches(&frames, &t, &thrust, (lo, hi), &mut out);
+    }
     out.insert("static_deflection_m".into(), json!(w_settled));
     out.insert("wall_load_fraction".into(), json!(wall_fraction));
     out.insert("beam_load_fraction".into(), json!(beam_fraction));
@@ -215,11 +221,12 @@ pub fn figures(study: &Study, table: &toml::Table, dir: &Path) -> Result<Value, 
                 })
                 .ok_or("the bending study needs a point load in [[beam.loads]]")?;
             let bare = point_load_stiffness(&beam, x_load)?;
-            let (mut dw, mut p) = (Vec::new(), Vec::new());
+            let (mut dw, mut p, mut tp) = (Vec::new(), Vec::new(), Vec::new());
             for (ti, wi) in t.iter().zip(&w) {
                 if *ti > settle {
                     dw.push(wi - w_settled);
                     p.push(applied_point_load(&beam.loads, *ti));
+                    tp.push(*ti);
                 }
             }
             out.insert("bare_beam_stiffness_n_per_m".into(), json!(bare));
@@ -241,6 +248,11 @@ pub fn figures(study: &Study, table: &toml::Table, dir: &Path) -> Result<Value, 
                 out.insert("peak_load_n".into(), json!(p[turn]));
                 out.insert("peak_deflection_m".into(), json!(dw[turn]));
                 out.insert("cycle_work_j".into(), json!(cycle.net_work));
+                let peak = Peak {
+                    t: tp[turn],
+                    load: p[turn],
+                };
+                peak_arches(&frames, &beam.loads, peak, &s, &thrust, weight, &mut out);
             }
         }
         Study::FreeVibration { release_time, .. } => {
@@ -285,6 +297,152 @@ pub fn figures(study: &Study, table: &toml::Table, dir: &Path) -> Result<Value, 
         }
     }
     Ok(Value::Object(out))
+}
+
+/// The walls' horizontal thrust per row, N: the mean over walls of `|F_x|` (the time series'
+/// `dem.wall<i>_fx`, the force the disks exert on wall i); empty without wall columns.
+fn wall_thrust(s: &Table) -> Vec<f64> {
+    let columns: Vec<Vec<f64>> = s
+        .columns
+        .iter()
+        .filter(|n| n.starts_with("dem.wall") && n.ends_with("_fx"))
+        .filter_map(|n| s.numbers(n))
+        .collect();
+    let Some(first) = columns.first() else {
+        return Vec::new();
+    };
+    (0..first.len())
+        .map(|i| columns.iter().map(|c| c[i].abs()).sum::<f64>() / columns.len() as f64)
+        .collect()
+}
+
+/// Mean and standard deviation of `y` where `keep(t)` holds.
+fn mean_std(t: &[f64], y: &[f64], keep: impl Fn(f64) -> bool) -> Option<(f64, f64)> {
+    let v: Vec<f64> = t
+        .iter()
+        .zip(y)
+        .filter(|(t, _)| keep(**t))
+        .map(|(_, y)| *y)
+        .collect();
+    if v.is_empty() {
+        return None;
+    }
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    let var = v.iter().map(|y| (y - m).powi(2)).sum::<f64>() / v.len() as f64;
+    Some((m, var.sqrt()))
+}
+
+/// The settled arch measure: the mean over the frames in the settled window (the last fifth of
+/// the settling), else the last frame before its end. Its error is the larger of the contacts'
+/// standard error and the frames' standard error of the mean: the packing still creeps.
+fn settled_arches(
+    frames: &[(u64, f64, arches::Arches)],
+    t: &[f64],
+    thrust: &[f64],
+    (lo, hi): (f64, f64),
+    out: &mut serde_json::Map<String, Value>,
+) {
+    let mut picked: Vec<&arches::Arches> = frames
+        .iter()
+        .filter(|f| f.1 >= lo && f.1 <= hi)
+        .map(|f| &f.2)
+        .collect();
+    if picked.is_empty()
+        && let Some(last) = frames.iter().rev().find(|f| f.1 <= hi)
+    {
+        picked.push(&last.2);
+    }
+    if !picked.is_empty() {
+        let n = picked.len() as f64;
+        let mean = picked.iter().map(|a| a.arch_index).sum::<f64>() / n;
+        let contact_error = picked.iter().map(|a| a.arch_index_error).sum::<f64>() / n;
+        let frame_error = if picked.len() > 1 {
+            let var = picked
+                .iter()
+                .map(|a| (a.arch_index - mean).powi(2))
+                .sum::<f64>()
+                / (n - 1.0);
+            (var / n).sqrt()
+        } else {
+            0.0
+        };
+        out.insert("arch_index_settled".into(), json!(mean));
+        out.insert(
+            "arch_index_settled_error".into(),
+            json!(contact_error.max(frame_error)),
+        );
+        out.insert("arch_index_settled_frames".into(), json!(picked.len()));
+        let shares: Vec<f64> = picked.iter().filter_map(|a| a.beam_middle_share).collect();
+        if !shares.is_empty() {
+            let m = shares.iter().sum::<f64>() / shares.len() as f64;
+            let spread = shares.iter().map(|s| (s - m).abs()).fold(0.0, f64::max);
+            out.insert("beam_middle_share_settled".into(), json!(m));
+            out.insert("beam_middle_share_settled_error".into(), json!(spread));
+        }
+    }
+    if let Some((m, sd)) = mean_std(t, thrust, |ti| ti >= lo && ti <= hi) {
+        out.insert("wall_thrust_settled_n".into(), json!(m));
+        out.insert("wall_thrust_settled_error_n".into(), json!(sd));
+    }
+}
+
+/// The turning point of a push-up: its time and load.
+#[derive(Debug, Clone, Copy)]
+struct Peak {
+    t: f64,
+    load: f64,
+}
+
+/// The arch measure at the peak push-up (the frame nearest the turning point, with its time and
+/// load), its change from the settled state, and the walls' thrust and vertical share while the
+/// load is within 5 % of its peak (their spread there is the error).
+fn peak_arches(
+    frames: &[(u64, f64, arches::Arches)],
+    loads: &[LoadConfig],
+    peak: Peak,
+    s: &Table,
+    thrust: &[f64],
+    weight: f64,
+    out: &mut serde_json::Map<String, Value>,
+) {
+    if let Some((_, tf, a)) = frames
+        .iter()
+        .min_by(|x, y| (x.1 - peak.t).abs().total_cmp(&(y.1 - peak.t).abs()))
+    {
+        out.insert("arch_index_peak".into(), json!(a.arch_index));
+        out.insert("arch_index_peak_error".into(), json!(a.arch_index_error));
+        out.insert("arch_index_peak_time_s".into(), json!(tf));
+        out.insert(
+            "arch_index_peak_load_n".into(),
+            json!(applied_point_load(loads, *tf)),
+        );
+        out.insert("beam_middle_share_peak".into(), json!(a.beam_middle_share));
+        if let (Some(settled), Some(e0)) = (
+            out.get("arch_index_settled").and_then(Value::as_f64),
+            out.get("arch_index_settled_error").and_then(Value::as_f64),
+        ) {
+            out.insert("arch_reversal".into(), json!(a.arch_index - settled));
+            out.insert(
+                "arch_reversal_error".into(),
+                json!(e0.hypot(a.arch_index_error)),
+            );
+        }
+    }
+    let Some(t) = s.numbers("t") else { return };
+    let near_peak = |ti: f64| {
+        let p = applied_point_load(loads, ti);
+        ti > peak.t - 1.0 && p.abs() >= 0.95 * peak.load.abs() && peak.load != 0.0
+    };
+    if let Some((m, sd)) = mean_std(&t, thrust, near_peak) {
+        out.insert("wall_thrust_peak_n".into(), json!(m));
+        out.insert("wall_thrust_peak_error_n".into(), json!(sd));
+    }
+    let walls_fy = s.sum_of(|n| n.starts_with("dem.wall") && n.ends_with("_fy"));
+    let share: Vec<f64> = walls_fy.iter().map(|f| -f / weight).collect();
+    if let Some((m, sd)) = mean_std(&t, &share, near_peak) {
+        out.insert("wall_load_fraction_peak".into(), json!(m));
+        out.insert("wall_load_fraction_peak_error".into(), json!(sd));
+    }
 }
 
 fn beam_mass_per_length(beam: &BeamConfig) -> f64 {
