@@ -39,6 +39,12 @@ pub const SCENES: &[Builtin] = &[
         toml: include_str!("../scenes/gleb-bending.toml"),
     },
     Builtin {
+        name: "gleb-forced-vibration",
+        about: "the layer-loaded strip driven at midspan by a stepped sine across its first resonance, at three amplitudes: resonance curves against the mass-loaded beam",
+        base: Some(GLEB),
+        toml: include_str!("../scenes/gleb-forced-vibration.toml"),
+    },
+    Builtin {
         name: "hard-heavy-layer",
         about: "hard case: steel shot 50 times the strip's mass (added-mass instability of staggered coupling)",
         base: None,

@@ -7,6 +7,7 @@
 //!   `summary.json` by [`finish`];
 //! - [`arches`]: the arch measure of each frame's force network (`arches.csv`);
 //! - [`signal`]: spectra, damped-sine and line fits, load cycles;
+//! - [`resonance`]: the forced-vibration study's response curves and resonances;
 //! - [`report`]: `report.md` and its plots ([`plot`]);
 //! - [`compare`]: two runs against each other, series by series;
 //! - [`sweep`]: a scene run over a grid of settings, in parallel processes;
@@ -18,6 +19,7 @@ pub mod arches;
 pub mod compare;
 pub mod plot;
 pub mod report;
+pub mod resonance;
 pub mod signal;
 pub mod study;
 pub mod sweep;

@@ -10,6 +10,10 @@
 //!   first frequency (spectrum and fitted damped sine) against the mass-loaded beam: the beam
 //!   with the layer's mass per length added and no stiffness from the layer.
 //!
+//! - `forced-vibration`: a stepped-sine point load sweeps across the first resonance at one or
+//!   more drive amplitudes; the steady amplitude and lag at each step (`resonance.csv`) and the
+//!   resonance of each sweep against the mass-loaded beam (`post::resonance`).
+//!
 //! The beam closed forms come from our FEM model of the scene's `[beam]` (static and modal
 //! analyses), so they hold for any supports and mesh the scene chooses.
 
@@ -22,8 +26,8 @@ use serde_json::{Value, json};
 
 use super::table::Table;
 use crate::output::participant_figures;
-use crate::post::arches;
 use crate::post::signal;
+use crate::post::{arches, resonance};
 use crate::registry::{applied_point_load, first_frequency};
 
 /// `[study]`: which experiment the scene is, and its phases.
@@ -47,6 +51,19 @@ pub enum Study {
         /// When the push-up is removed, s.
         release_time: f64,
     },
+    /// Forced vibration: a stepped-sine point load sweeps across the first resonance.
+    ForcedVibration {
+        /// End of the settling phase (the drive starts after it), s.
+        settle_time: f64,
+        /// The fraction of each dwell analysed, at its end (default 0.5): the rest lets the
+        /// transient of the frequency step decay.
+        #[serde(default = "half")]
+        window: f64,
+    },
+}
+
+fn half() -> f64 {
+    0.5
 }
 
 impl Study {
@@ -56,6 +73,7 @@ impl Study {
             Study::Settle { .. } => "settle",
             Study::Bending { .. } => "bending",
             Study::FreeVibration { .. } => "free-vibration",
+            Study::ForcedVibration { .. } => "forced-vibration",
         }
     }
 
@@ -64,7 +82,8 @@ impl Study {
         match self {
             Study::Settle { settle_time }
             | Study::Bending { settle_time }
-            | Study::FreeVibration { settle_time, .. } => *settle_time,
+            | Study::FreeVibration { settle_time, .. }
+            | Study::ForcedVibration { settle_time, .. } => *settle_time,
         }
     }
 }
@@ -294,6 +313,16 @@ pub fn figures(study: &Study, table: &toml::Table, dir: &Path) -> Result<Value, 
                     }
                 }
             }
+        }
+        Study::ForcedVibration { window, .. } => {
+            if !(*window > 0.0 && *window <= 1.0) {
+                return Err(format!("study.window must lie in (0, 1], got {window}"));
+            }
+            let bare = first_frequency(&beam, 0.0)?;
+            let loaded = first_frequency(&beam, layer_mass / length)?;
+            out.insert("bare_beam_frequency_hz".into(), json!(bare));
+            out.insert("mass_loaded_frequency_hz".into(), json!(loaded));
+            resonance::figures(&beam.loads, dir, *window, loaded, g, &mut out)?;
         }
     }
     Ok(Value::Object(out))
