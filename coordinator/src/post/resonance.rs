@@ -55,7 +55,18 @@ pub struct Resonance {
     pub damping_ratio: f64,
     /// Steps the fit used.
     pub steps: usize,
+    /// The rms of the fit's relative misfit at those steps.
+    pub misfit: f64,
+    /// How the figures were found: `"single-mode fit"`, or `"largest step"` when the curve is
+    /// no single-mode peak (no maximum, or a misfit above [`MAX_MISFIT`], e.g. a layer lifting
+    /// off), then with
+    /// half the step spacing as the frequency's error and the step's own error for the peak.
+    pub method: &'static str,
 }
+
+/// The largest rms relative misfit at which the single-mode fit is trusted: the measured
+/// amplitudes' own errors are 1-5 %.
+pub const MAX_MISFIT: f64 = 0.1;
 
 /// The scene's stepped-sine drive: `(force amplitude scale, start, dwell, frequencies,
 /// amplitudes)` of its first point load with one.
@@ -207,6 +218,24 @@ fn wrap(a: f64) -> f64 {
 /// Weighted least squares of `1/A^2 = c0 + c1 u + c2 u^2`, `u = f^2`, weights `A^4` (equal
 /// relative amplitude errors); the maximum `(f, A, zeta)`.
 fn peak_of(points: &[(f64, f64)]) -> Option<(f64, f64, f64)> {
+    let [c0, c1, c2] = coefficients(points)?;
+    if c2 <= 0.0 {
+        return None;
+    }
+    let u = -c1 / (2.0 * c2);
+    let min = c0 + c1 * u + c2 * u * u;
+    if u <= 0.0 || min <= 0.0 {
+        return None;
+    }
+    // 1/A^2 is proportional to (f0^2 - f^2)^2 + (2 zeta f0 f)^2: c0/c2 = f0^4 and
+    // c1/c2 = (4 zeta^2 - 2) f0^2.
+    let f0_sq = (c0 / c2).sqrt();
+    let zeta = ((c1 / c2 / f0_sq + 2.0) / 4.0).max(0.0).sqrt();
+    Some((u.sqrt(), 1.0 / min.sqrt(), zeta))
+}
+
+/// The coefficients `c` of the weighted fit `1/A^2 = c0 + c1 f^2 + c2 f^4`.
+fn coefficients(points: &[(f64, f64)]) -> Option<[f64; 3]> {
     let mut m = [[0.0; 3]; 3];
     let mut r = [0.0; 3];
     for &(f, a) in points {
@@ -221,20 +250,7 @@ fn peak_of(points: &[(f64, f64)]) -> Option<(f64, f64, f64)> {
             }
         }
     }
-    let [c0, c1, c2] = solve3(m, r)?;
-    if c2 <= 0.0 {
-        return None;
-    }
-    let u = -c1 / (2.0 * c2);
-    let min = c0 + c1 * u + c2 * u * u;
-    if u <= 0.0 || min <= 0.0 {
-        return None;
-    }
-    // 1/A^2 is proportional to (f0^2 - f^2)^2 + (2 zeta f0 f)^2: c0/c2 = f0^4 and
-    // c1/c2 = (4 zeta^2 - 2) f0^2.
-    let f0_sq = (c0 / c2).sqrt();
-    let zeta = ((c1 / c2 / f0_sq + 2.0) / 4.0).max(0.0).sqrt();
-    Some((u.sqrt(), 1.0 / min.sqrt(), zeta))
+    solve3(m, r)
 }
 
 /// The resonance of one sweep's steps (in frequency order): the fit through the steps whose
@@ -272,7 +288,31 @@ pub fn resonance(steps: &[Step]) -> Result<Resonance, String> {
         used.iter().map(|p| (p.frequency_hz, pick(p))).collect()
     };
     let all = pts(&|p| p.amplitude_m);
-    let (f, a, zeta) = peak_of(&all).ok_or("the resonance fit has no maximum")?;
+    let fitted = peak_of(&all);
+    let misfit = (all
+        .iter()
+        .map(|&(fi, ai)| (model(&all, fi).unwrap_or(f64::NAN) / ai - 1.0).powi(2))
+        .sum::<f64>()
+        / all.len() as f64)
+        .sqrt();
+    let Some((f, a, zeta)) = fitted.filter(|_| misfit <= MAX_MISFIT) else {
+        let top = s[imax];
+        let spacing = if imax + 1 < s.len() {
+            s[imax + 1].frequency_hz - top.frequency_hz
+        } else {
+            top.frequency_hz - s[imax - 1].frequency_hz
+        };
+        return Ok(Resonance {
+            frequency_hz: top.frequency_hz,
+            frequency_error_hz: 0.5 * spacing.abs(),
+            peak_m: top.amplitude_m,
+            peak_error_m: top.amplitude_error_m,
+            damping_ratio: f64::NAN,
+            steps: 1,
+            misfit,
+            method: "largest step",
+        });
+    };
     // Jackknife over the steps used.
     let n = all.len();
     let (mut jf, mut ja) = (Vec::new(), Vec::new());
@@ -327,7 +367,17 @@ pub fn resonance(steps: &[Step]) -> Result<Resonance, String> {
         peak_error_m: jack(&ja).hypot(ea),
         damping_ratio: zeta,
         steps: n,
+        misfit,
+        method: "single-mode fit",
     })
+}
+
+/// The fitted single-mode curve's amplitude at `f`, refitted through `points`.
+fn model(points: &[(f64, f64)], f: f64) -> Option<f64> {
+    let [c0, c1, c2] = coefficients(points)?;
+    let u = f * f;
+    let v = c0 + c1 * u + c2 * u * u;
+    (v > 0.0).then(|| 1.0 / v.sqrt())
 }
 
 /// The frequency at which the lag crosses pi/2, by linear interpolation between steps.
@@ -453,6 +503,8 @@ pub fn figures(
                     json!(r.frequency_error_hz / mass_loaded_hz),
                 );
                 row.insert("damping_ratio".into(), json!(r.damping_ratio));
+                row.insert("resonance_method".into(), json!(r.method));
+                row.insert("fit_misfit".into(), json!(r.misfit));
                 row.insert("steps_fitted".into(), json!(r.steps));
                 row.insert(
                     "peak_acceleration_g".into(),
@@ -533,8 +585,28 @@ mod tests {
         assert!((r.damping_ratio - zeta).abs() < 1e-9, "{r:?}");
         let crossing = phase_crossing(&steps).unwrap();
         assert!((crossing - f0).abs() < 0.05, "{crossing}");
+        assert_eq!(r.method, "single-mode fit");
+        assert!(r.misfit < 1e-9);
         // Not bracketed: refused.
         assert!(resonance(&steps[..6]).is_err());
+        // A flattened top (a layer lifting off caps the response): the largest step, said so.
+        let mut flat = steps.clone();
+        for p in flat
+            .iter_mut()
+            .filter(|p| p.frequency_hz >= 42.0 && p.frequency_hz <= 47.0)
+        {
+            p.amplitude_m = flat_cap(p.frequency_hz);
+        }
+        let r = resonance(&flat).unwrap();
+        assert_eq!(
+            (r.method, r.frequency_hz, r.frequency_error_hz),
+            ("largest step", 42.0, 0.5)
+        );
+    }
+
+    /// A plateau falling slowly from 42 Hz, as the 30 mN sweep of gleb-forced-vibration.
+    fn flat_cap(f: f64) -> f64 {
+        3e-4 * (1.0 - 0.02 * (f - 42.0))
     }
 
     #[test]

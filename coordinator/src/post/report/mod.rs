@@ -215,6 +215,8 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, ReportError> {
             .notes
             .push("no `timeseries.csv`: no histories, spectra or fits".into()),
     }
+    resonance_section(&mut page, summary.as_ref())?;
+    arches_section(&mut page)?;
     frames_section(&mut page)?;
     let path = dir.join("report.md");
     std::fs::write(&path, assemble(&page, summary.as_ref()))

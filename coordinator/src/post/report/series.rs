@@ -573,3 +573,105 @@ pub(super) fn wall_share(
     page.image(&caption, &files);
     Ok(())
 }
+
+/// The forced-vibration study's response curves (`resonance.csv`): the compliance (amplitude
+/// over drive force, so the sweeps compare) and the phase lag against frequency, one curve per
+/// drive amplitude, with the mass-loaded prediction marked.
+pub(super) fn resonance_section(
+    page: &mut Page,
+    summary: Option<&serde_json::Value>,
+) -> Result<(), ReportError> {
+    let Some(steps) = crate::post::resonance::read_csv(&page.dir) else {
+        return Ok(());
+    };
+    let sweeps = steps.iter().map(|s| s.sweep + 1).max().unwrap_or(0);
+    let (mut compliance, mut lag) = (Vec::new(), Vec::new());
+    for k in 0..sweeps {
+        let mine: Vec<_> = steps.iter().filter(|s| s.sweep == k).collect();
+        let f: Vec<f64> = mine.iter().map(|s| s.frequency_hz).collect();
+        let c: Vec<f64> = mine
+            .iter()
+            .map(|s| s.amplitude_m / s.force.abs() * 1e3)
+            .collect();
+        let l: Vec<f64> = mine.iter().map(|s| s.phase_lag_rad.to_degrees()).collect();
+        let name = format!("F = {} N", short(mine[0].force));
+        compliance.push(Series::new(name.clone(), &f, &c));
+        lag.push(Series::new(name, &f, &l));
+    }
+    let markers: Vec<Marker> = scene_figure(summary, "mass_loaded_frequency_hz")
+        .map(|x| Marker {
+            x,
+            label: format!("mass-loaded {} Hz", short(x)),
+        })
+        .into_iter()
+        .collect();
+    let plots = [
+        LinePlot {
+            title: "Steady response at midspan per unit drive force".into(),
+            x_label: "drive frequency (Hz)".into(),
+            y_label: "amplitude / force (mm/N)".into(),
+            series: compliance,
+            markers: markers.clone(),
+        },
+        LinePlot {
+            title: "Lag of the midspan displacement behind the force".into(),
+            x_label: "drive frequency (Hz)".into(),
+            y_label: "phase lag (degrees)".into(),
+            series: lag,
+            markers,
+        },
+    ];
+    page.section("Resonance curves");
+    let files = plot::stacked_plot(&plots, &page.plot_stem("resonance"))?;
+    page.image(
+        "Forced response against drive frequency, one curve per drive amplitude (resonance.csv holds the values and their errors)",
+        &files,
+    );
+    Ok(())
+}
+
+/// The arch measure over the run (`arches.csv`): the arch index with its error band, and the
+/// walls' horizontal thrust.
+pub(super) fn arches_section(page: &mut Page) -> Result<(), ReportError> {
+    let Ok(table) = Table::read(&page.dir.join("arches.csv")) else {
+        return Ok(());
+    };
+    let (Some(t), Some(a), Some(e), Some(thrust)) = (
+        table.numbers("t"),
+        table.numbers("arch_index"),
+        table.numbers("arch_index_error"),
+        table.numbers("wall_thrust_n"),
+    ) else {
+        return Ok(());
+    };
+    let up: Vec<f64> = a.iter().zip(&e).map(|(a, e)| a + e).collect();
+    let down: Vec<f64> = a.iter().zip(&e).map(|(a, e)| a - e).collect();
+    let mn: Vec<f64> = thrust.iter().map(|f| f * 1e3).collect();
+    let plots = [
+        LinePlot {
+            title: "Arch index of the strong force network (+ vault onto the walls, - onto the beam's middle)".into(),
+            x_label: "time t (s)".into(),
+            y_label: "arch index".into(),
+            series: vec![
+                Series::new("arch index", &t, &a),
+                Series::new("+ 1 standard error", &t, &up),
+                Series::new("- 1 standard error", &t, &down),
+            ],
+            markers: Vec::new(),
+        },
+        LinePlot {
+            title: "Horizontal thrust on the side walls (mean over walls)".into(),
+            x_label: "time t (s)".into(),
+            y_label: "thrust (mN)".into(),
+            series: vec![Series::new("wall thrust", &t, &mn)],
+            markers: Vec::new(),
+        },
+    ];
+    page.section("Arches");
+    let files = plot::stacked_plot(&plots, &page.plot_stem("arches"))?;
+    page.image(
+        "The arch measure per frame (arches.csv; docs/report.md, \"Arches\")",
+        &files,
+    );
+    Ok(())
+}
