@@ -64,9 +64,10 @@ pub struct Resonance {
     pub method: &'static str,
 }
 
-/// The largest rms relative misfit at which the single-mode fit is trusted: the measured
-/// amplitudes' own errors are 1-5 %.
-pub const MAX_MISFIT: f64 = 0.1;
+/// The largest rms relative misfit at which the single-mode fit is trusted: the bare beam and
+/// the layer-loaded beam below lift-off fit to better than 2 % (gleb-forced-vibration's 2 and
+/// 10 mN sweeps: 1.8 %); its 30 mN sweep, whose top the lifting layer flattens, misses by 8 %.
+pub const MAX_MISFIT: f64 = 0.05;
 
 /// The scene's stepped-sine drive: `(force amplitude scale, start, dwell, frequencies,
 /// amplitudes)` of its first point load with one.
