@@ -116,7 +116,7 @@ pub fn span_of(frame: &Frame) -> Option<Span> {
     };
     let lo = xs.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    (hi > lo).then(|| (0.5 * (lo + hi), 0.5 * (hi - lo)))
+    (hi > lo).then_some((0.5 * (lo + hi), 0.5 * (hi - lo)))
 }
 
 /// The measure of every frame of the run in `dir`: `(frame, t, arches)`, frames without a
