@@ -120,7 +120,7 @@ fn temp_dir_path(name: &str) -> std::path::PathBuf {
 
 /// The layer-loaded strip at the smallest drive (2 mN, peak acceleration about 0.2 g, so the
 /// layer stays in contact): the resonance within 5 % of the mass-loaded beam's first frequency.
-/// About 90 s in release (`cargo test --release -p gleb-tests --test forced_vibration --
+/// About a minute of CPU (`cargo test --release -p gleb-tests --test forced_vibration --
 /// --ignored`): too slow for CI.
 #[test]
 #[ignore]
