@@ -5,7 +5,9 @@
 //!
 //! - [`study`]: the figures of a scene's `[study]` (the paper's experiments), added to
 //!   `summary.json` by [`finish`];
+//! - [`arches`]: the arch measure of each frame's force network (`arches.csv`);
 //! - [`signal`]: spectra, damped-sine and line fits, load cycles;
+//! - [`resonance`]: the forced-vibration study's response curves and resonances;
 //! - [`report`]: `report.md` and its plots ([`plot`]);
 //! - [`compare`]: two runs against each other, series by series;
 //! - [`sweep`]: a scene run over a grid of settings, in parallel processes;
@@ -13,9 +15,11 @@
 //! - [`table`]: the CSV reader all of them use.
 
 pub mod accuracy;
+pub mod arches;
 pub mod compare;
 pub mod plot;
 pub mod report;
+pub mod resonance;
 pub mod signal;
 pub mod stability;
 pub mod study;
@@ -42,6 +46,8 @@ pub fn finish(scene: &Scene, out: &Path) -> Result<Value, String> {
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut summary: Value =
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    // The per-frame arch measure beside the time series, for any run that wrote frames.
+    arches::write_csv(out).map_err(|e| format!("{}: {e}", out.join("arches.csv").display()))?;
     let entry = crate::registry::entry(crate::registry::Role::Beam, scene);
     let own_hz = entry
         .and_then(|e| e.mass_loaded_hz)

@@ -10,6 +10,10 @@
 //!   first frequency (spectrum and fitted damped sine) against the mass-loaded beam: the beam
 //!   with the layer's mass per length added and no stiffness from the layer.
 //!
+//! - `forced-vibration`: a stepped-sine point load sweeps across the first resonance at one or
+//!   more drive amplitudes; the steady amplitude and lag at each step (`resonance.csv`) and the
+//!   resonance of each sweep against the mass-loaded beam (`post::resonance`).
+//!
 //! The beam closed forms come from our FEM model of the scene's `[beam]` (static and modal
 //! analyses), so they hold for any supports and mesh the scene chooses; the mass-loaded
 //! frequency is the beam solver's own when it can compute one ([`OwnFrequency`]).
@@ -24,6 +28,7 @@ use serde_json::{Value, json};
 use super::table::Table;
 use crate::output::participant_figures;
 use crate::post::signal;
+use crate::post::{arches, resonance};
 use crate::registry::{applied_point_load, first_frequency};
 
 /// `[study]`: which experiment the scene is, and its phases.
@@ -47,6 +52,19 @@ pub enum Study {
         /// When the push-up is removed, s.
         release_time: f64,
     },
+    /// Forced vibration: a stepped-sine point load sweeps across the first resonance.
+    ForcedVibration {
+        /// End of the settling phase (the drive starts after it), s.
+        settle_time: f64,
+        /// The fraction of each dwell analysed, at its end (default 0.5): the rest lets the
+        /// transient of the frequency step decay.
+        #[serde(default = "half")]
+        window: f64,
+    },
+}
+
+fn half() -> f64 {
+    0.5
 }
 
 impl Study {
@@ -56,6 +74,7 @@ impl Study {
             Study::Settle { .. } => "settle",
             Study::Bending { .. } => "bending",
             Study::FreeVibration { .. } => "free-vibration",
+            Study::ForcedVibration { .. } => "forced-vibration",
         }
     }
 
@@ -64,7 +83,8 @@ impl Study {
         match self {
             Study::Settle { settle_time }
             | Study::Bending { settle_time }
-            | Study::FreeVibration { settle_time, .. } => *settle_time,
+            | Study::FreeVibration { settle_time, .. }
+            | Study::ForcedVibration { settle_time, .. } => *settle_time,
         }
     }
 }
@@ -209,6 +229,11 @@ pub fn figures(
         let (a, b) = (value_at(&t, &i, lo)?, value_at(&t, &i, hi)?);
         Some(-(b - a) / (hi - lo) / weight)
     });
+    let frames = arches::frames(dir);
+    let thrust = wall_thrust(&s);
+    if matches!(study, Study::Settle { .. } | Study::Bending { .. }) {
+        settled_arches(&frames, &t, &thrust, (lo, hi), &mut out);
+    }
     out.insert("static_deflection_m".into(), json!(w_settled));
     out.insert("wall_load_fraction".into(), json!(wall_fraction));
     out.insert("beam_load_fraction".into(), json!(beam_fraction));
@@ -231,11 +256,12 @@ pub fn figures(
                 })
                 .ok_or("the bending study needs a point load in [[beam.loads]]")?;
             let bare = point_load_stiffness(&beam, x_load)?;
-            let (mut dw, mut p) = (Vec::new(), Vec::new());
+            let (mut dw, mut p, mut tp) = (Vec::new(), Vec::new(), Vec::new());
             for (ti, wi) in t.iter().zip(&w) {
                 if *ti > settle {
                     dw.push(wi - w_settled);
                     p.push(applied_point_load(&beam.loads, *ti));
+                    tp.push(*ti);
                 }
             }
             out.insert("bare_beam_stiffness_n_per_m".into(), json!(bare));
@@ -257,6 +283,11 @@ pub fn figures(
                 out.insert("peak_load_n".into(), json!(p[turn]));
                 out.insert("peak_deflection_m".into(), json!(dw[turn]));
                 out.insert("cycle_work_j".into(), json!(cycle.net_work));
+                let peak = Peak {
+                    t: tp[turn],
+                    load: p[turn],
+                };
+                peak_arches(&frames, &beam.loads, peak, &s, &thrust, weight, &mut out);
             }
         }
         Study::FreeVibration { release_time, .. } => {
@@ -313,8 +344,164 @@ pub fn figures(
                 }
             }
         }
+        Study::ForcedVibration { window, .. } => {
+            if !(*window > 0.0 && *window <= 1.0) {
+                return Err(format!("study.window must lie in (0, 1], got {window}"));
+            }
+            let bare = first_frequency(&beam, 0.0)?;
+            let loaded = first_frequency(&beam, layer_mass / length)?;
+            out.insert("bare_beam_frequency_hz".into(), json!(bare));
+            out.insert("mass_loaded_frequency_hz".into(), json!(loaded));
+            resonance::figures(&beam.loads, dir, *window, loaded, g, &mut out)?;
+        }
     }
     Ok(Value::Object(out))
+}
+
+/// The walls' horizontal thrust per row, N: the mean over walls of `|F_x|` (the time series'
+/// `dem.wall<i>_fx`, the force the disks exert on wall i); empty without wall columns.
+fn wall_thrust(s: &Table) -> Vec<f64> {
+    let columns: Vec<Vec<f64>> = s
+        .columns
+        .iter()
+        .filter(|n| n.starts_with("dem.wall") && n.ends_with("_fx"))
+        .filter_map(|n| s.numbers(n))
+        .collect();
+    let Some(first) = columns.first() else {
+        return Vec::new();
+    };
+    (0..first.len())
+        .map(|i| columns.iter().map(|c| c[i].abs()).sum::<f64>() / columns.len() as f64)
+        .collect()
+}
+
+/// Mean and standard deviation of `y` where `keep(t)` holds.
+fn mean_std(t: &[f64], y: &[f64], keep: impl Fn(f64) -> bool) -> Option<(f64, f64)> {
+    let v: Vec<f64> = t
+        .iter()
+        .zip(y)
+        .filter(|(t, _)| keep(**t))
+        .map(|(_, y)| *y)
+        .collect();
+    if v.is_empty() {
+        return None;
+    }
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    let var = v.iter().map(|y| (y - m).powi(2)).sum::<f64>() / v.len() as f64;
+    Some((m, var.sqrt()))
+}
+
+/// The settled arch measure: the mean over the frames in the settled window (the last fifth of
+/// the settling), else the last frame before its end. Its error is the larger of the contacts'
+/// standard error and the frames' standard error of the mean: the packing still creeps.
+fn settled_arches(
+    frames: &[(u64, f64, arches::Arches)],
+    t: &[f64],
+    thrust: &[f64],
+    (lo, hi): (f64, f64),
+    out: &mut serde_json::Map<String, Value>,
+) {
+    let mut picked: Vec<&arches::Arches> = frames
+        .iter()
+        .filter(|f| f.1 >= lo && f.1 <= hi)
+        .map(|f| &f.2)
+        .collect();
+    if picked.is_empty()
+        && let Some(last) = frames.iter().rev().find(|f| f.1 <= hi)
+    {
+        picked.push(&last.2);
+    }
+    if !picked.is_empty() {
+        let n = picked.len() as f64;
+        let mean = picked.iter().map(|a| a.arch_index).sum::<f64>() / n;
+        let contact_error = picked.iter().map(|a| a.arch_index_error).sum::<f64>() / n;
+        let frame_error = if picked.len() > 1 {
+            let var = picked
+                .iter()
+                .map(|a| (a.arch_index - mean).powi(2))
+                .sum::<f64>()
+                / (n - 1.0);
+            (var / n).sqrt()
+        } else {
+            0.0
+        };
+        out.insert("arch_index_settled".into(), json!(mean));
+        out.insert(
+            "arch_index_settled_error".into(),
+            json!(contact_error.max(frame_error)),
+        );
+        out.insert("arch_index_settled_frames".into(), json!(picked.len()));
+        let shares: Vec<f64> = picked.iter().filter_map(|a| a.beam_middle_share).collect();
+        if !shares.is_empty() {
+            let m = shares.iter().sum::<f64>() / shares.len() as f64;
+            let spread = shares.iter().map(|s| (s - m).abs()).fold(0.0, f64::max);
+            out.insert("beam_middle_share_settled".into(), json!(m));
+            out.insert("beam_middle_share_settled_error".into(), json!(spread));
+        }
+    }
+    if let Some((m, sd)) = mean_std(t, thrust, |ti| ti >= lo && ti <= hi) {
+        out.insert("wall_thrust_settled_n".into(), json!(m));
+        out.insert("wall_thrust_settled_error_n".into(), json!(sd));
+    }
+}
+
+/// The turning point of a push-up: its time and load.
+#[derive(Debug, Clone, Copy)]
+struct Peak {
+    t: f64,
+    load: f64,
+}
+
+/// The arch measure at the peak push-up (the frame nearest the turning point, with its time and
+/// load), its change from the settled state, and the walls' thrust and vertical share while the
+/// load is within 5 % of its peak (their spread there is the error).
+fn peak_arches(
+    frames: &[(u64, f64, arches::Arches)],
+    loads: &[LoadConfig],
+    peak: Peak,
+    s: &Table,
+    thrust: &[f64],
+    weight: f64,
+    out: &mut serde_json::Map<String, Value>,
+) {
+    if let Some((_, tf, a)) = frames
+        .iter()
+        .min_by(|x, y| (x.1 - peak.t).abs().total_cmp(&(y.1 - peak.t).abs()))
+    {
+        out.insert("arch_index_peak".into(), json!(a.arch_index));
+        out.insert("arch_index_peak_error".into(), json!(a.arch_index_error));
+        out.insert("arch_index_peak_time_s".into(), json!(tf));
+        out.insert(
+            "arch_index_peak_load_n".into(),
+            json!(applied_point_load(loads, *tf)),
+        );
+        out.insert("beam_middle_share_peak".into(), json!(a.beam_middle_share));
+        if let (Some(settled), Some(e0)) = (
+            out.get("arch_index_settled").and_then(Value::as_f64),
+            out.get("arch_index_settled_error").and_then(Value::as_f64),
+        ) {
+            out.insert("arch_reversal".into(), json!(a.arch_index - settled));
+            out.insert(
+                "arch_reversal_error".into(),
+                json!(e0.hypot(a.arch_index_error)),
+            );
+        }
+    }
+    let Some(t) = s.numbers("t") else { return };
+    let near_peak = |ti: f64| {
+        let p = applied_point_load(loads, ti);
+        ti > peak.t - 1.0 && p.abs() >= 0.95 * peak.load.abs() && peak.load != 0.0
+    };
+    if let Some((m, sd)) = mean_std(&t, thrust, near_peak) {
+        out.insert("wall_thrust_peak_n".into(), json!(m));
+        out.insert("wall_thrust_peak_error_n".into(), json!(sd));
+    }
+    let walls_fy = s.sum_of(|n| n.starts_with("dem.wall") && n.ends_with("_fy"));
+    let share: Vec<f64> = walls_fy.iter().map(|f| -f / weight).collect();
+    if let Some((m, sd)) = mean_std(&t, &share, near_peak) {
+        out.insert("wall_load_fraction_peak".into(), json!(m));
+        out.insert("wall_load_fraction_peak_error".into(), json!(sd));
+    }
 }
 
 fn beam_mass_per_length(beam: &BeamConfig) -> f64 {
