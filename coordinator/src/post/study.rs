@@ -311,12 +311,17 @@ pub fn figures(
             out.insert("mass_loaded_reference".into(), json!(reference));
             // Skip the first few samples after the release: the load drops within one step.
             let start = release_time + 2.0 * (t.get(1).copied().unwrap_or(0.0) - t[0]).abs();
-            let (tv, wv): (Vec<f64>, Vec<f64>) = t
+            let (mut tv, mut wv): (Vec<f64>, Vec<f64>) = t
                 .iter()
                 .zip(&w)
                 .filter(|(ti, _)| **ti > start)
                 .map(|(a, b)| (*a, *b))
                 .unzip();
+            // The run's last row falls off the output grid when the output interval is not a
+            // multiple of the coupling step; the spectrum and the fit need the grid.
+            let on_grid = signal::uniform_prefix(&tv);
+            tv.truncate(on_grid);
+            wv.truncate(on_grid);
             if tv.len() < 16 {
                 return Err("too few samples after the release to measure a frequency".into());
             }
