@@ -142,3 +142,42 @@ fn the_study_uses_the_beam_s_own_mass_loaded_frequency_and_says_which() {
         println!("{solver}: {loaded} Hz ({reference})");
     }
 }
+
+/// A run whose output interval is not a multiple of its coupling step ends with a row off the
+/// output grid; the free-vibration study fits the samples on the grid and reports the fitted
+/// frequency and damping, not a fallback (once, the fit failed on that last row and the figure
+/// silently became the coarse spectral peak).
+#[test]
+fn the_free_vibration_fit_survives_a_last_row_off_the_output_grid() {
+    let scene = Scene::load("gleb-free-vibration", &[]).expect("scene");
+    let dir = std::env::temp_dir().join(format!("gleb-off-grid-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("summary.json"), "{}").unwrap();
+    std::fs::write(dir.join("dem.json"), "{\"total_mass\": 0.04}").unwrap();
+    let (f0, zeta): (f64, f64) = (44.0, 0.01);
+    let wave = |t: f64| {
+        if t < 0.45 {
+            -1e-4
+        } else {
+            let tau = t - 0.45;
+            let wd = 2.0 * PI * f0 * (1.0 - zeta * zeta).sqrt();
+            -1e-4 + 5e-5 * (-zeta * 2.0 * PI * f0 * tau).exp() * (wd * tau).cos()
+        }
+    };
+    let mut csv = String::from("t,beam.w_mid\n");
+    // Rows every 9e-4 s (every third step of 3e-4 s), then the run's end 3e-4 s later.
+    for k in 0..833 {
+        let t = k as f64 * 9e-4;
+        csv.push_str(&format!("{t},{}\n", wave(t)));
+    }
+    csv.push_str(&format!("0.75,{}\n", wave(0.75)));
+    std::fs::write(dir.join("timeseries.csv"), csv).unwrap();
+    let summary = coordinator::post::finish(&scene, &dir).expect("post processing");
+    let f = &summary["figures"]["scene"];
+    assert!(f["fit_error"].is_null(), "{f}");
+    let hz = f["first_frequency_hz"].as_f64().unwrap();
+    let z = f["damping_ratio"].as_f64().unwrap();
+    assert!((hz / f0 - 1.0).abs() < 1e-4, "{hz} Hz");
+    assert!((z / zeta - 1.0).abs() < 1e-2, "damping {z}");
+}
