@@ -436,8 +436,9 @@ pub fn accuracy(
     write_outputs(loaded, &knobs, &criteria, opts, &results, out)
 }
 
-/// Run the cases of `plan` not already finished in `out` (same overrides recorded in
-/// `<case>/sets.txt`), with progress and an estimate of the time left.
+/// Run the cases of `plan` not already finished in `out` by the same executable with the same
+/// overrides (both recorded in `<case>/sets.txt`), with progress and an estimate of the time
+/// left.
 fn run_batch(
     exe: &Path,
     scene: &str,
@@ -447,8 +448,17 @@ fn run_batch(
     plan: &[Planned],
     started: Instant,
 ) -> Vec<Result_> {
+    // A case is reused only if the same executable ran it: a rebuilt coordinator (its solvers,
+    // its studies) may compute other figures from the same settings.
+    let build = std::fs::metadata(exe)
+        .and_then(|m| Ok((m.len(), m.modified()?)))
+        .map_or_else(
+            |_| "# build unknown".to_string(),
+            |(len, at)| format!("# build {} bytes, modified {at:?}", len),
+        );
     let sets_of = |p: &Planned| -> String {
-        let mut lines: Vec<String> = base.to_vec();
+        let mut lines: Vec<String> = vec![build.clone()];
+        lines.extend_from_slice(base);
         lines.extend(
             p.case
                 .values
