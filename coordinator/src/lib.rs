@@ -4,12 +4,13 @@
 //!
 //! The runtime is [`scene`] (the file and who owns which table), [`registry`] (the participants
 //! known by name), [`scheme`] (one coupling step), [`mod@run`] (the time loop), [`guard`] (the
-//! stability guard), [`launch`] and [`placement`] (processes and CPUs), [`output`], [`check`],
+//! stability guard), [`launch`] and [`placement`] (processes and CPUs), [`output`], [`checkpoint`], [`check`],
 //! [`estimate`] and [`conform`] (the conformance suite). [`post`] reads finished runs: studies,
 //! signals, reports, plots, comparisons and sweeps; the runtime never calls it.
 
 pub mod builtin;
 pub mod check;
+pub mod checkpoint;
 pub mod conform;
 pub mod estimate;
 pub mod guard;

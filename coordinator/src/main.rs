@@ -317,8 +317,12 @@ fn run_once(loaded: &Scene, opts: &RunOptions) -> ExitCode {
         }
         Err(e) => {
             eprintln!("error: {e}");
-            // A bad scene is the caller's input, as for `check`: status 2.
-            if matches!(e, coordinator::RunError::Scene(_)) {
+            // A bad scene, checkpoint or output folder is the caller's input, as for `check`:
+            // status 2.
+            if matches!(
+                e,
+                coordinator::RunError::Scene(_) | coordinator::RunError::Input(_)
+            ) {
                 ExitCode::from(2)
             } else {
                 ExitCode::FAILURE

@@ -13,9 +13,10 @@ use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use interface::ipc::Wait;
-use interface::{CallError, Client, Declaration, Field, Link, LocalLink, SceneError, snapshot};
-use serde::{Deserialize, Serialize};
+use interface::{CallError, Client, Declaration, Field, Link, LocalLink, SceneError};
 use serde_json::json;
+
+use crate::checkpoint::{self, Checkpoint, Identity};
 
 use crate::guard::{self, Guard, Violation};
 use crate::launch::{Death, Fleet, INTERRUPTED};
@@ -64,6 +65,9 @@ pub enum RunError {
     Scene(SceneError),
     /// The output folder could not be written.
     Output(String),
+    /// Refused before anything started, as a bad scene is (exit status 2): a checkpoint that
+    /// is truncated, corrupted or of another run, an output folder that cannot be written.
+    Input(String),
     /// A participant failed, died, discarded a step or misbehaved.
     Participant {
         /// What happened.
@@ -105,6 +109,7 @@ impl fmt::Display for RunError {
         match self {
             RunError::Scene(e) => write!(f, "{e}"),
             RunError::Output(m) => write!(f, "output: {m}"),
+            RunError::Input(m) => write!(f, "{m}"),
             RunError::Participant {
                 error,
                 t,
@@ -156,14 +161,6 @@ pub struct RunReport {
     pub out: PathBuf,
 }
 
-/// The coordinator's part of a checkpoint.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-struct CoordinatorState {
-    step: u64,
-    interface: InterfaceState,
-    frame: u64,
-}
-
 /// Run `scene` as `opts` says.
 pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError> {
     // The whole scene, every participant's tables, before anything is written or started: a
@@ -175,7 +172,15 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError> {
     if opts.progress {
         eprintln!("{size}");
     }
-    std::fs::create_dir_all(&opts.out).map_err(io("cannot create the output folder"))?;
+    // A checkpoint to restart from is verified (every file, against this scene) before any
+    // participant starts.
+    let restart = opts
+        .restart
+        .as_deref()
+        .map(|dir| Checkpoint::open(dir, scene))
+        .transpose()
+        .map_err(RunError::Input)?;
+    writable(&opts.out).map_err(RunError::Input)?;
     let scene_file = scene
         .write_to(&opts.out)
         .map_err(io("cannot write scene.toml"))?;
@@ -187,7 +192,15 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError> {
                 registry::build(Role::Dem, scene, Some(&opts.out)).map_err(RunError::Scene)?;
             let beam = Client::new(Role::Beam.name(), LocalLink::new(beam));
             let dem = Client::new(Role::Dem.name(), LocalLink::new(dem));
-            drive(scene, opts, beam, dem, None, Routing::Coordinator)
+            drive(
+                scene,
+                opts,
+                restart.as_ref(),
+                beam,
+                dem,
+                None,
+                Routing::Coordinator,
+            )
         }
         Mode::Coupled => {
             // Declared first so it is dropped last: the links close before the domain's files
@@ -234,8 +247,16 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError> {
             let dem = Client::new(Role::Dem.name(), dem_link);
             let pin = plan.as_ref().and_then(|p| place(p, &fleet));
             let placed = plan.as_ref().filter(|_| pin.is_some());
-            let report = drive(scene, opts, beam, dem, placed, scene.coupling.routing)
-                .map_err(|e| blame(&fleet, e, false))?;
+            let report = drive(
+                scene,
+                opts,
+                restart.as_ref(),
+                beam,
+                dem,
+                placed,
+                scene.coupling.routing,
+            )
+            .map_err(|e| blame(&fleet, e, false))?;
             drop(pin);
             fleet.wait_all(Duration::from_secs(5));
             Ok(report)
@@ -389,9 +410,26 @@ fn every(interval: f64, dt: f64) -> Option<u64> {
     (interval > 0.0).then(|| ((interval / dt).round() as u64).max(1))
 }
 
+/// Create the output folder `out` if needed and make sure a file can be written and removed in
+/// it, so a run that could not write its results is refused before it starts.
+fn writable(out: &Path) -> Result<(), String> {
+    let refuse = |e: std::io::Error| {
+        format!(
+            "output folder {}: cannot be written ({e}); choose another with --out",
+            out.display()
+        )
+    };
+    std::fs::create_dir_all(out).map_err(refuse)?;
+    let probe = out.join(format!(".write-probe-{}", std::process::id()));
+    std::fs::write(&probe, b"gleb").map_err(refuse)?;
+    std::fs::remove_file(&probe).map_err(refuse)
+}
+
+#[allow(clippy::too_many_arguments)]
 fn drive<B: Link, D: Link>(
     scene: &Scene,
     opts: &RunOptions,
+    restart: Option<&Checkpoint>,
     mut beam: Client<B>,
     mut dem: Client<D>,
     plan: Option<&Plan>,
@@ -423,22 +461,15 @@ fn drive<B: Link, D: Link>(
     let mut state = InterfaceState::new(n);
     let mut first_step = 0;
     let mut frame = 0;
-    if let Some(dir) = &opts.restart {
-        let saved: CoordinatorState = snapshot::decode(
-            &std::fs::read(dir.join("coordinator.state")).map_err(io("cannot read checkpoint"))?,
-        )
-        .map_err(|e| RunError::Output(format!("checkpoint {}: {e}", dir.display())))?;
-        beam.restore(&dir.join("beam.state"))
+    let identity = Identity::new(scene, &beam_hs.name, &dem_hs.name, n);
+    if let Some(ckpt) = restart {
+        ckpt.check_solvers(&identity).map_err(RunError::Input)?;
+        let saved = &ckpt.state;
+        beam.restore(&ckpt.beam_file())
             .map_err(|e| fail(e, saved.step))?;
-        dem.restore(&dir.join("dem.state"))
+        dem.restore(&ckpt.dem_file())
             .map_err(|e| fail(e, saved.step))?;
-        if saved.interface.position.len() != n {
-            return Err(RunError::Mismatch(format!(
-                "the checkpoint has {} interface vertices, the scene {n}",
-                saved.interface.position.len()
-            )));
-        }
-        state = saved.interface;
+        state = saved.interface.clone();
         first_step = saved.step;
         frame = saved.frame;
     } else {
@@ -579,15 +610,10 @@ fn drive<B: Link, D: Link>(
         if let Some(k) = checkpoint_every
             && (done % k == 0 || done == steps)
         {
-            let saved = CoordinatorState {
-                step: done,
-                interface: state.clone(),
-                frame,
-            };
-            write_checkpoint(&opts.out, &saved, &mut beam, &mut dem).map_err(|e| match e {
-                CheckpointError::Call(c) => fail(c, done),
-                CheckpointError::Io(m) => RunError::Output(m),
-            })?;
+            checkpoint::write(
+                &opts.out, &identity, done, &state, frame, &mut beam, &mut dem,
+            )
+            .map_err(RunError::Output)?;
         }
         if let Some(bar) = &bar
             && done % 64 == 0
@@ -708,32 +734,6 @@ fn energy_summary(
         }),
         _ => json!(null),
     }
-}
-
-enum CheckpointError {
-    Call(CallError),
-    Io(String),
-}
-
-/// Write `out/checkpoint` atomically: into a fresh folder, then renamed over the old one.
-fn write_checkpoint<B: Link, D: Link>(
-    out: &Path,
-    saved: &CoordinatorState,
-    beam: &mut Client<B>,
-    dem: &mut Client<D>,
-) -> Result<(), CheckpointError> {
-    let io = |e: std::io::Error| CheckpointError::Io(format!("checkpoint: {e}"));
-    let tmp = out.join("checkpoint.partial");
-    let _ = std::fs::remove_dir_all(&tmp);
-    std::fs::create_dir_all(&tmp).map_err(io)?;
-    beam.save(&tmp.join("beam.state"))
-        .map_err(CheckpointError::Call)?;
-    dem.save(&tmp.join("dem.state"))
-        .map_err(CheckpointError::Call)?;
-    std::fs::write(tmp.join("coordinator.state"), snapshot::encode(saved)).map_err(io)?;
-    let dst = out.join("checkpoint");
-    let _ = std::fs::remove_dir_all(&dst);
-    std::fs::rename(&tmp, &dst).map_err(io)
 }
 
 fn progress_bar(

@@ -1,13 +1,26 @@
 //! Binary snapshots of solver state, for checkpoints and for retrying a step.
 //!
 //! The only place that touches `bincode` (pinned to 2: it is unmaintained, RUSTSEC-2025-0141), so
-//! it can be replaced by changing this one file. Snapshots carry a magic tag and a format version
-//! so a file from another program or an older layout is refused with a clear message.
+//! it can be replaced by changing this one file. Snapshots carry a magic tag, a format version,
+//! the body's length and its checksum, all checked before the body is decoded: a file from
+//! another program or an older layout, a truncated file and a corrupted one are refused with a
+//! clear message, never half restored.
 
 use serde::{Serialize, de::DeserializeOwned};
 
 const MAGIC: &[u8; 4] = b"GLEB";
-const FORMAT: u32 = 1;
+/// 2: the header holds the body's length and checksum (1 had neither).
+const FORMAT: u32 = 2;
+/// Magic, format, body length, checksum.
+const HEADER_LEN: usize = 24;
+
+/// FNV-1a (64 bit) of `bytes`: a checksum against truncation and corruption, not against
+/// forgery (a run's files are its user's; see `docs/protocol.md`, section 10).
+pub fn checksum(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
 
 /// A snapshot that could not be decoded.
 #[derive(Debug, Clone, PartialEq)]
@@ -35,30 +48,70 @@ pub fn encode<T: Serialize>(value: &T) -> Vec<u8> {
     // Serializing plain data into a Vec cannot fail; a failure is a bug in a Serialize impl.
     let body = bincode::serde::encode_to_vec(value, config())
         .expect("snapshot serialization of plain data cannot fail");
+    out.extend_from_slice(&(body.len() as u64).to_le_bytes());
+    out.extend_from_slice(&checksum(&body).to_le_bytes());
     out.extend_from_slice(&body);
     out
 }
 
 /// Decode snapshot bytes produced by [`encode`] for the same type.
 pub fn decode<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, SnapshotError> {
-    if bytes.len() < 8 || &bytes[..4] != MAGIC {
+    let body = verify(bytes)?;
+    let (value, used) = bincode::serde::decode_from_slice(body, config())
+        .map_err(|e| SnapshotError(format!("{e}: the snapshot is of another type or layout")))?;
+    if used != body.len() {
+        return Err(SnapshotError(format!(
+            "{} trailing bytes: the snapshot is of another type or layout",
+            body.len() - used
+        )));
+    }
+    Ok(value)
+}
+
+/// Check the header of snapshot bytes (tag, format, length, checksum) and return the body.
+pub fn verify(bytes: &[u8]) -> Result<&[u8], SnapshotError> {
+    if bytes.len() < 4 || &bytes[..4] != MAGIC {
         return Err(SnapshotError("not a gleb snapshot (no GLEB tag)".into()));
     }
-    let format = u32::from_le_bytes([bytes[4], bytes[5], bytes[6], bytes[7]]);
-    if format != FORMAT {
+    if bytes.len() < 8 {
+        return Err(SnapshotError(format!(
+            "truncated: {} bytes, the header alone is {HEADER_LEN}",
+            bytes.len()
+        )));
+    }
+    let word = |at: usize, n: usize| {
+        let mut b = [0u8; 8];
+        b[..n].copy_from_slice(&bytes[at..at + n]);
+        u64::from_le_bytes(b)
+    };
+    let format = word(4, 4);
+    if format != u64::from(FORMAT) {
         return Err(SnapshotError(format!(
             "snapshot format {format}, this build reads format {FORMAT}"
         )));
     }
-    let (value, used) = bincode::serde::decode_from_slice(&bytes[8..], config())
-        .map_err(|e| SnapshotError(e.to_string()))?;
-    if used != bytes.len() - 8 {
+    if bytes.len() < HEADER_LEN {
         return Err(SnapshotError(format!(
-            "{} trailing bytes: the snapshot is of another type or layout",
-            bytes.len() - 8 - used
+            "truncated: {} bytes, the header alone is {HEADER_LEN}",
+            bytes.len()
         )));
     }
-    Ok(value)
+    let (announced, sum) = (word(8, 8), word(16, 8));
+    let body = &bytes[HEADER_LEN..];
+    if announced != body.len() as u64 {
+        return Err(SnapshotError(format!(
+            "truncated or extended: the header announces {announced} bytes of state, the file \
+             holds {}",
+            body.len()
+        )));
+    }
+    let found = checksum(body);
+    if found != sum {
+        return Err(SnapshotError(format!(
+            "corrupted: checksum {found:016x}, the header says {sum:016x}"
+        )));
+    }
+    Ok(body)
 }
 
 #[cfg(test)]
@@ -86,5 +139,24 @@ mod tests {
         assert!(decode::<u64>(b"hello world").is_err());
         let b = encode(&(1_u64, 2_u64));
         assert!(decode::<u64>(&b).is_err(), "trailing bytes must be refused");
+    }
+
+    #[test]
+    fn truncated_corrupted_and_old_snapshots_are_refused_before_decoding() {
+        let b = encode(&vec![1.0_f64; 16]);
+        let refuse = |bytes: &[u8], why: &str| {
+            let e = decode::<Vec<f64>>(bytes).unwrap_err().to_string();
+            assert!(e.contains(why), "{why}: {e}");
+        };
+        refuse(&b[..b.len() - 1], "truncated or extended");
+        refuse(&b[..20], "truncated: 20 bytes");
+        refuse(&b[..6], "truncated: 6 bytes");
+        let mut flipped = b.clone();
+        flipped[40] ^= 1;
+        refuse(&flipped, "corrupted: checksum");
+        let mut old = b.clone();
+        old[4] = 1;
+        refuse(&old, "snapshot format 1, this build reads format 2");
+        refuse(b"GLE", "no GLEB tag");
     }
 }
