@@ -199,6 +199,8 @@ pub struct Client<L: Link> {
     /// before the reply to the last one is in).
     pending: std::collections::VecDeque<Pending>,
     times: ClientTimes,
+    /// The observables the handshake declared (every `Ok` step reply carries that many).
+    observables_declared: Option<u32>,
 }
 
 /// A command waiting for its reply.
@@ -206,6 +208,9 @@ pub struct Client<L: Link> {
 struct Pending {
     seq: u64,
     kind: Option<Kind>,
+    /// What the command asked for: an `Ok` reply must carry exactly this.
+    outputs: u32,
+    vertices: u32,
     sent_at: Instant,
 }
 
@@ -249,6 +254,7 @@ impl<L: Link> Client<L> {
             reply_data: Vec::new(),
             pending: std::collections::VecDeque::new(),
             times: ClientTimes::default(),
+            observables_declared: None,
         }
     }
 
@@ -288,6 +294,8 @@ impl<L: Link> Client<L> {
         self.pending.push_back(Pending {
             seq: self.seq,
             kind: header.kind(),
+            outputs: header.outputs,
+            vertices: header.vertices,
             sent_at: Instant::now(),
         });
         self.times.exchanges += 1;
@@ -344,7 +352,25 @@ impl<L: Link> Client<L> {
                 expected
             )));
         }
+        let declared = self.observables_declared;
         match self.reply.kind() {
+            Some(Kind::Ok)
+                if carries_payload
+                    && (self.reply.outputs != sent.outputs
+                        || self.reply.vertices != sent.vertices
+                        || declared.is_some_and(|d| d != self.reply.observables)) =>
+            {
+                Err(self.protocol_error(format!(
+                    "reply carries fields {:#x} for {} vertices and {} observables, the command \
+                     asked for fields {:#x} for {} vertices and the handshake declared {}",
+                    self.reply.outputs,
+                    self.reply.vertices,
+                    self.reply.observables,
+                    sent.outputs,
+                    sent.vertices,
+                    declared.map_or_else(|| "none".into(), |d| d.to_string())
+                )))
+            }
             Some(Kind::Ok) => Ok(()),
             Some(Kind::Discard) => Err(CallError::Discarded {
                 who: self.label.clone(),
@@ -392,6 +418,7 @@ impl<L: Link> Client<L> {
             observables,
         };
         self.label = name.clone();
+        self.observables_declared = Some(r.observables);
         Ok(Handshake {
             name,
             declaration,

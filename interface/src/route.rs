@@ -160,6 +160,12 @@ pub fn complete(
     full_payload: &mut Vec<f64>,
     scratch: &mut Vec<[f64; 2]>,
 ) -> Result<(), String> {
+    if !matches!(cmd.kind(), Some(Kind::Advance | Kind::Sample)) {
+        return Err(format!(
+            "a command of kind {} routes inputs; only Advance and Sample take inputs",
+            cmd.kind
+        ));
+    }
     let n = cmd.vertices as usize;
     let carried = cmd.input_fields();
     let mut all = carried;
@@ -178,6 +184,27 @@ pub fn complete(
             payload.len(),
             carried.len() * 2 * n
         ));
+    }
+    // Every routed value must be at hand with the command's vertex count before anything is
+    // allocated: the count comes from the header and is not trusted to size a buffer.
+    for r in cmd.routes() {
+        let fields = if r.extrapolate == 1 {
+            vec![Field::Position, Field::Velocity]
+        } else {
+            vec![
+                Field::from_bit(r.source)
+                    .ok_or_else(|| format!("route from unknown field {}", r.source))?,
+            ]
+        };
+        for f in fields {
+            let got = partner.field(r.seq, f)?.len();
+            if got != n {
+                return Err(format!(
+                    "the partner's reply to command {} has {got} vertices, the command {n}",
+                    r.seq
+                ));
+            }
+        }
     }
     *full = *cmd;
     full.inputs = all.0;

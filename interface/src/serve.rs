@@ -12,6 +12,10 @@ use crate::wire::{
     ADOPT_VERTICES, Header, Kind, PROTOCOL_VERSION, as_pairs, as_pairs_mut, field_range,
 };
 
+/// The most interface vertices a participant accepts: a count from the wire is not trusted to
+/// size its buffers (2^20 vertices are 16 MB a field, far past any scene).
+pub const MAX_VERTICES: u64 = 1 << 20;
+
 /// Serves the commands for one participant.
 pub struct Server<P: Participant> {
     participant: P,
@@ -64,7 +68,12 @@ impl<P: Participant> Server<P> {
         reply.seq = cmd.seq;
         reply.t = cmd.t;
         reply.dt = cmd.dt;
-        if matches!(cmd.kind(), Some(Kind::Advance | Kind::Sample)) {
+        // Only a command this participant can answer sizes the reply: a hostile or broken one
+        // (a vertex count it was not initialized with, a field it never provides) gets an empty
+        // `Error` reply from `handle`, never a buffer of the size it announces.
+        let fits = self.vertices == Some(cmd.vertices as usize)
+            && cmd.outputs & !self.declaration.provides.0 == 0;
+        if matches!(cmd.kind(), Some(Kind::Advance | Kind::Sample)) && fits {
             reply.outputs = cmd.outputs;
             reply.vertices = cmd.vertices;
             reply.observables = self.declaration.observables.len() as u32;
@@ -156,6 +165,13 @@ impl<P: Participant> Server<P> {
                 Ok(None)
             }
             Kind::Initialize => {
+                if cmd.arg > MAX_VERTICES {
+                    return Err(format!(
+                        "asked to initialize with {} interface vertices, more than the {} a \
+                         participant accepts",
+                        cmd.arg, MAX_VERTICES
+                    ));
+                }
                 let n = cmd.arg as usize;
                 if let Some(own) = self.declaration.vertices
                     && own != n
@@ -234,12 +250,18 @@ impl<P: Participant> Server<P> {
 }
 
 fn check_subset(asked: FieldSet, allowed: FieldSet, verb: &str) -> Result<(), String> {
-    match asked.iter().find(|f| !allowed.contains(*f)) {
-        Some(f) => Err(format!(
+    if let Some(f) = asked.iter().find(|f| !allowed.contains(*f)) {
+        return Err(format!(
             "the coordinator used field `{f}`, which this participant never {verb}"
-        )),
-        None => Ok(()),
+        ));
     }
+    let unknown = asked.0 & !FieldSet::of(&Field::ALL).0;
+    if unknown != 0 {
+        return Err(format!(
+            "the coordinator used field bits {unknown:#x}, which name no field"
+        ));
+    }
+    Ok(())
 }
 
 /// Field helper for callers: the pairs of `field` inside a reply payload.
