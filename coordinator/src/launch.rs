@@ -249,6 +249,9 @@ impl Fleet {
                 interface::ipc::COORDINATOR_PID_ENV,
                 std::process::id().to_string(),
             )
+            // The run's secret, in the environment (readable by the run's user only), never on
+            // the command line (which every user sees).
+            .env(interface::ipc::RUN_SECRET_ENV, self.domain.secret_env())
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::inherit())

@@ -669,13 +669,16 @@ fn main() -> ExitCode {
             spin_us,
             wait,
         } => {
-            // Before any work: a participant outlives no coordinator.
-            ipc::watch_coordinator(
-                Domain {
-                    prefix: domain.clone(),
-                },
-                name.clone(),
-            );
+            // Before any work: a participant outlives no coordinator, and one started by
+            // anything else (without the run's secret) does not start.
+            let domain = match Domain::of_participant(&domain) {
+                Ok(d) => d,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(2);
+                }
+            };
+            ipc::watch_coordinator(domain.clone(), name.clone());
             let spin = Duration::from_secs_f64(spin_us.max(0.0) * 1e-6);
             let Some(wait) = ipc::Wait::parse(&wait, spin) else {
                 eprintln!("error: --wait takes `poll` or `spin`, got `{wait}`");
@@ -705,7 +708,6 @@ fn main() -> ExitCode {
                     return ExitCode::from(2);
                 }
             };
-            let domain = Domain { prefix: domain };
             // `[dummy] routes = false`: a dummy that cannot take routed inputs, as an outside
             // participant may be (the coordinator then routes through itself).
             let routes = loaded

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""A gleb beam participant in Python, written from docs/protocol.md (protocol version 5).
+"""A gleb beam participant in Python, written from docs/protocol.md (protocol version 6).
 
 The beam is a pinned-pinned Euler-Bernoulli strip described by its first few modes
 (phi_k(x) = sin(k pi x / L)), each integrated exactly over a step with the modal force held
@@ -28,8 +28,8 @@ import iceoryx2 as iox2
 
 # --- the wire (docs/protocol.md, section 3; interface/include/gleb_wire.h) --------------------
 
-PROTOCOL_VERSION = 5
-HEADER_TYPE_NAME = "gleb.wire.Header.v5"
+PROTOCOL_VERSION = 6
+HEADER_TYPE_NAME = "gleb.wire.Header.v6"
 TEXT_CAPACITY = 2048
 ADOPT_VERTICES = 0xFFFFFFFF
 CAPABILITY_ROUTES = 1
@@ -73,7 +73,7 @@ class Header(ctypes.Structure):
         ("route_count", ctypes.c_uint32),
         ("text_len", ctypes.c_uint32),
         ("capabilities", ctypes.c_uint32),
-        ("reserved", ctypes.c_uint32),
+        ("secret", ctypes.c_uint32),
         ("text", ctypes.c_uint8 * TEXT_CAPACITY),
     ]
 
@@ -93,6 +93,7 @@ class Header(ctypes.Structure):
 
 assert ctypes.sizeof(Header) == 2264 and ctypes.alignment(Header) == 8
 assert Header.text.offset == 216 and Header.capabilities.offset == 208
+assert Header.secret.offset == 212
 
 
 def fields_of(mask):
@@ -372,7 +373,7 @@ def event(node, name):
     return node.service_builder(iox2.ServiceName.new(name)).event().open()
 
 
-def serve(participant, prefix, role):
+def serve(participant, prefix, role, secret):
     cfg = iox2.config.default()
     cfg.global_cfg.prefix = iox2.FileName.new(prefix)
     node = (iox2.NodeBuilder.new()
@@ -398,6 +399,10 @@ def serve(participant, prefix, role):
             listener.timed_wait(timeout)  # then receive again: receive first, then wait
             continue
         cmd = Header.from_buffer_copy(sample.user_header().contents)
+        if cmd.secret != secret:
+            # Not the coordinator of this run (section 10): read nothing of it, stop.
+            raise RuntimeError(f"a command on gleb/{role}/command without the run's secret "
+                               f"(kind {cmd.kind}, seq {cmd.seq}): refused")
         # The number of doubles is in the iceoryx2 sample header (in 0.10 the Python Slice of
         # a received sample counts bytes).
         n = sample.header.number_of_elements
@@ -406,6 +411,7 @@ def serve(participant, prefix, role):
         out_header, data = participant.handle(cmd, payload)
         out = publisher.loan_slice_uninit(len(data))
         out_header.sent_ns = time.time_ns()
+        out_header.secret = secret
         ctypes.memmove(out.user_header_ptr, ctypes.addressof(out_header),
                        ctypes.sizeof(Header))
         if data:
@@ -433,6 +439,13 @@ def main(argv):
     if not all(k in opts for k in ("--scene", "--domain", "--name")):
         print("participant: --scene, --domain and --name are required", file=sys.stderr)
         return 2
+    # The run's secret (section 10): in the environment, never on the command line.
+    try:
+        secret = int(os.environ["GLEB_RUN_SECRET"], 16)
+    except (KeyError, ValueError):
+        print("participant: GLEB_RUN_SECRET (8 hex digits) is not set: a participant is started "
+              "by the coordinator", file=sys.stderr)
+        return 2
     watch_coordinator(opts["--domain"])
     try:
         with open(opts["--scene"], "rb") as f:
@@ -442,7 +455,7 @@ def main(argv):
         print(f"{opts['--scene']}: {e}", file=sys.stderr)
         return 2
     try:
-        serve(Participant(beam, opts.get("--out")), opts["--domain"], opts["--name"])
+        serve(Participant(beam, opts.get("--out")), opts["--domain"], opts["--name"], secret)
     except Exception as e:  # a transport failure: say so, exit 1
         print(f"participant {opts['--name']}: {type(e).__name__}: {e}", file=sys.stderr)
         return 1

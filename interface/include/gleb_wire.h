@@ -1,4 +1,4 @@
-/* gleb participant protocol, version 5: the message header every gleb service carries.
+/* gleb participant protocol, version 6: the message header every gleb service carries.
  *
  * The source of truth for implementers in C, C++, Fortran (bind(C)) and Python (ctypes).
  * It mirrors `interface::wire::Header` in Rust; `cargo test -p interface --test c_header`
@@ -14,8 +14,8 @@
 
 #include <stdint.h>
 
-#define GLEB_PROTOCOL_VERSION 5u
-#define GLEB_HEADER_TYPE_NAME "gleb.wire.Header.v5"
+#define GLEB_PROTOCOL_VERSION 6u
+#define GLEB_HEADER_TYPE_NAME "gleb.wire.Header.v6"
 #define GLEB_PAYLOAD_TYPE_NAME "f64"
 #define GLEB_HEADER_SIZE 2264u
 #define GLEB_TEXT_CAPACITY 2048u
@@ -85,7 +85,8 @@ typedef struct GlebHeader {
     uint32_t route_count;         /*  200                                               */
     uint32_t text_len;            /*  204: bytes of `text` in use                       */
     uint32_t capabilities;        /*  208: handshake reply: GLEB_CAPABILITY_*           */
-    uint32_t reserved;            /*  212: zero                                         */
+    uint32_t secret;              /*  212: the run's secret (env GLEB_RUN_SECRET, hex);
+                                             every message carries it, refuse one without */
     uint8_t text[2048];           /*  216: UTF-8, not NUL-terminated                    */
 } GlebHeader;                     /* size 2264, alignment 8 */
 

@@ -20,12 +20,12 @@ use iceoryx2::prelude::ZeroCopySend;
 use crate::contract::{Field, FieldSet};
 
 /// Version of this wire protocol; both sides must agree (checked in the handshake).
-pub const PROTOCOL_VERSION: u32 = 5;
+pub const PROTOCOL_VERSION: u32 = 6;
 
 /// The iceoryx2 type name of [`Header`] (the user header of every message service): a
 /// participant in another language declares exactly this name, and the services of another
 /// protocol version refuse it (`IncompatibleTypes`) before any message is exchanged.
-pub const HEADER_TYPE_NAME: &str = "gleb.wire.Header.v5";
+pub const HEADER_TYPE_NAME: &str = "gleb.wire.Header.v6";
 
 /// The iceoryx2 type name of the payload's element (a slice of `f64`).
 pub const PAYLOAD_TYPE_NAME: &str = "f64";
@@ -123,7 +123,7 @@ pub struct Route {
 
 /// The fixed part of every message.
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("gleb.wire.Header.v5")]
+#[type_name("gleb.wire.Header.v6")]
 #[repr(C)]
 pub struct Header {
     /// [`PROTOCOL_VERSION`] of the sender.
@@ -170,8 +170,11 @@ pub struct Header {
     pub text_len: u32,
     /// In a handshake reply: what the participant can do ([`CAPABILITY_ROUTES`]); 0 elsewhere.
     pub capabilities: u32,
-    /// Zero; keeps `text` 8-byte aligned.
-    pub reserved: u32,
+    /// The run's secret, in every message of a coupled run (0 in process): the coordinator
+    /// hands it to its participants at launch in the environment (`GLEB_RUN_SECRET`, not on
+    /// the command line), and each side refuses a message without it, so a process outside
+    /// the run cannot join or inject. Also keeps `text` 8-byte aligned.
+    pub secret: u32,
     /// UTF-8 text: a reason, a path, or observable names.
     pub text: [u8; TEXT_CAPACITY],
 }
@@ -199,7 +202,7 @@ impl Default for Header {
             route_count: 0,
             text_len: 0,
             capabilities: 0,
-            reserved: 0,
+            secret: 0,
             text: [0; TEXT_CAPACITY],
         }
     }
@@ -235,7 +238,7 @@ const _: () = {
     assert!(offset_of!(Header, route_count) == 200);
     assert!(offset_of!(Header, text_len) == 204);
     assert!(offset_of!(Header, capabilities) == 208);
-    assert!(offset_of!(Header, reserved) == 212);
+    assert!(offset_of!(Header, secret) == 212);
     assert!(offset_of!(Header, text) == 216);
     assert!(TEXT_CAPACITY == 2048 && MAX_ROUTES == 4);
 };

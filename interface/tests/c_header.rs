@@ -56,7 +56,7 @@ fn rust_layout() -> Vec<(&'static str, usize)> {
         ("GlebHeader.route_count", offset_of!(Header, route_count)),
         ("GlebHeader.text_len", offset_of!(Header, text_len)),
         ("GlebHeader.capabilities", offset_of!(Header, capabilities)),
-        ("GlebHeader.reserved", offset_of!(Header, reserved)),
+        ("GlebHeader.secret", offset_of!(Header, secret)),
         ("GlebHeader.text", offset_of!(Header, text)),
     ]
 }

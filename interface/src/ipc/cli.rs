@@ -59,12 +59,14 @@ pub fn participant_main<P: Participant>(
         return 2;
     };
     // Before any heavy work: building the model (a DEM packing) may take long.
-    watch_coordinator(
-        Domain {
-            prefix: domain.clone(),
-        },
-        name.clone(),
-    );
+    let domain = match Domain::of_participant(&domain) {
+        Ok(d) => d,
+        Err(e) => {
+            eprintln!("participant {name}: {e}");
+            return 2;
+        }
+    };
+    watch_coordinator(domain.clone(), name.clone());
     let source = scene.display().to_string();
     let table: toml::Table = match std::fs::read_to_string(&scene)
         .map_err(|e| e.to_string())
@@ -87,7 +89,7 @@ pub fn participant_main<P: Participant>(
         eprintln!("participant: --wait takes `poll` or `spin`, got `{mode}`");
         return 2;
     };
-    match serve(participant, &Domain { prefix: domain }, &name, wait) {
+    match serve(participant, &domain, &name, wait) {
         Ok(()) => 0,
         Err(e) => {
             eprintln!("participant {name}: {e}");

@@ -7,15 +7,66 @@ use iceoryx2_bb_system_types::file_name::FileName;
 
 use crate::client::LinkError;
 
-/// The isolated namespace of one run: a unique iceoryx2 file prefix.
+/// The environment variable through which the coordinator hands a participant the run's secret
+/// ([`Domain::secret`], 8 hex digits): the environment, unlike the command line, is readable only
+/// by the run's user.
+pub const RUN_SECRET_ENV: &str = "GLEB_RUN_SECRET";
+
+/// The isolated namespace of one run: a unique iceoryx2 file prefix, and the secret every
+/// message of the run carries ([`crate::wire::Header::secret`]).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Domain {
     /// The prefix of every shared-memory file of the run (letters, digits and `_`).
     pub prefix: String,
+    /// The run's secret: a message without it is refused (nonzero in a coupled run).
+    pub secret: u32,
+}
+
+/// A secret from the operating system's randomness (`/dev/urandom`; failing that, the random
+/// keys std seeds its hash maps with), never 0.
+fn fresh_secret() -> u32 {
+    use std::hash::{BuildHasher, Hasher};
+    use std::io::Read;
+    let mut b = [0u8; 4];
+    let from_os = std::fs::File::open("/dev/urandom").and_then(|mut f| f.read_exact(&mut b));
+    let v = match from_os {
+        Ok(()) => u32::from_le_bytes(b),
+        Err(_) => std::collections::hash_map::RandomState::new()
+            .build_hasher()
+            .finish() as u32,
+    };
+    v.max(1)
 }
 
 impl Domain {
-    /// A fresh domain, unique to this process and moment.
+    /// The domain a participant was started in: the prefix from its command line, the secret
+    /// from [`RUN_SECRET_ENV`]. A participant started by anything but the coordinator has no
+    /// secret and is refused here, before it opens anything.
+    pub fn of_participant(prefix: &str) -> Result<Domain, String> {
+        let value = std::env::var(RUN_SECRET_ENV).map_err(|_| {
+            format!(
+                "{RUN_SECRET_ENV} is not set: a participant is started by the coordinator, which \
+                 hands it the run's secret in the environment"
+            )
+        })?;
+        let secret = u32::from_str_radix(value.trim(), 16)
+            .ok()
+            .filter(|s| *s != 0)
+            .ok_or_else(|| {
+                format!("{RUN_SECRET_ENV} must be 8 hex digits, not zero; got `{value}`")
+            })?;
+        Ok(Domain {
+            prefix: prefix.to_string(),
+            secret,
+        })
+    }
+
+    /// The secret as handed over in [`RUN_SECRET_ENV`].
+    pub fn secret_env(&self) -> String {
+        format!("{:08x}", self.secret)
+    }
+
+    /// A fresh domain, unique to this process and moment, with a fresh secret.
     pub fn unique() -> Domain {
         let nanos = std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
@@ -24,6 +75,7 @@ impl Domain {
         let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         Domain {
             prefix: format!("gleb_{}_{:x}_{n}_", std::process::id(), nanos % (1 << 48)),
+            secret: fresh_secret(),
         }
     }
 
@@ -44,6 +96,38 @@ impl Domain {
             collect_with_prefix(&dir, &self.prefix, &mut found);
         }
         found
+    }
+
+    /// Take the group's and others' permissions off every file of the domain (and off the node
+    /// folders holding them): iceoryx2 0.10 creates its shared memory and sockets for the owner
+    /// only, but the per-prefix node-management segment for everyone (`rw-rw-rw-`) and its
+    /// folders readable by the group. Called by each side once its node and ports exist.
+    pub fn restrict(&self) -> std::io::Result<()> {
+        use std::os::unix::fs::PermissionsExt;
+        for path in self.leftovers() {
+            let mut dirs = vec![path.clone()];
+            if let Some(parent) = path.parent()
+                && parent.parent().and_then(|p| p.file_name()) == Some("nodes".as_ref())
+            {
+                dirs.push(parent.to_path_buf());
+            }
+            for p in dirs {
+                let Ok(meta) = std::fs::symlink_metadata(&p) else {
+                    continue; // removed meanwhile (a node of a participant that ended)
+                };
+                let mode = meta.permissions().mode();
+                if mode & 0o077 != 0 && !meta.file_type().is_symlink() {
+                    match std::fs::set_permissions(
+                        &p,
+                        std::fs::Permissions::from_mode(mode & 0o700),
+                    ) {
+                        Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(e),
+                        _ => {}
+                    }
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Remove what iceoryx2 keeps by design after a clean exit (one small management segment per

@@ -15,6 +15,8 @@ use crate::wire::{Header, wall_clock_ns};
 /// participant `name` (created with [`IpcLink::create`](super::IpcLink::create), whose process is never started) as
 /// their publisher.
 pub struct FakePartner {
+    /// The run's secret, stamped on every reply.
+    pub(super) secret: u32,
     pub(super) publisher: Pub,
     pub(super) notifier: Notifier<ipc::Service>,
     pub(super) _reply: PubSubFactory,
@@ -29,6 +31,7 @@ impl FakePartner {
         let reply = pubsub_service(&node, name, "reply", false)?;
         let reply_event = event_service(&node, name, "reply-event", false)?;
         Ok(FakePartner {
+            secret: domain.secret,
             publisher: reply
                 .publisher_builder()
                 .initial_max_slice_len(INITIAL_SLICE)
@@ -54,6 +57,7 @@ impl FakePartner {
         let mut sample = uninit.write_from_fn(|i| data[i]);
         let mut h = *header;
         h.sent_ns = wall_clock_ns();
+        h.secret = self.secret;
         *sample.user_header_mut() = h;
         sample.send().map_err(transport("send"))?;
         self.notifier.notify().map_err(transport("notify"))?;

@@ -33,7 +33,14 @@ impl IpcLink {
     ) -> Result<IpcLink, LinkError> {
         let node = node(domain, &format!("coordinator-{name}"))?;
         let services = services(&node, name, true)?;
-        let ports = Ports::new(&services, true)?;
+        let ports = Ports::new(&services, true, domain.secret)?;
+        // The node-management segment and the folders iceoryx2 made readable by others: for
+        // the run's user only (see `Domain::restrict`).
+        domain.restrict().map_err(|e| {
+            LinkError::Transport(format!(
+                "cannot restrict the run's shared-memory files: {e}"
+            ))
+        })?;
         Ok(IpcLink {
             ports,
             _services: services,

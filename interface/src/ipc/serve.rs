@@ -93,7 +93,13 @@ pub fn serve_with<P: Participant>(
     let files = DOMAIN_FILES.lock().unwrap_or_else(|e| e.into_inner());
     let node = node(domain, &format!("participant-{name}"))?;
     let services = services(&node, name, false)?;
-    let ports = Ports::new(&services, false)?;
+    let ports = Ports::new(&services, false, domain.secret)?;
+    // This node's files, for the run's user only (see `Domain::restrict`).
+    domain.restrict().map_err(|e| {
+        LinkError::Transport(format!(
+            "cannot restrict the run's shared-memory files: {e}"
+        ))
+    })?;
     drop(files);
     let mut server = Server::with_capabilities(participant, capabilities);
     let parent = std::os::unix::process::parent_id();
@@ -129,12 +135,16 @@ pub(super) struct Partner {
 impl Partner {
     /// Subscribe to the replies of participant `name` (its services exist: the coordinator
     /// created them before starting any participant).
-    pub(super) fn open(node: &Node<ipc::Service>, name: &str) -> Result<Partner, LinkError> {
+    pub(super) fn open(
+        node: &Node<ipc::Service>,
+        name: &str,
+        secret: u32,
+    ) -> Result<Partner, LinkError> {
         let reply = pubsub_service(node, name, "reply", false)?;
         let reply_event = event_service(node, name, "reply-event", false)?;
         Ok(Partner {
             name: name.to_string(),
-            inbox: Inbox::new(&reply, &reply_event)?,
+            inbox: Inbox::new(&format!("gleb/{name}/reply"), secret, &reply, &reply_event)?,
             replies: PartnerReplies::default(),
             _reply: reply,
             _reply_event: reply_event,
@@ -203,7 +213,7 @@ pub(super) fn serve_loop<P: Participant>(
                 refuse("this participant does not take routed inputs".into())?;
                 continue;
             }
-            match Partner::open(node, &header.text()) {
+            match Partner::open(node, &header.text(), ports.secret) {
                 Ok(p) => {
                     partner = Some(p);
                     let mut reply = server.reply_header(&header);

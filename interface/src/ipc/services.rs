@@ -28,6 +28,10 @@ pub(super) fn service_name(participant: &str, what: &str) -> Result<ServiceName,
 /// The receiving half of a link: a subscriber, the event that wakes it when blocked, and the
 /// prediction of how long the next wait will be.
 pub(super) struct Inbox {
+    /// The service's name, for messages.
+    pub(super) name: String,
+    /// The run's secret: a message without it is refused.
+    pub(super) secret: u32,
     pub(super) subscriber: Sub,
     pub(super) listener: Listener<ipc::Service>,
     /// When messages on this inbox have lately come (the prediction for the next one).
@@ -36,6 +40,8 @@ pub(super) struct Inbox {
 
 /// The four ports one side of a link needs.
 pub(super) struct Ports {
+    /// The run's secret, stamped on every message sent.
+    pub(super) secret: u32,
     pub(super) publisher: Pub,
     pub(super) notifier: Notifier<ipc::Service>,
     pub(super) inbox: Inbox,
@@ -47,6 +53,8 @@ pub(super) type EventFactory = iceoryx2::service::port_factory::event::PortFacto
 
 /// The services of one participant's link.
 pub(super) struct Services {
+    /// The participant's role, the middle of the service names.
+    pub(super) participant: String,
     pub(super) command: PubSubFactory,
     pub(super) reply: PubSubFactory,
     pub(super) command_event: EventFactory,
@@ -101,6 +109,7 @@ pub(super) fn services(
     create: bool,
 ) -> Result<Services, LinkError> {
     Ok(Services {
+        participant: participant.to_string(),
         command: pubsub_service(node, participant, "command", create)?,
         reply: pubsub_service(node, participant, "reply", create)?,
         command_event: event_service(node, participant, "command-event", create)?,
@@ -119,13 +128,30 @@ pub(super) fn node(domain: &Domain, name: &str) -> Result<Node<ipc::Service>, Li
 }
 
 impl Ports {
-    pub(super) fn new(s: &Services, coordinator_side: bool) -> Result<Ports, LinkError> {
-        let (out, inn, out_ev, in_ev) = if coordinator_side {
-            (&s.command, &s.reply, &s.command_event, &s.reply_event)
+    pub(super) fn new(
+        s: &Services,
+        coordinator_side: bool,
+        secret: u32,
+    ) -> Result<Ports, LinkError> {
+        let (out, inn, out_ev, in_ev, what) = if coordinator_side {
+            (
+                &s.command,
+                &s.reply,
+                &s.command_event,
+                &s.reply_event,
+                "reply",
+            )
         } else {
-            (&s.reply, &s.command, &s.reply_event, &s.command_event)
+            (
+                &s.reply,
+                &s.command,
+                &s.reply_event,
+                &s.command_event,
+                "command",
+            )
         };
         Ok(Ports {
+            secret,
             publisher: out
                 .publisher_builder()
                 .initial_max_slice_len(INITIAL_SLICE)
@@ -136,7 +162,12 @@ impl Ports {
                 .notifier_builder()
                 .create()
                 .map_err(transport("create notifier"))?,
-            inbox: Inbox::new(inn, in_ev)?,
+            inbox: Inbox::new(
+                &format!("gleb/{}/{what}", s.participant),
+                secret,
+                inn,
+                in_ev,
+            )?,
         })
     }
 
@@ -155,6 +186,7 @@ impl Ports {
         let mut header = Header::default();
         fill(&mut header, sample.payload_mut());
         header.sent_ns = wall_clock_ns();
+        header.secret = self.secret;
         *sample.user_header_mut() = header;
         sample.send().map_err(transport("send"))?;
         self.notifier.notify().map_err(transport("notify"))?;
@@ -163,8 +195,15 @@ impl Ports {
 }
 
 impl Inbox {
-    pub(super) fn new(messages: &PubSubFactory, events: &EventFactory) -> Result<Inbox, LinkError> {
+    pub(super) fn new(
+        name: &str,
+        secret: u32,
+        messages: &PubSubFactory,
+        events: &EventFactory,
+    ) -> Result<Inbox, LinkError> {
         Ok(Inbox {
+            name: name.to_string(),
+            secret,
             subscriber: messages
                 .subscriber_builder()
                 .create()
@@ -213,6 +252,18 @@ impl Inbox {
         let mut checked = start;
         loop {
             if let Some(sample) = self.subscriber.receive().map_err(transport("receive"))? {
+                if sample.user_header().secret != self.secret {
+                    // Only a process outside the run can publish such a message: nothing of
+                    // it is read, and the run stops (a run whose services a stranger writes
+                    // to cannot be trusted to go on).
+                    return Err(LinkError::Transport(format!(
+                        "a message on `{}` without the run's secret (kind {}, seq {}): refused; \
+                         a process outside the run is publishing on its services",
+                        self.name,
+                        sample.user_header().kind,
+                        sample.user_header().seq
+                    )));
+                }
                 self.cadence
                     .set(cadence.after(sample.user_header().sent_ns));
                 return Ok(sample);

@@ -77,3 +77,104 @@ fn a_late_wait_sleeps_past_the_due_time_unless_the_interval_is_short() {
     let fast = (0..4).fold(Cadence::default(), |c, k| c.after(1_000_000 + k * 20_000));
     assert_eq!(fast.plan(poll, true, 1_060_000), schedule(0, 60, 0));
 }
+
+/// A domain of its own for a test, with the secret `secret`.
+fn test_domain(secret: u32) -> Domain {
+    Domain {
+        secret,
+        ..Domain::unique()
+    }
+}
+
+#[test]
+fn a_stray_process_cannot_join_or_inject_and_the_files_are_the_users_only() {
+    use crate::client::Link;
+    use crate::wire::{Header, Kind};
+    use std::os::unix::fs::PermissionsExt;
+    let domain = test_domain(0x5eC2_e7a1);
+    let wait = Wait::Poll {
+        spin: Duration::from_micros(30),
+    };
+    let mut link = IpcLink::create(&domain, "beam", wait, Box::new(|| Ok(()))).unwrap();
+    // Every file of the run is for its user only.
+    let files = domain.leftovers();
+    assert!(!files.is_empty());
+    for f in &files {
+        let mode = std::fs::metadata(f).unwrap().permissions().mode();
+        assert_eq!(mode & 0o077, 0, "{}: mode {mode:o}", f.display());
+    }
+    // A stray of the same user, in the run's domain but without its secret, takes the place of
+    // the participant (it connects before the real one would) and answers the handshake.
+    let stray_domain = Domain {
+        secret: 0,
+        ..domain.clone()
+    };
+    let stray_node = node(&stray_domain, "stray").unwrap();
+    let stray_services = services(&stray_node, "beam", false).unwrap();
+    let stray = Ports::new(&stray_services, false, stray_domain.secret).unwrap();
+    // It cannot publish commands: the coordinator holds the only publisher.
+    assert!(
+        stray_services.command.publisher_builder().create().is_err(),
+        "a second command publisher"
+    );
+    link.send(&Header::new(Kind::Handshake), &[]).unwrap();
+    let mut forged = Header::new(Kind::Ok);
+    forged.seq = 1;
+    forged.arg = u64::from(crate::wire::PROTOCOL_VERSION);
+    stray.publish(0, |h, _| *h = forged).unwrap();
+    let (mut h, mut data) = (Header::default(), Vec::new());
+    let e = link.receive(&mut h, &mut data).unwrap_err().to_string();
+    assert!(
+        e.contains(
+            "a message on `gleb/beam/reply` without the run's secret (kind 100, seq 1): refused"
+        ),
+        "{e}"
+    );
+    drop(stray);
+    drop(stray_services);
+    drop(stray_node);
+    drop(link);
+    domain.remove_leftovers();
+
+    // A participant refuses commands from a publisher without the secret.
+    let domain = test_domain(0x0bad_cafe);
+    let node_p = node(&domain, "participant-dem").unwrap();
+    let stray_node = node(
+        &Domain {
+            secret: 7,
+            ..domain.clone()
+        },
+        "stray-coordinator",
+    )
+    .unwrap();
+    let stray_services = services(&stray_node, "dem", true).unwrap();
+    let stray = Ports::new(&stray_services, true, 7).unwrap();
+    let own = services(&node_p, "dem", false).unwrap();
+    let participant = Ports::new(&own, false, domain.secret).unwrap();
+    stray
+        .publish(0, |h, _| *h = Header::new(Kind::Terminate))
+        .unwrap();
+    let e = participant
+        .inbox
+        .wait(wait, false, || Ok(()))
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("a message on `gleb/dem/command` without the run's secret (kind 8"),
+        "{e}"
+    );
+    drop((participant, own, stray, stray_services, stray_node, node_p));
+    domain.remove_leftovers();
+    assert!(domain.leftovers().is_empty());
+}
+
+#[test]
+fn a_participant_without_the_runs_secret_does_not_start() {
+    // SAFETY of the test: this test binary's other tests do not read this variable.
+    let e = Domain::of_participant("gleb_x_").map(|_| ());
+    if std::env::var(RUN_SECRET_ENV).is_err() {
+        let e = e.unwrap_err();
+        assert!(e.contains("GLEB_RUN_SECRET is not set"), "{e}");
+    }
+}
