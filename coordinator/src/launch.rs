@@ -259,6 +259,7 @@ impl Fleet {
             .map_err(|e| {
                 LinkError::Transport(format!("cannot start {}: {e}", program.display()))
             })?;
+        let pid = child.id();
         self.members.borrow_mut().push(Member {
             role,
             solver: solver.to_string(),
@@ -268,7 +269,7 @@ impl Fleet {
         link.set_liveness(Box::new(move || {
             check_members(&members, &death, Some(role))
         }));
-        link.connect(CONNECT_TIMEOUT)?;
+        link.connect_child(Some(pid), CONNECT_TIMEOUT)?;
         Ok(link)
     }
 

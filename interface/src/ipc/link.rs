@@ -52,14 +52,64 @@ impl IpcLink {
 
     /// Wait until the participant's ports exist (it has started and opened the services).
     pub fn connect(&mut self, timeout: Duration) -> Result<(), LinkError> {
+        self.connect_child(None, timeout)
+    }
+
+    /// As [`IpcLink::connect`], for the participant process `child`: a port on the
+    /// participant's services that belongs to another process (a stray of the same user that
+    /// found the run's prefix) is refused at once, so it can neither take the participant's
+    /// place nor swallow a command meant for it.
+    pub fn connect_child(
+        &mut self,
+        child: Option<u32>,
+        timeout: Duration,
+    ) -> Result<(), LinkError> {
         let start = Instant::now();
+        // iceoryx2 records the host's pid of a port's process (the first `NSpid`).
+        let child = child.map(host_pid);
         loop {
-            let subs = self
-                ._services
-                .command
-                .dynamic_config()
-                .number_of_subscribers();
-            let pubs = self._services.reply.dynamic_config().number_of_publishers();
+            let mut strangers = Vec::new();
+            let mut note = |pid: Option<i64>, what: &str| {
+                if let (Some(child), Some(pid)) = (child, pid)
+                    && pid != child
+                    && pid != i64::from(std::process::id())
+                {
+                    strangers.push(format!("pid {pid} opened `{what}`"));
+                }
+            };
+            let name = |what: &str| format!("gleb/{}/{what}", self._services.participant);
+            let command = &self._services.command.dynamic_config();
+            let mut subs = 0;
+            command.list_subscribers(|d| {
+                subs += 1;
+                note(
+                    d.node_id
+                        .pid::<ipc::Service>()
+                        .ok()
+                        .map(|p| i64::from(p.value())),
+                    &name("command"),
+                );
+                CallbackProgression::Continue
+            });
+            let reply = &self._services.reply.dynamic_config();
+            let mut pubs = 0;
+            reply.list_publishers(|d| {
+                pubs += 1;
+                note(
+                    d.node_id
+                        .pid::<ipc::Service>()
+                        .ok()
+                        .map(|p| i64::from(p.value())),
+                    &name("reply"),
+                );
+                CallbackProgression::Continue
+            });
+            if !strangers.is_empty() {
+                return Err(LinkError::Transport(format!(
+                    "a process outside the run joined its services ({}): refused",
+                    strangers.join(", ")
+                )));
+            }
             if subs >= 1 && pubs >= 1 {
                 return Ok(());
             }
@@ -91,6 +141,19 @@ impl IpcLink {
     pub fn set_liveness(&mut self, alive: Liveness) {
         self.alive = alive;
     }
+}
+
+/// The pid of process `pid` as the host sees it (the first `NSpid` of its status; `pid` itself
+/// outside a pid namespace), as iceoryx2 records it for the ports a process creates.
+fn host_pid(pid: u32) -> i64 {
+    std::fs::read_to_string(format!("/proc/{pid}/status"))
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find_map(|l| l.strip_prefix("NSpid:"))
+                .and_then(|l| l.split_whitespace().next()?.parse().ok())
+        })
+        .unwrap_or(i64::from(pid))
 }
 
 impl Link for IpcLink {
