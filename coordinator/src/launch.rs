@@ -155,6 +155,9 @@ type Members = Rc<RefCell<Vec<Member>>>;
 pub struct Fleet {
     /// The run's isolated iceoryx2 namespace.
     pub domain: Domain,
+    /// Ask the participants to report the progress of their set-up on stderr (a packing's
+    /// building and settling).
+    pub progress: bool,
     members: Members,
     death: Rc<RefCell<Option<Death>>>,
 }
@@ -208,6 +211,7 @@ impl Fleet {
     pub fn new() -> Fleet {
         Fleet {
             domain: Domain::unique(),
+            progress: false,
             members: Rc::new(RefCell::new(Vec::new())),
             death: Rc::new(RefCell::new(None)),
         }
@@ -252,6 +256,10 @@ impl Fleet {
             // The run's secret, in the environment (readable by the run's user only), never on
             // the command line (which every user sees).
             .env(interface::ipc::RUN_SECRET_ENV, self.domain.secret_env())
+            .env(
+                dem_solver::packing::PROGRESS_ENV,
+                if self.progress { "1" } else { "0" },
+            )
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::inherit())

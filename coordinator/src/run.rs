@@ -171,6 +171,8 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError> {
     let size = crate::estimate::check_size(scene).map_err(RunError::Scene)?;
     if opts.progress {
         eprintln!("{size}");
+        // The set-up (a packing settling for minutes) says how far it is, as the loop does.
+        dem_solver::packing::PROGRESS.store(true, std::sync::atomic::Ordering::Relaxed);
     }
     // A checkpoint to restart from is verified (every file, against this scene) before any
     // participant starts.
@@ -206,6 +208,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<RunReport, RunError> {
             // Declared first so it is dropped last: the links close before the domain's files
             // are removed and any surviving child is killed.
             let mut fleet = Fleet::new();
+            fleet.progress = opts.progress;
             let spin = Duration::from_secs_f64(scene.coupling.spin_us * 1e-6);
             let plan = plan_for(scene);
             let poll = Wait::Poll { spin };

@@ -505,6 +505,9 @@ impl SceneConfig {
             } else {
                 let spec = p.layer_spec().map_err(|e| e.within("packing"))?;
                 let placed = packing::generate(&spec);
+                if packing::PROGRESS.load(std::sync::atomic::Ordering::Relaxed) {
+                    eprintln!("dem: placed {} disks", placed.len());
+                }
                 if p.settle.unwrap_or(true) {
                     let settle = SettleSpec {
                         kinetic_energy_per_disk: p.kinetic_energy_per_disk,

@@ -95,6 +95,20 @@ impl SplitMix64 {
     }
 }
 
+/// Whether building and settling a packing reports its progress on stderr (at its start, then
+/// at most once a second, and at its end): settling thousands of disks takes minutes, which
+/// without a sign of life looks like a hang. Set by the coordinator when it shows progress
+/// (in process), and from [`PROGRESS_ENV`] in a participant process.
+pub static PROGRESS: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// The environment variable (`1`) through which the coordinator asks a participant process to
+/// report the progress of its set-up.
+pub const PROGRESS_ENV: &str = "GLEB_PROGRESS";
+
+fn progress() -> bool {
+    PROGRESS.load(std::sync::atomic::Ordering::Relaxed)
+}
+
 /// Relative gap left between placed disks so that none overlap before settling.
 const GAP: f64 = 1e-3;
 
@@ -230,13 +244,39 @@ pub fn settle(
         100
     };
     let mut falling = true;
+    let wall = std::time::Instant::now();
+    let mut reported = wall;
+    if progress() {
+        eprintln!(
+            "dem: settling {} disks (at most {max_time:.3} s simulated, step {dt:.2e} s)",
+            disks.len()
+        );
+    }
     while sim.time < max_time || falling {
         sim.advance(chunk, dt);
         let (t, r) = sim.disks.kinetic_energy();
         let ke = (t + r) / n;
+        if progress() && reported.elapsed().as_secs_f64() >= 1.0 {
+            reported = std::time::Instant::now();
+            eprintln!(
+                "dem: settling {} disks: t = {:.3} s of at most {max_time:.3} s, kinetic energy \
+                 per disk {ke:.2e} J (settled below {threshold:.2e} J), {:.0} s so far",
+                disks.len(),
+                sim.time,
+                wall.elapsed().as_secs_f64()
+            );
+        }
         // Wait until the layer has hit the floor once before trusting a low kinetic energy.
         falling = falling && sim.contact_count() == 0 && sim.time < max_time;
         if !falling && ke < threshold {
+            if progress() {
+                eprintln!(
+                    "dem: settled {} disks at t = {:.3} s in {:.1} s",
+                    disks.len(),
+                    sim.time,
+                    wall.elapsed().as_secs_f64()
+                );
+            }
             return Ok(Settled {
                 disks: snapshot(&sim),
                 time: sim.time,

@@ -403,6 +403,12 @@ impl<L: Link> Client<L> {
         let text = r.text();
         let mut lines = text.split('\n');
         let name = lines.next().unwrap_or_default().to_string();
+        // The name is how every later message names the participant.
+        if name.trim().is_empty() || name.chars().any(char::is_control) {
+            return Err(self.protocol_error(format!(
+                "handshake names no participant (first line of its text: {name:?})"
+            )));
+        }
         let observables: Vec<String> = lines.map(str::to_string).collect();
         if observables.len() != r.observables as usize {
             return Err(self.protocol_error(format!(

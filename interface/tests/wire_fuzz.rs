@@ -432,7 +432,9 @@ fn the_coordinator_refuses_rogue_replies_with_a_reason() {
             match r {
                 Ok(()) => ok += 1,
                 Err(e) => {
-                    assert!(e.to_string().contains("beam") || e.to_string().contains("dummy"));
+                    // Named: the label, or the participant's name from its handshake.
+                    assert!(!e.who().trim().is_empty(), "{e}");
+                    assert!(e.to_string().contains(&format!("`{}`", e.who())), "{e}");
                     refused += 1;
                 }
             }
