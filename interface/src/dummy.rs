@@ -43,6 +43,31 @@ impl Fault {
     }
 }
 
+/// A call in which a [`DummyBeam`] stalls, so tests can kill a process in that phase of a run
+/// (`"initialize"`, `"frame"`, `"save"` or `"terminate"` in a scene).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StallPhase {
+    /// `Initialize`, right after the handshake.
+    Initialize,
+    /// `Frame`: writing an output frame.
+    Frame,
+    /// `Save`: writing a checkpoint.
+    Save,
+    /// `Terminate`: finishing.
+    Terminate,
+}
+
+/// A stall planted in a [`DummyBeam`]: the first call of `during` sleeps `seconds` (after
+/// saying so on stderr) before doing its work.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stall {
+    /// The call that stalls.
+    pub during: StallPhase,
+    /// How long, s.
+    pub seconds: f64,
+}
+
 /// A rigid plate of mass `mass` on a spring `stiffness`, seen through `vertices` surface
 /// samples spread over `[0, width]` at height `y`. Integrated with the average-acceleration
 /// (trapezoidal) rule, which conserves energy for a constant force over the step.
@@ -58,6 +83,8 @@ pub struct DummyBeam {
     pub vertices: usize,
     /// A failure to report on cue, if any.
     pub fault: Option<Fault>,
+    /// A stall in one call, if any (taken once).
+    pub stall: Option<Stall>,
     state: BeamState,
     force: Vec<[f64; 2]>,
 }
@@ -78,6 +105,7 @@ impl DummyBeam {
             width,
             vertices,
             fault: None,
+            stall: None,
             state: BeamState {
                 y: 0.0,
                 v: 0.0,
@@ -91,6 +119,20 @@ impl DummyBeam {
     pub fn displacement(&self) -> f64 {
         self.state.y
     }
+
+    fn stall_in(&mut self, phase: StallPhase) {
+        if let Some(s) = self.stall.filter(|s| s.during == phase) {
+            self.stall = None;
+            stall(phase, s.seconds);
+        }
+    }
+}
+
+fn stall(phase: StallPhase, seconds: f64) {
+    eprintln!("dummy-beam: stalling in {phase:?} for {seconds} s");
+    std::thread::sleep(std::time::Duration::from_secs_f64(
+        seconds.clamp(0.0, 3600.0),
+    ));
 }
 
 impl Participant for DummyBeam {
@@ -117,6 +159,7 @@ impl Participant for DummyBeam {
     }
 
     fn initialize(&mut self, vertices: usize) -> Result<(), ParticipantError> {
+        self.stall_in(StallPhase::Initialize);
         if vertices != self.vertices {
             return Err(ParticipantError::new("vertex count mismatch"));
         }
@@ -180,6 +223,10 @@ impl Participant for DummyBeam {
     }
 
     fn save_state(&self) -> Vec<u8> {
+        if let Some(s) = self.stall.filter(|s| s.during == StallPhase::Save) {
+            // `save_state` borrows immutably: a save stalls every time it is asked.
+            stall(StallPhase::Save, s.seconds);
+        }
         snapshot::encode(&(self.state, &self.force))
     }
 
@@ -195,10 +242,12 @@ impl Participant for DummyBeam {
     }
 
     fn write_frame(&mut self, _index: u64) -> Result<(), ParticipantError> {
+        self.stall_in(StallPhase::Frame);
         Ok(())
     }
 
     fn terminate(&mut self) -> Result<(), ParticipantError> {
+        self.stall_in(StallPhase::Terminate);
         Ok(())
     }
 }

@@ -40,6 +40,9 @@ pub struct DummyConfig {
     /// A failure planted in one dummy (`[dummy.fault]`), for testing how a run stops.
     #[serde(default)]
     pub fault: Option<FaultConfig>,
+    /// A stall planted in the plate (`[dummy.stall]`), for testing a kill in that phase.
+    #[serde(default)]
+    pub stall: Option<StallConfig>,
     /// Whether the dummies' processes take routed inputs (their handshake's routes
     /// capability); `false` stands in for an outside participant that cannot route.
     #[serde(default = "yes")]
@@ -61,6 +64,17 @@ pub struct FaultConfig {
     pub at: f64,
     /// `"error"` or `"discard"`.
     pub outcome: FaultOutcome,
+}
+
+/// `[dummy.stall]`: the plate's first call of `during` (`"initialize"`, `"frame"`, `"save"`,
+/// `"terminate"`) sleeps `seconds` first.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StallConfig {
+    /// The call.
+    pub during: interface::dummy::StallPhase,
+    /// How long, s (0 to 3600).
+    pub seconds: f64,
 }
 
 /// The dummy a [`FaultConfig`] is planted in.
@@ -105,6 +119,14 @@ impl DummyConfig {
                 return Err(FieldError::new(
                     "dummy.fault.at",
                     format!("must be a time >= 0, got {}", f.at),
+                ));
+            }
+            if let Some(s) = &c.stall
+                && !(0.0..=3600.0).contains(&s.seconds)
+            {
+                return Err(FieldError::new(
+                    "dummy.stall.seconds",
+                    format!("must lie in [0, 3600] s, got {}", s.seconds),
                 ));
             }
             Ok(())
@@ -162,6 +184,10 @@ fn build_beam(scene: &Scene, _out: Option<PathBuf>) -> Result<Box<dyn Participan
     let c = DummyConfig::from_scene(scene)?;
     let mut beam = DummyBeam::new(c.plate_mass, c.plate_stiffness, c.width, c.vertices);
     beam.fault = c.fault_in(FaultySide::Beam);
+    beam.stall = c.stall.as_ref().map(|s| interface::dummy::Stall {
+        during: s.during,
+        seconds: s.seconds,
+    });
     Ok(Box::new(beam))
 }
 
