@@ -91,7 +91,7 @@ fn a_stray_process_cannot_join_or_inject_and_the_files_are_the_users_only() {
     use crate::client::Link;
     use crate::wire::{Header, Kind};
     use std::os::unix::fs::PermissionsExt;
-    let domain = test_domain(0x5eC2_e7a1);
+    let domain = test_domain(0x5ec2_e7a1);
     let wait = Wait::Poll {
         spin: Duration::from_micros(30),
     };
