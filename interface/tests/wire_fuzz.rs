@@ -194,6 +194,8 @@ fn fuzz_server<P: Participant>(participant: P, rng: &mut Rng, cases: u64) -> (u6
     let n = d.vertices.unwrap_or(4) as u32;
     let mut server = Server::new(participant);
     let (mut ok, mut refused) = (0, 0);
+    let scratch = std::env::temp_dir().join(format!("gleb-wire-fuzz-{}", std::process::id()));
+    std::fs::create_dir_all(&scratch).unwrap();
     for case in 0..cases {
         // Every so often start over from an initialized participant, so both the set-up
         // commands and the stepping ones meet hostile input in every state.
@@ -204,7 +206,12 @@ fn fuzz_server<P: Participant>(participant: P, rng: &mut Rng, cases: u64) -> (u6
             server.handle(&init, &[], &mut r, &mut []);
         }
         let sane = sane_command(rng, n, d.needs, d.provides);
-        let cmd = rogue_header(rng, &sane);
+        let mut cmd = rogue_header(rng, &sane);
+        if cmd.kind == Kind::Save as u32 {
+            // A save writes where the coordinator says (it is trusted to name a path in the
+            // run's folder): here, in the fuzz's own folder, not wherever a random text points.
+            cmd.set_text(&scratch.join("state").display().to_string());
+        }
         let input = rogue_payload(rng, cmd.command_len());
         let start = Instant::now();
         let outcome = catch_unwind(AssertUnwindSafe(|| {

@@ -97,8 +97,13 @@ fn a_participant_killed_in_the_handshake_frame_checkpoint_or_termination_is_repo
             kill(target);
             let status = child.wait().unwrap();
             let noticed = killed.elapsed();
-            let err: Vec<String> = rx.try_iter().collect();
-            let err = err.join("\n");
+            // The rest of stderr: until the pipe closes (every writer has ended), at most 2 s.
+            let until = Instant::now() + Duration::from_secs(2);
+            let mut lines = Vec::new();
+            while let Ok(l) = rx.recv_timeout(until.saturating_duration_since(Instant::now())) {
+                lines.push(l);
+            }
+            let err = lines.join("\n");
             assert!(
                 noticed < Duration::from_secs(1),
                 "{what}: noticed after {noticed:?}\n{err}"
