@@ -61,6 +61,8 @@ fn participant_refuses_a_bad_scene_with_status_2_naming_the_key() {
             "--out",
             "/tmp",
         ])
+        // As the coordinator starts it: without the run's secret it would not start at all.
+        .env("GLEB_RUN_SECRET", "0000abcd")
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
