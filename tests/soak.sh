@@ -31,10 +31,16 @@ one() {
     timeout --signal=KILL 120 "$exe" run "$scene" --quiet "${sets[@]}" --out "$out" \
         >"$out.stdout" 2>"$out.stderr" &
     local t=$!
+    # The coordinator's pid (the child of `timeout`), for the files check, before any kill.
+    pid=
+    for _ in $(seq 100); do
+        pid=$(pgrep -P "$t" | head -1)
+        [ -n "$pid" ] && break
+        sleep 0.01
+    done
     if (( RANDOM % 3 == 0 )); then
         kill_at=$(printf '0.%03d' $(( RANDOM % 1000 )))
         sleep "$kill_at"
-        pid=$(pgrep -P "$t" | head -1)
         if [ -n "$pid" ]; then
             if (( RANDOM % 2 == 0 )); then
                 victim=$pid
@@ -46,7 +52,6 @@ one() {
             [ -n "$victim" ] && kill -9 "$victim" 2>/dev/null || killed=none
         fi
     fi
-    pid=$(pgrep -P "$t" | head -1)
     wait "$t"
     rc=$?
     local hang=0 orphans=0 files=0 unreadable=0

@@ -207,8 +207,10 @@ fn check_members(
 }
 
 impl Fleet {
-    /// An empty fleet in a fresh domain.
+    /// An empty fleet in a fresh domain (after removing the files of dead runs that nobody
+    /// else can remove: [`interface::ipc::remove_dead_runs`]).
     pub fn new() -> Fleet {
+        interface::ipc::remove_dead_runs();
         Fleet {
             domain: Domain::unique(),
             progress: false,

@@ -160,6 +160,55 @@ impl Domain {
     }
 }
 
+/// The run prefix (`gleb_<pid>_<hex>_<n>_`, as [`Domain::unique`] makes it) a file name starts
+/// with, and the pid of the coordinator that made it.
+fn run_prefix(name: &str) -> Option<(String, u32)> {
+    let mut parts = name.splitn(5, '_');
+    let (gleb, pid, hex, n) = (parts.next()?, parts.next()?, parts.next()?, parts.next()?);
+    parts.next()?;
+    let ok = gleb == "gleb"
+        && hex.chars().all(|c| c.is_ascii_hexdigit())
+        && n.chars().all(|c| c.is_ascii_digit());
+    let pid = pid.parse().ok().filter(|_| ok)?;
+    Some((format!("gleb_{pid}_{hex}_{n}_"), pid))
+}
+
+/// Remove the shared-memory files of earlier runs that no process can remove any more: a run
+/// whose coordinator was SIGKILLed after it created its first file and before it started a
+/// participant leaves them (nobody else knows them). A run counts as dead when its coordinator's
+/// pid is gone and iceoryx2 reports none of its nodes alive (its node monitoring works across
+/// pid namespaces). Returns how many runs were cleaned. Called before a coupled run starts.
+pub fn remove_dead_runs() -> usize {
+    let mut found = Vec::new();
+    for dir in [PathBuf::from("/dev/shm"), PathBuf::from("/tmp/iceoryx2")] {
+        collect_with_prefix(&dir, "gleb_", &mut found);
+    }
+    let prefixes: std::collections::BTreeSet<(String, u32)> = found
+        .iter()
+        .filter_map(|p| run_prefix(&p.file_name()?.to_string_lossy()))
+        .collect();
+    let mut cleaned = 0;
+    for (prefix, pid) in prefixes {
+        if pid == std::process::id() || std::path::Path::new(&format!("/proc/{pid}")).exists() {
+            continue;
+        }
+        let domain = Domain { prefix, secret: 0 };
+        let Ok(cfg) = domain.config() else { continue };
+        let mut alive = false;
+        let listed = Node::<ipc::Service>::list(&cfg, |state| {
+            if !matches!(state, NodeState::Dead(_)) {
+                alive = true;
+            }
+            CallbackProgression::Continue
+        });
+        if listed.is_ok() && !alive {
+            domain.remove_leftovers();
+            cleaned += 1;
+        }
+    }
+    cleaned
+}
+
 pub(super) fn collect_with_prefix(dir: &std::path::Path, prefix: &str, found: &mut Vec<PathBuf>) {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;

@@ -178,3 +178,22 @@ fn a_participant_without_the_runs_secret_does_not_start() {
         assert!(e.contains("GLEB_RUN_SECRET is not set"), "{e}");
     }
 }
+
+#[test]
+fn the_files_of_a_dead_run_are_removed_and_a_live_runs_kept() {
+    // A pid that is gone: a child that has exited and was reaped.
+    let mut c = std::process::Command::new("true").spawn().unwrap();
+    c.wait().unwrap();
+    let dead = c.id();
+    let stale = std::path::PathBuf::from(format!(
+        "/dev/shm/gleb_{dead}_abc_0_9204dd_node.0_10_0.global_mgmt"
+    ));
+    std::fs::write(&stale, [0u8; 16]).unwrap();
+    let live = test_domain(1);
+    let own = std::path::PathBuf::from(format!("/dev/shm/{}test.global_mgmt", live.prefix));
+    std::fs::write(&own, [0u8; 16]).unwrap();
+    assert!(remove_dead_runs() >= 1);
+    assert!(!stale.exists(), "the dead run's file is left");
+    assert!(own.exists(), "a live run's file was removed");
+    std::fs::remove_file(own).unwrap();
+}
