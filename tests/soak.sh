@@ -2,13 +2,14 @@
 # Soak test of issue 17 (not in CI; minutes): RUNS short coupled runs, two at a time, a third of
 # them SIGKILLed at a random moment (the coordinator or one of its participants, chosen at
 # random). Counts hangs (a run not ended after 120 s), orphans (a process of a run alive 2 s
-# after its coordinator ended), shared-memory files left (of the coordinator's pid, 2 s after),
-# and killed runs whose timeseries.csv is not readable up to its last complete row.
+# after its coordinator ended), shared-memory files left (of the coordinator's pid, 2 s after
+# the run, and after one more run at the end, whose start sweeps dead runs' files), and killed
+# runs whose timeseries.csv is not readable up to its last complete row.
 #
 #   cargo build --workspace && tests/soak.sh [RUNS=200] [BIN_DIR=target/debug]
 #
 # Every fifth run uses the real solvers on tests/scenes/small-layer.toml, the others the
-# dummies. Exit status 0 when all four counts are zero. Output folders under target/soak.*.
+# dummies. Exit status 0 when hangs, orphans, files at the end and unreadable outputs are zero. Output folders under target/soak.*.
 set -u
 runs=${1:-200}
 bin=${2:-target/debug}
@@ -72,7 +73,7 @@ one() {
                        for (k = 1; k <= NF; k++) if ($k !~ /^[-+0-9.eE]+$|^NaN$|^-?inf$/) bad = 1 }
                      END { exit bad }' || unreadable=1
     fi
-    echo "run $i rc=$rc killed=$killed hang=$hang orphans=$orphans files=$files unreadable=$unreadable" >>"$results"
+    echo "run $i pid=${pid:-none} rc=$rc killed=$killed hang=$hang orphans=$orphans files=$files unreadable=$unreadable" >>"$results"
 }
 
 start=$(date +%s)
@@ -82,8 +83,17 @@ for (( i = 1; i <= runs; i += 2 )); do
     wait
 done
 took=$(( $(date +%s) - start ))
+# A coordinator killed between creating its files and starting a participant leaves them for
+# the next run's sweep (`ipc::remove_dead_runs`): after the last run, what is still there.
+"$exe" run dummy-oscillator --quiet --set duration=0.001 --out "$root/sweep" >/dev/null 2>&1
+remaining=0
+for p in $(awk '{ for (f = 1; f <= NF; f++) if ($f ~ /^pid=[0-9]+$/) print substr($f, 5) }' "$results"); do
+    remaining=$(( remaining + $( { ls -d /dev/shm/gleb_"${p}"_* 2>/dev/null;
+                                  find /tmp/iceoryx2 -name "gleb_${p}_*" 2>/dev/null; } | wc -l) ))
+done
 sum() { awk -v k="$1=" '{ for (f = 1; f <= NF; f++) if (index($f, k) == 1) s += substr($f, length(k) + 1) } END { print s + 0 }' "$results"; }
 killed=$(grep -vc 'killed=none' "$results")
 echo "soak: $runs runs in ${took} s, $killed killed; hangs $(sum hang), orphans $(sum orphans), \
-files left $(sum files), unreadable outputs $(sum unreadable) (details: $results)"
-[ "$(sum hang)" = 0 ] && [ "$(sum orphans)" = 0 ] && [ "$(sum files)" = 0 ] && [ "$(sum unreadable)" = 0 ]
+files left 2 s after a run $(sum files), files left at the end $remaining, unreadable outputs \
+$(sum unreadable) (details: $results)"
+[ "$(sum hang)" = 0 ] && [ "$(sum orphans)" = 0 ] && [ "$remaining" = 0 ] && [ "$(sum unreadable)" = 0 ]
