@@ -155,6 +155,9 @@ type Members = Rc<RefCell<Vec<Member>>>;
 pub struct Fleet {
     /// The run's isolated iceoryx2 namespace.
     pub domain: Domain,
+    /// Ask the participants to report the progress of their set-up on stderr (a packing's
+    /// building and settling).
+    pub progress: bool,
     members: Members,
     death: Rc<RefCell<Option<Death>>>,
 }
@@ -204,10 +207,13 @@ fn check_members(
 }
 
 impl Fleet {
-    /// An empty fleet in a fresh domain.
+    /// An empty fleet in a fresh domain (after removing the files of dead runs that nobody
+    /// else can remove: [`interface::ipc::remove_dead_runs`]).
     pub fn new() -> Fleet {
+        interface::ipc::remove_dead_runs();
         Fleet {
             domain: Domain::unique(),
+            progress: false,
             members: Rc::new(RefCell::new(Vec::new())),
             death: Rc::new(RefCell::new(None)),
         }
@@ -249,6 +255,13 @@ impl Fleet {
                 interface::ipc::COORDINATOR_PID_ENV,
                 std::process::id().to_string(),
             )
+            // The run's secret, in the environment (readable by the run's user only), never on
+            // the command line (which every user sees).
+            .env(interface::ipc::RUN_SECRET_ENV, self.domain.secret_env())
+            .env(
+                dem_solver::packing::PROGRESS_ENV,
+                if self.progress { "1" } else { "0" },
+            )
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::inherit())
@@ -256,6 +269,7 @@ impl Fleet {
             .map_err(|e| {
                 LinkError::Transport(format!("cannot start {}: {e}", program.display()))
             })?;
+        let pid = child.id();
         self.members.borrow_mut().push(Member {
             role,
             solver: solver.to_string(),
@@ -265,7 +279,7 @@ impl Fleet {
         link.set_liveness(Box::new(move || {
             check_members(&members, &death, Some(role))
         }));
-        link.connect(CONNECT_TIMEOUT)?;
+        link.connect_child(Some(pid), CONNECT_TIMEOUT)?;
         Ok(link)
     }
 

@@ -1,4 +1,4 @@
-/* gleb participant protocol, version 5: the message header every gleb service carries.
+/* gleb participant protocol, version 6: the message header every gleb service carries.
  *
  * The source of truth for implementers in C, C++, Fortran (bind(C)) and Python (ctypes).
  * It mirrors `interface::wire::Header` in Rust; `cargo test -p interface --test c_header`
@@ -14,8 +14,8 @@
 
 #include <stdint.h>
 
-#define GLEB_PROTOCOL_VERSION 5u
-#define GLEB_HEADER_TYPE_NAME "gleb.wire.Header.v5"
+#define GLEB_PROTOCOL_VERSION 6u
+#define GLEB_HEADER_TYPE_NAME "gleb.wire.Header.v6"
 #define GLEB_PAYLOAD_TYPE_NAME "f64"
 #define GLEB_HEADER_SIZE 2264u
 #define GLEB_TEXT_CAPACITY 2048u
@@ -24,6 +24,10 @@
 #define GLEB_ADOPT_VERTICES 0xFFFFFFFFu
 /* Handshake reply `capabilities`: takes routed inputs (accepts CONNECT). */
 #define GLEB_CAPABILITY_ROUTES 1u
+/* Handles GLEB_KIND_MARK and GLEB_KIND_ROLLBACK (the implicit scheme and step rejection). */
+#define GLEB_CAPABILITY_MARK 2u
+/* Mark slots (a Mark/Rollback command's arg): 0 and 1. */
+#define GLEB_MARK_SLOTS 2u
 
 /* Message kinds (`GlebHeader.kind`). */
 enum {
@@ -36,6 +40,8 @@ enum {
     GLEB_KIND_FRAME = 7,
     GLEB_KIND_TERMINATE = 8,
     GLEB_KIND_CONNECT = 9,
+    GLEB_KIND_MARK = 10,
+    GLEB_KIND_ROLLBACK = 11,
     GLEB_KIND_OK = 100,
     GLEB_KIND_DISCARD = 101,
     GLEB_KIND_ERROR = 102
@@ -85,7 +91,8 @@ typedef struct GlebHeader {
     uint32_t route_count;         /*  200                                               */
     uint32_t text_len;            /*  204: bytes of `text` in use                       */
     uint32_t capabilities;        /*  208: handshake reply: GLEB_CAPABILITY_*           */
-    uint32_t reserved;            /*  212: zero                                         */
+    uint32_t secret;              /*  212: the run's secret (env GLEB_RUN_SECRET, hex);
+                                             every message carries it, refuse one without */
     uint8_t text[2048];           /*  216: UTF-8, not NUL-terminated                    */
 } GlebHeader;                     /* size 2264, alignment 8 */
 

@@ -56,7 +56,7 @@ fn rust_layout() -> Vec<(&'static str, usize)> {
         ("GlebHeader.route_count", offset_of!(Header, route_count)),
         ("GlebHeader.text_len", offset_of!(Header, text_len)),
         ("GlebHeader.capabilities", offset_of!(Header, capabilities)),
-        ("GlebHeader.reserved", offset_of!(Header, reserved)),
+        ("GlebHeader.secret", offset_of!(Header, secret)),
         ("GlebHeader.text", offset_of!(Header, text)),
     ]
 }
@@ -179,6 +179,14 @@ fn the_c_header_constants_are_the_rust_constants() {
         u64::from(CAPABILITY_ROUTES)
     );
     assert_eq!(
+        unsigned("GLEB_CAPABILITY_MARK"),
+        u64::from(interface::wire::CAPABILITY_MARK)
+    );
+    assert_eq!(
+        unsigned("GLEB_MARK_SLOTS"),
+        interface::wire::MARK_SLOTS
+    );
+    assert_eq!(
         define(&text, "GLEB_HEADER_TYPE_NAME"),
         format!("\"{HEADER_TYPE_NAME}\"")
     );
@@ -196,6 +204,8 @@ fn the_c_header_constants_are_the_rust_constants() {
         ("FRAME", Kind::Frame),
         ("TERMINATE", Kind::Terminate),
         ("CONNECT", Kind::Connect),
+        ("MARK", Kind::Mark),
+        ("ROLLBACK", Kind::Rollback),
         ("OK", Kind::Ok),
         ("DISCARD", Kind::Discard),
         ("ERROR", Kind::Error),
