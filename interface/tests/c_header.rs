@@ -182,10 +182,7 @@ fn the_c_header_constants_are_the_rust_constants() {
         unsigned("GLEB_CAPABILITY_MARK"),
         u64::from(interface::wire::CAPABILITY_MARK)
     );
-    assert_eq!(
-        unsigned("GLEB_MARK_SLOTS"),
-        interface::wire::MARK_SLOTS
-    );
+    assert_eq!(unsigned("GLEB_MARK_SLOTS"), interface::wire::MARK_SLOTS);
     assert_eq!(
         define(&text, "GLEB_HEADER_TYPE_NAME"),
         format!("\"{HEADER_TYPE_NAME}\"")
