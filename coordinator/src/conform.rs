@@ -709,14 +709,16 @@ pub const DEFAULT_BEAM_SCENE: &str = concat!(
     "elements = 20\nsamples_per_element = 2\n[coupling]\ndt = 1e-4\n"
 );
 
-struct FakeDem(interface::ipc::FakePartner);
+/// The partner a suite over iceoryx2 plays: the stand-in participant of `role`, whose replies
+/// the suite writes (for the routing checks).
+struct StandIn(interface::ipc::FakePartner, crate::registry::Role);
 
-impl Partner for FakeDem {
+impl Partner for StandIn {
     fn reply(&mut self, header: &Header, data: &[f64]) -> Result<(), String> {
         self.0.reply(header, data).map_err(|e| e.to_string())
     }
     fn name(&self) -> &str {
-        crate::registry::Role::Dem.name()
+        self.1.name()
     }
 }
 
@@ -730,11 +732,35 @@ pub fn beam_process(
     dir: &Path,
     case: &BeamCase,
 ) -> Result<Report, String> {
+    over_iceoryx2(
+        solver,
+        scene,
+        dir,
+        crate::registry::Role::Beam,
+        |c, partner| beam_side(c, dir, case, Some(partner)),
+    )
+}
+
+/// Start `solver` as the `role` participant of a coupled run of `scene` (written to `dir`),
+/// with the services of its partner's role open and played by a stand-in, run `suite` on it,
+/// and add the process's exit after `Terminate` as `protocol.clean-exit`. The harness of both
+/// suites' process runs.
+pub(crate) fn over_iceoryx2(
+    solver: &str,
+    scene: &crate::Scene,
+    dir: &Path,
+    role: crate::registry::Role,
+    suite: impl FnOnce(&mut Client<interface::ipc::IpcLink>, &mut dyn Partner) -> Report,
+) -> Result<Report, String> {
     use crate::launch::Fleet;
     use crate::registry::Role;
     use interface::ipc::{FakePartner, IpcLink, Wait};
     use std::time::Duration;
 
+    let other = match role {
+        Role::Beam => Role::Dem,
+        Role::Dem => Role::Beam,
+    };
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let file = scene
         .write_to(dir)
@@ -743,26 +769,31 @@ pub fn beam_process(
         spin: Duration::from_micros(30),
     };
     let mut fleet = Fleet::new();
-    // The DEM's services, so the beam can subscribe to its replies; no DEM process runs.
-    let _dem_services = IpcLink::create(&fleet.domain, Role::Dem.name(), wait, Box::new(|| Ok(())))
+    // The partner's services, so the participant can subscribe to its replies; no partner
+    // process runs.
+    let _partner_services = IpcLink::create(&fleet.domain, other.name(), wait, Box::new(|| Ok(())))
         .map_err(|e| e.to_string())?;
-    let mut partner =
-        FakeDem(FakePartner::open(&fleet.domain, Role::Dem.name()).map_err(|e| e.to_string())?);
+    let mut partner = StandIn(
+        FakePartner::open(&fleet.domain, other.name()).map_err(|e| e.to_string())?,
+        other,
+    );
     let link = fleet
-        .launch(Role::Beam, solver, &file, dir, wait, wait)
-        .map_err(|e| format!("cannot start `{solver}` as the beam participant: {e}"))?;
-    let mut c = Client::new(Role::Beam.name(), link);
-    let mut report = beam_side(&mut c, dir, case, Some(&mut partner));
+        .launch(role, solver, &file, dir, wait, wait)
+        .map_err(|e| {
+            format!(
+                "cannot start `{solver}` as the {} participant: {e}",
+                role.name()
+            )
+        })?;
+    let mut c = Client::new(role.name(), link);
+    let mut report = suite(&mut c, &mut partner);
     drop(c);
     let terminated = report
         .get("protocol.terminate")
         .is_some_and(|t| t.status == Status::Pass);
     let ended = fleet.wait_all(Duration::from_secs(5));
     if terminated {
-        let status = ended
-            .iter()
-            .find(|(r, _)| *r == Role::Beam)
-            .map(|(_, s)| *s);
+        let status = ended.iter().find(|(r, _)| *r == role).map(|(_, s)| *s);
         report.record(
             "protocol.clean-exit",
             status.is_some_and(|s| s.success()),

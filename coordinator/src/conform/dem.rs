@@ -19,7 +19,7 @@ use std::path::Path;
 use interface::wire::{Header, Kind, PROTOCOL_VERSION, Route};
 use interface::{CallError, Client, Field, FieldSet, Link};
 
-use super::{Partner, Report, Status, observable, raw};
+use super::{Partner, Report, observable, raw};
 
 /// How a granular participant is driven and what it must meet.
 #[derive(Debug, Clone)]
@@ -816,22 +816,6 @@ fn lookahead<L: Link>(
     Ok((one, ahead))
 }
 
-/// Whether a check passed (for the process's report).
-fn passed(report: &Report, name: &str) -> bool {
-    report.get(name).is_some_and(|c| c.status == Status::Pass)
-}
-
-struct FakeBeam(interface::ipc::FakePartner);
-
-impl Partner for FakeBeam {
-    fn reply(&mut self, header: &Header, data: &[f64]) -> Result<(), String> {
-        self.0.reply(header, data).map_err(|e| e.to_string())
-    }
-    fn name(&self) -> &str {
-        crate::registry::Role::Beam.name()
-    }
-}
-
 /// Run the DEM suite on `solver` (a built-in name or an executable) as a process over iceoryx2,
 /// started as a coupled run starts it with the resolved `scene` (written to `dir`), with a
 /// stand-in beam whose replies the suite writes (for the routing check). Adds the process's exit
@@ -842,44 +826,13 @@ pub fn dem_process(
     dir: &Path,
     case: &DemCase,
 ) -> Result<Report, String> {
-    use crate::launch::Fleet;
-    use crate::registry::Role;
-    use interface::ipc::{FakePartner, IpcLink, Wait};
-    use std::time::Duration;
-
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let file = scene
-        .write_to(dir)
-        .map_err(|e| format!("cannot write the scene into {}: {e}", dir.display()))?;
-    let wait = Wait::Poll {
-        spin: Duration::from_micros(30),
-    };
-    let mut fleet = Fleet::new();
-    // The beam's services, so the DEM can subscribe to its replies; no beam process runs.
-    let _beam_services =
-        IpcLink::create(&fleet.domain, Role::Beam.name(), wait, Box::new(|| Ok(())))
-            .map_err(|e| e.to_string())?;
-    let mut partner =
-        FakeBeam(FakePartner::open(&fleet.domain, Role::Beam.name()).map_err(|e| e.to_string())?);
-    let link = fleet
-        .launch(Role::Dem, solver, &file, dir, wait, wait)
-        .map_err(|e| format!("cannot start `{solver}` as the DEM participant: {e}"))?;
-    let mut c = Client::new(Role::Dem.name(), link);
-    let mut report = dem_side(&mut c, dir, case, Some(&mut partner));
-    drop(c);
-    let ended = fleet.wait_all(Duration::from_secs(5));
-    if passed(&report, "protocol.terminate") {
-        let status = ended.iter().find(|(r, _)| *r == Role::Dem).map(|(_, s)| *s);
-        report.record(
-            "protocol.clean-exit",
-            status.is_some_and(|s| s.success()),
-            match status {
-                Some(s) => format!("after Terminate the process {}", crate::launch::describe(s)),
-                None => "after Terminate the process did not end within 5 s".into(),
-            },
-        );
-    }
-    Ok(report)
+    super::over_iceoryx2(
+        solver,
+        scene,
+        dir,
+        crate::registry::Role::Dem,
+        |c, partner| dem_side(c, dir, case, Some(partner)),
+    )
 }
 
 /// The case for `scene`'s DEM: the boundary is the surface of the scene's beam at rest (built
