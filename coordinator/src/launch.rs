@@ -248,7 +248,9 @@ impl Fleet {
             "--wait".into(),
             commands.name().into(),
         ]);
-        let child = Command::new(&program)
+        let mut command = Command::new(&program);
+        command.envs(dem_solver::settle_cache::child_env());
+        let child = command
             .args(&args)
             .process_group(0)
             .env(

@@ -20,6 +20,10 @@ use interface::ipc::{self, Domain};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Settle every packing afresh instead of reusing a settled layer from the packing cache
+    /// ($GLEB_PACKING_CACHE, else ~/.cache/gleb/packings; docs/dem-solver.md).
+    #[arg(long, global = true)]
+    no_cache: bool,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -437,6 +441,9 @@ fn run_once(loaded: &Scene, opts: &RunOptions) -> ExitCode {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if cli.no_cache {
+        dem_solver::settle_cache::disable();
+    }
     match cli.command {
         Command::Run {
             scene,

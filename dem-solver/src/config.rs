@@ -8,6 +8,7 @@ use crate::contact_law::{
     ContactModel, Hertz, Linear, LinearDamping, NormalModel, Rolling, damping_ratio,
 };
 use crate::packing::{self, LayerCount, LayerSpec, Packing, PackingKind, RadiusSpec, SettleSpec};
+use crate::settle_cache;
 use crate::simulation::Simulation;
 use interface::scene::{FieldError, in_range, non_negative, positive};
 use serde::{Deserialize, Serialize};
@@ -515,10 +516,18 @@ impl SceneConfig {
                         dt: None,
                     };
                     let model = self.model()?;
-                    let out =
-                        packing::settle(&placed, &spec, self.depth, self.gravity, model, &settle)
-                            .map_err(|e| FieldError::new("packing", e))?;
-                    out.disks
+                    let cache = settle_cache::location();
+                    settle_cache::settle(
+                        &placed,
+                        &spec,
+                        self.depth,
+                        self.gravity,
+                        model,
+                        &settle,
+                        cache.as_deref(),
+                    )
+                    .map_err(|e| FieldError::new("packing", e))?
+                    .0
                 } else {
                     placed
                 }

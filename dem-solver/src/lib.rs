@@ -17,7 +17,8 @@
 //! - [`integrator`]: velocity Verlet and the critical time step;
 //! - [`energy`]: the energy ledger whose balance closes;
 //! - [`simulation`]: the state and the time loop that ties the above together;
-//! - [`packing`]: hexagonal and random layers, settling, save and load;
+//! - [`packing`]: hexagonal and random layers, settling, save and load; [`settle_cache`]: settled
+//!   layers reused across runs;
 //! - [`participant`]: the coupling contract ([`interface::Participant`]);
 //! - [`coupled_scene`]: the participant built from a coupled scene file;
 //! - [`output`]: JSON report and ParaView frames; [`frames_csv`]: CSV frames for the report;
@@ -52,6 +53,7 @@ pub mod packing;
 pub mod pairs;
 pub mod parallel;
 pub mod participant;
+pub mod settle_cache;
 pub mod simulation;
 
 pub use config::SceneConfig;

@@ -105,7 +105,7 @@ pub static PROGRESS: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBo
 /// report the progress of its set-up.
 pub const PROGRESS_ENV: &str = "GLEB_PROGRESS";
 
-fn progress() -> bool {
+pub(crate) fn progress() -> bool {
     PROGRESS.load(std::sync::atomic::Ordering::Relaxed)
 }
 

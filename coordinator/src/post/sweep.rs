@@ -280,6 +280,7 @@ fn run_case(
     let dir = out.join(&case.name);
     let mut command = Command::new(exe);
     command
+        .envs(dem_solver::settle_cache::child_env())
         .args(["run", scene, "--quiet", "--mode", &opts.mode, "--out"])
         .arg(&dir);
     let assignments = base_sets.iter().cloned().chain(
