@@ -18,6 +18,8 @@ fn building_and_settling_a_packing_reports_its_progress_on_stderr() {
                 std::process::id()
             ));
             let mut c = Command::new(&exe);
+            // Settle afresh: the settling's progress is what is checked.
+            c.env("GLEB_PACKING_CACHE", "off");
             c.args([
                 "run",
                 SCENE,

@@ -96,6 +96,8 @@ fn restart_from_a_checkpoint_continues_bit_identically() {
 fn start_big_layer(out: &Path, stderr: std::process::Stdio) -> std::process::Child {
     let exe = coordinator::launch::find_executable("coordinator").unwrap();
     Command::new(&exe)
+        // Settle afresh: the set-up's length is what the kill tests need.
+        .env("GLEB_PACKING_CACHE", "off")
         .args([
             "run",
             SCENE,

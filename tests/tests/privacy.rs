@@ -50,6 +50,8 @@ fn a_stray_process_that_tries_to_join_a_run_is_refused_and_the_run_stops_cleanly
     // exist and nobody has opened them yet, the one a stray could take.
     let out = temp_dir("privacy-run");
     let run = Command::new(coordinator_exe())
+        // Settle afresh: the set-up's length is what the test needs.
+        .env("GLEB_PACKING_CACHE", "off")
         .args([
             "run",
             SCENE,
