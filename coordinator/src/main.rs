@@ -439,6 +439,25 @@ fn run_once(loaded: &Scene, opts: &RunOptions) -> ExitCode {
     }
 }
 
+/// The exit status of a study over many runs: 0 with its table written, 2 for settings it refuses
+/// (bad input), 1 when it could not be carried out.
+fn study_status(what: &str, result: Result<PathBuf, post::sweep::SweepError>) -> ExitCode {
+    match result {
+        Ok(path) => {
+            println!("{what} written to {}", path.display());
+            ExitCode::SUCCESS
+        }
+        Err(post::sweep::SweepError::Invalid(m)) => {
+            eprintln!("error: {m}");
+            ExitCode::from(2)
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     if cli.no_cache {
@@ -708,16 +727,10 @@ fn main() -> ExitCode {
                     case_timeout,
                 },
             };
-            match post::accuracy::accuracy(&scene, &loaded, &opts, &out) {
-                Ok(md) => {
-                    println!("accuracy study written to {}", md.display());
-                    ExitCode::SUCCESS
-                }
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    ExitCode::FAILURE
-                }
-            }
+            study_status(
+                "accuracy study",
+                post::accuracy::accuracy(&scene, &loaded, &opts, &out),
+            )
         }
         Command::Stability {
             scenes,
@@ -771,20 +784,10 @@ fn main() -> ExitCode {
                 .to_string(),
                 case_timeout,
             };
-            match post::stability::stability(&exe, &scenes, &schemes, &set, &out, &opts) {
-                Ok(md) => {
-                    println!("stability table written to {}", md.display());
-                    ExitCode::SUCCESS
-                }
-                Err(post::sweep::SweepError::Invalid(m)) => {
-                    eprintln!("error: {m}");
-                    ExitCode::from(2)
-                }
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    ExitCode::FAILURE
-                }
-            }
+            study_status(
+                "stability table",
+                post::stability::stability(&exe, &scenes, &schemes, &set, &out, &opts),
+            )
         }
         Command::Sweep {
             scene,
@@ -821,16 +824,10 @@ fn main() -> ExitCode {
                     return ExitCode::FAILURE;
                 }
             };
-            match post::sweep::sweep(&exe, &scene, &parsed, &set, &out, &opts) {
-                Ok(table) => {
-                    println!("sweep table written to {}", table.display());
-                    ExitCode::SUCCESS
-                }
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    ExitCode::FAILURE
-                }
-            }
+            study_status(
+                "sweep table",
+                post::sweep::sweep(&exe, &scene, &parsed, &set, &out, &opts),
+            )
         }
         Command::Check {
             scene,

@@ -130,5 +130,37 @@ fn the_dummy_oscillator_converges_at_second_order_and_the_recommendation_holds()
         mine, theirs,
         "the rerun reproduces the recommended case to the bit"
     );
+    // One work-precision plot per figure with errors, the judged one with the tolerance and
+    // both singled-out cases; the report shows them.
+    let md = std::fs::read_to_string(dir.join("accuracy.md")).unwrap();
+    for name in ["worst", "w_mid_history"] {
+        let svg = std::fs::read_to_string(dir.join(format!("plots/accuracy_{name}.svg"))).unwrap();
+        for label in ["Pareto front", "as written", "recommended"] {
+            assert!(svg.contains(label), "{name}: {label} missing");
+        }
+        assert!(md.contains(&format!("plots/accuracy_{name}.png")), "{md}");
+    }
+    let worst_svg = std::fs::read_to_string(dir.join("plots/accuracy_worst.svg")).unwrap();
+    assert!(worst_svg.contains("tolerance 0.01"));
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_figure_the_study_cannot_judge_is_refused_by_name() {
+    let dir = out_dir("bad-figure");
+    let (code, err) = coordinator(&[
+        "accuracy",
+        "dummy-oscillator",
+        "--figure",
+        "first_frequency",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("--figure first_frequency") && err.contains("first_frequency_hz"),
+        "{err}"
+    );
+    assert!(!dir.join("accuracy.json").exists());
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -441,6 +441,11 @@ fn the_speed_error_front_labels_every_drawable_point() {
             point("parallel dt=4e-4", 2e-3, 5.2),
             point("diverged", f64::NAN, 9.0),
         ],
+        tolerance: Some(1e-3),
+        marked: vec![
+            ("serial dt=1e-4".into(), "as written".into()),
+            ("parallel dt=1e-4".into(), "recommended".into()),
+        ],
     };
     let files = speed_error_front(&front, &dir.join("front")).unwrap();
     assert_eq!(files, vec![dir.join("front.svg"), dir.join("front.png")]);
@@ -450,6 +455,9 @@ fn the_speed_error_front_labels_every_drawable_point() {
         "parallel dt=4e-4",
         "Pareto front",
         "frequency error (-)",
+        "tolerance 0.001",
+        "as written",
+        "recommended",
     ] {
         assert!(svg.contains(label), "{label} missing");
     }

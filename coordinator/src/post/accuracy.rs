@@ -169,6 +169,7 @@ struct Result_ {
     compute_s: Option<f64>,
     figures: Vec<(String, f64)>,
     interface_energy_error: Option<f64>,
+    dem_ledger_residual: Option<f64>,
     history: Option<Vec<(f64, f64)>>,
 }
 
@@ -208,16 +209,16 @@ fn result_of(planned: &Planned, o: &Outcome, dir: &Path) -> Result_ {
                 + summary_f64(s, "/participants/dem/compute_time_s")?,
         )
     });
-    let history = Table::read(&dir.join(&o.case.name).join("timeseries.csv"))
-        .ok()
-        .and_then(|t| {
-            Some(
-                t.numbers("t")?
-                    .into_iter()
-                    .zip(t.numbers("beam.w_mid")?)
-                    .collect(),
-            )
-        });
+    let series = Table::read(&dir.join(&o.case.name).join("timeseries.csv")).ok();
+    let history = series.as_ref().and_then(|t| {
+        Some(
+            t.numbers("t")?
+                .into_iter()
+                .zip(t.numbers("beam.w_mid")?)
+                .collect(),
+        )
+    });
+    let dem_ledger_residual = series.as_ref().and_then(ledger_residual);
     Result_ {
         name: o.case.name.clone(),
         role: planned.role,
@@ -227,8 +228,30 @@ fn result_of(planned: &Planned, o: &Outcome, dir: &Path) -> Result_ {
         compute_s,
         figures,
         interface_energy_error,
+        dem_ledger_residual,
         history,
     }
+}
+
+/// The granular side's energy ledger residual over the run: the change of `kinetic + stored +
+/// dissipated - gravity work - boundary work` from the first row to the last (zero but for the
+/// DEM integrator's error), over the largest sum of those terms' magnitudes in any row (the
+/// energy the ledger books). `None` for a granular participant without these observables.
+fn ledger_residual(t: &Table) -> Option<f64> {
+    let col = |k: &str| t.numbers(&format!("dem.{k}"));
+    let (ke, stored, dissipated) = (
+        col("kinetic_energy")?,
+        col("stored_energy")?,
+        col("dissipated_energy")?,
+    );
+    let (gravity, boundary) = (col("gravity_work")?, col("boundary_work")?);
+    let ledger = |i: usize| ke[i] + stored[i] + dissipated[i] - gravity[i] - boundary[i];
+    let booked = |i: usize| {
+        ke[i].abs() + stored[i].abs() + dissipated[i].abs() + gravity[i].abs() + boundary[i].abs()
+    };
+    let last = ke.len().checked_sub(1)?;
+    let scale = (0..=last).map(booked).fold(0.0, f64::max);
+    (scale > 0.0).then(|| (ledger(last) - ledger(0)).abs() / scale)
 }
 
 impl Result_ {
@@ -294,8 +317,12 @@ fn worst(r: &Result_, reference: &Result_, criteria: &[String]) -> f64 {
     let history = || r.history_error(reference);
     let mut e = errors(r, reference);
     e.retain(|(k, _)| criteria.is_empty() || criteria.contains(k));
-    // The two measures every scene has, by name.
-    for (name, value) in [(HISTORY, history()), (ENERGY, r.interface_energy_error)] {
+    // The measures every scene has, by name.
+    for (name, value) in [
+        (HISTORY, history()),
+        (ENERGY, r.interface_energy_error),
+        (LEDGER, r.dem_ledger_residual),
+    ] {
         if criteria.iter().any(|c| c == name) {
             e.push((name.to_string(), value.unwrap_or(f64::INFINITY)));
         }
@@ -309,11 +336,27 @@ fn worst(r: &Result_, reference: &Result_, criteria: &[String]) -> f64 {
     e.iter().map(|(_, v)| *v).fold(0.0, f64::max)
 }
 
-/// `--figure` names of the midspan history's error against the reference and of the interface
-/// energy error (its value itself: the energy should close whatever the reference does).
+/// `--figure` names of the midspan history's error against the reference, of the interface
+/// energy error and of the granular side's ledger residual (these two their values themselves:
+/// the energy should close whatever the reference does).
 pub const HISTORY: &str = "w_mid_history";
 /// See [`HISTORY`].
 pub const ENERGY: &str = "interface_energy_error";
+/// See [`HISTORY`].
+pub const LEDGER: &str = "dem_ledger_residual";
+
+/// The error of one figure of `r` (a study figure, or [`HISTORY`], [`ENERGY`], [`LEDGER`]).
+fn error_of(r: &Result_, reference: &Result_, name: &str) -> Option<f64> {
+    match name {
+        HISTORY => r.history_error(reference),
+        ENERGY => r.interface_energy_error,
+        LEDGER => r.dem_ledger_residual,
+        _ => errors(r, reference)
+            .into_iter()
+            .find(|(k, _)| k == name)
+            .map(|(_, e)| e),
+    }
+}
 
 /// Observed order of convergence of `figure` on a knob from its three finest values (others as
 /// written): `ln(|f1 - f2| / |f2 - f3|) / ln(r)`, `r` the ratio of the values' spacing.
@@ -349,6 +392,17 @@ pub fn accuracy(
     } else {
         opts.figures.clone()
     };
+    let known: Vec<&str> = FIGURES
+        .iter()
+        .map(|(f, _)| *f)
+        .chain([HISTORY, ENERGY, LEDGER])
+        .collect();
+    if let Some(bad) = criteria.iter().find(|c| !known.contains(&c.as_str())) {
+        return Err(SweepError::Invalid(format!(
+            "--figure {bad}: not a figure the study can judge; one of {}",
+            known.join(", ")
+        )));
+    }
     let knobs = if opts.knobs.is_empty() {
         default_knobs(loaded)
     } else {
@@ -630,6 +684,7 @@ fn write_outputs(
             "worst_error": Some(worst(r, reference, criteria)).filter(|w| w.is_finite()),
             "w_mid_history_error": r.history_error(reference),
             "interface_energy_error": r.interface_energy_error,
+            "dem_ledger_residual": r.dem_ledger_residual,
         })
     };
     let report = json!({
@@ -660,7 +715,7 @@ fn write_outputs(
     .map_err(io(&json_path))?;
 
     let mut csv = String::from(
-        "case,role,settings,status,wall_time_s,compute_time_s,worst_error,w_mid_history_error,interface_energy_error\n",
+        "case,role,settings,status,wall_time_s,compute_time_s,worst_error,w_mid_history_error,interface_energy_error,dem_ledger_residual\n",
     );
     let cell = |v: Option<f64>| v.map_or_else(String::new, |x| format!("{x}"));
     for r in results {
@@ -668,7 +723,7 @@ fn write_outputs(
         let w = worst(r, reference, criteria);
         let _ = writeln!(
             csv,
-            "{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{}",
             r.name,
             r.role,
             settings.join(" "),
@@ -678,6 +733,7 @@ fn write_outputs(
             cell(w.is_finite().then_some(w)),
             cell(r.history_error(reference)),
             cell(r.interface_energy_error),
+            cell(r.dem_ledger_residual),
         );
     }
     let csv_path = out.join("accuracy.csv");
@@ -715,14 +771,14 @@ fn write_outputs(
         }
         None => md.push_str("**No case is within the tolerance** besides the reference.\n\n"),
     }
-    md.push_str("| case | settings | status | wall s | worst error | w_mid history error | interface energy error |\n|---|---|---|---|---|---|---|\n");
+    md.push_str("| case | settings | status | wall s | worst error | w_mid history error | interface energy error | DEM ledger residual |\n|---|---|---|---|---|---|---|---|\n");
     let num = |v: Option<f64>| v.map_or_else(|| "-".into(), |x| format!("{x:.3e}"));
     for r in results {
         let settings: Vec<String> = r.values.iter().map(|(k, v)| format!("{k}={v}")).collect();
         let w = worst(r, reference, criteria);
         let _ = writeln!(
             md,
-            "| {}{} | {} | {} | {} | {} | {} | {} |",
+            "| {}{} | {} | {} | {} | {} | {} | {} | {} |",
             r.name,
             if pareto.contains(&r.name.as_str()) {
                 " (front)"
@@ -735,6 +791,7 @@ fn write_outputs(
             num(w.is_finite().then_some(w)),
             num(r.history_error(reference)),
             num(r.interface_energy_error),
+            num(r.dem_ledger_residual),
         );
     }
     md.push_str("\n## Convergence of the reference, per knob\n\n| knob | figure | change between its two finest values | observed order |\n|---|---|---|---|\n");
@@ -755,22 +812,97 @@ fn write_outputs(
                 .map_or_else(|| "-".into(), |p| format!("{p:.2}")),
         );
     }
-    let front = SpeedErrorFront {
-        title: format!(
-            "Throughput against worst error, tolerance {}",
-            opts.tolerance
-        ),
-        x_label: "worst relative error against the reference".into(),
-        y_label: "simulated s per wall s".into(),
-        points: front_points,
-    };
-    let stem = out.join("plots").join("accuracy_front");
-    if plot::speed_error_front(&front, &stem).is_ok() {
-        md.push_str("\n![throughput against worst error](plots/accuracy_front.png)\n");
-    }
+    md.push_str(&work_precision_plots(
+        results,
+        &points,
+        &candidates,
+        criteria,
+        opts.tolerance,
+        [
+            written.map(|w| w.name.as_str()),
+            recommended.map(|i| results[i].name.as_str()),
+        ],
+        scene.duration,
+        out,
+    ));
     let md_path = out.join("accuracy.md");
     std::fs::write(&md_path, md).map_err(io(&md_path))?;
     Ok(md_path)
+}
+
+/// The work-precision plots, one for the worst error and one per figure with errors (throughput,
+/// simulated seconds per wall second, against the error; Pareto front; the tolerance where the
+/// figure is judged; the scene as written and the recommendation marked); returns the report's
+/// lines that show them.
+#[allow(clippy::too_many_arguments)]
+fn work_precision_plots(
+    results: &[Result_],
+    worst_points: &[FrontPoint],
+    candidates: &[usize],
+    criteria: &[String],
+    tolerance: f64,
+    [written, recommended]: [Option<&str>; 2],
+    duration: f64,
+    out: &Path,
+) -> String {
+    let reference = results
+        .iter()
+        .find(|r| r.role == "reference")
+        .expect("a reference case");
+    let marked: Vec<(String, String)> = [(written, "as written"), (recommended, "recommended")]
+        .into_iter()
+        .filter_map(|(name, what)| Some((name?.to_string(), what.to_string())))
+        .collect();
+    let mut figures: Vec<(String, String, Vec<FrontPoint>)> = vec![(
+        "worst".into(),
+        "worst relative error of the judged figures".into(),
+        candidates
+            .iter()
+            .map(|&i| worst_points[i].clone())
+            .collect(),
+    )];
+    for name in FIGURES
+        .iter()
+        .map(|(f, _)| *f)
+        .chain([HISTORY, ENERGY, LEDGER])
+    {
+        let points: Vec<FrontPoint> = results
+            .iter()
+            .filter(|r| r.ok() && r.role != "reference")
+            .filter_map(|r| {
+                Some(FrontPoint {
+                    label: r.name.clone(),
+                    error: error_of(r, reference, name)?,
+                    throughput: duration / r.wall_s?,
+                })
+            })
+            .collect();
+        if points.iter().any(|p| p.error > 0.0 && p.error.is_finite()) {
+            figures.push((name.to_string(), format!("{name} error"), points));
+        }
+    }
+    let mut md = String::from("\n## Work-precision plots\n\n");
+    for (name, x_label, points) in figures {
+        let judged = name == "worst" || criteria.contains(&name);
+        let front = SpeedErrorFront {
+            title: format!("Throughput against the {x_label}"),
+            x_label,
+            y_label: "simulated s per wall s".into(),
+            points,
+            tolerance: judged.then_some(tolerance),
+            marked: marked.clone(),
+        };
+        let stem = out.join("plots").join(format!("accuracy_{name}"));
+        match plot::speed_error_front(&front, &stem) {
+            Ok(_) => {
+                let _ = writeln!(md, "![{name}](plots/accuracy_{name}.png)\n");
+            }
+            Err(e) => {
+                let _ = writeln!(md, "({name}: {e})\n");
+            }
+        }
+    }
+    md
 }
 
 #[cfg(test)]
@@ -788,6 +920,21 @@ mod tests {
         // Coarser rows are compared with the reference interpolated between its rows.
         let coarse: Vec<(f64, f64)> = r.iter().step_by(3).copied().collect();
         assert!(history_error(&coarse, &r).unwrap() < 1e-12);
+    }
+
+    #[test]
+    fn the_ledger_residual_is_the_ledger_change_over_the_energy_it_books() {
+        let head = "t,dem.kinetic_energy,dem.stored_energy,dem.dissipated_energy,dem.gravity_work,dem.boundary_work";
+        // A layer falling: gravity's work goes into kinetic energy and dissipation, exactly.
+        let closed = Table::parse(&format!("{head}\n0,0,1,0,0,0\n1,2,1,1,3,0\n2,5,1,2,6,1\n"));
+        assert_eq!(ledger_residual(&closed), Some(0.0));
+        // The same with 0.15 J too much kinetic energy at the end: 0.15 of the 15.15 J booked.
+        let leaky = Table::parse(&format!(
+            "{head}\n0,0,1,0,0,0\n1,2,1,1,3,0\n2,5.15,1,2,6,1\n"
+        ));
+        let r = ledger_residual(&leaky).unwrap();
+        assert!((r - 0.15 / 15.15).abs() < 1e-12, "{r}");
+        assert_eq!(ledger_residual(&Table::parse("t,beam.w_mid\n0,0\n")), None);
     }
 
     #[test]
@@ -812,6 +959,7 @@ mod tests {
                 .map(|f| vec![("first_frequency_hz".into(), f)])
                 .unwrap_or_default(),
             interface_energy_error: None,
+            dem_ledger_residual: None,
             history: None,
         }
     }

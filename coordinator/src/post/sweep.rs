@@ -527,6 +527,8 @@ fn error_front(
             x_label: figure.to_string(),
             y_label: "simulated s per wall s".into(),
             points,
+            tolerance: None,
+            marked: Vec::new(),
         },
         stem,
     )

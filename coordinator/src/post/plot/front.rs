@@ -26,6 +26,11 @@ pub struct SpeedErrorFront {
     /// The configurations; those with a non-positive or non-finite value cannot sit on log axes
     /// and are left out.
     pub points: Vec<FrontPoint>,
+    /// An error bound, drawn as a vertical line (none: not drawn).
+    pub tolerance: Option<f64>,
+    /// Points to single out: (the point's label, what it is, named in the legend), each with a
+    /// marker of its own.
+    pub marked: Vec<(String, String)>,
 }
 
 impl SpeedErrorFront {
@@ -72,7 +77,8 @@ impl Figure for SpeedErrorFront {
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn {
         let points: Vec<FrontPoint> = self.drawable().into_iter().cloned().collect();
-        let (x0, x1) = log_range(points.iter().map(|p| p.error));
+        let tolerance = self.tolerance.filter(|t| *t > 0.0 && t.is_finite());
+        let (x0, x1) = log_range(points.iter().map(|p| p.error).chain(tolerance));
         let (y0, y1) = log_range(points.iter().map(|p| p.throughput));
         let mut chart = ChartBuilder::on(root)
             .caption(&self.title, ("sans-serif", 22))
@@ -103,6 +109,18 @@ impl Figure for SpeedErrorFront {
             .legend(|(x, y)| {
                 PathElement::new(vec![(x, y), (x + 22, y)], PALETTE[0].stroke_width(2))
             });
+        if let Some(tol) = tolerance {
+            chart
+                .draw_series(LineSeries::new(
+                    [(tol, y0), (tol, y1)],
+                    PALETTE[1].stroke_width(2),
+                ))
+                .map_err(err)?
+                .label(format!("tolerance {}", tick_label(tol)))
+                .legend(|(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 22, y)], PALETTE[1].stroke_width(2))
+                });
+        }
         chart
             .draw_series(points.iter().map(|p| {
                 EmptyElement::at((p.error, p.throughput))
@@ -110,6 +128,31 @@ impl Figure for SpeedErrorFront {
                     + Text::new(p.label.clone(), (8, -16), ("sans-serif", 14))
             }))
             .map_err(err)?;
+        // The singled-out points: a square, then a triangle, each in its own colour.
+        for (k, (label, what)) in self.marked.iter().enumerate() {
+            let Some(p) = points.iter().find(|p| &p.label == label) else {
+                continue;
+            };
+            let style = PALETTE[(4 + k) % PALETTE.len()].stroke_width(3);
+            let at = (p.error, p.throughput);
+            if k % 2 == 0 {
+                chart
+                    .draw_series(std::iter::once(
+                        EmptyElement::at(at) + Rectangle::new([(-8, -8), (8, 8)], style),
+                    ))
+                    .map_err(err)?
+                    .label(what.clone())
+                    .legend(move |(x, y)| Rectangle::new([(x + 4, y - 6), (x + 16, y + 6)], style));
+            } else {
+                chart
+                    .draw_series(std::iter::once(
+                        EmptyElement::at(at) + TriangleMarker::new((0, 0), 11, style),
+                    ))
+                    .map_err(err)?
+                    .label(what.clone())
+                    .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 9, style));
+            }
+        }
         legend(&mut chart, SeriesLabelPosition::LowerRight)?;
         Ok(())
     }
