@@ -51,6 +51,22 @@ fn the_table_stops_the_staggered_schemes_and_keeps_the_implicit_ones() {
     }
     let md = std::fs::read_to_string(dir.join("stability.md")).unwrap();
     assert!(md.contains("without the verdict `stable`: none"), "{md}");
+    // The picture: every scheme across, the stopped runs named by their violation.
+    assert!(md.contains("plots/stability.png"), "{md}");
+    let svg = std::fs::read_to_string(dir.join("plots/stability.svg")).unwrap();
+    for text in [
+        "serial-dem-first",
+        "implicit-aitken",
+        "interface-energy at",
+        "it/step",
+        "stopped by the guard",
+    ] {
+        assert!(svg.contains(text), "{text} missing from the picture");
+    }
+    assert_eq!(
+        &std::fs::read(dir.join("plots/stability.png")).unwrap()[..4],
+        b"\x89PNG"
+    );
     let (status, err) = coordinator(&[
         "stability",
         "dummy-oscillator",

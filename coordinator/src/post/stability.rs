@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::{Value, json};
 
+use super::plot::{self, GridCell, OutcomeGrid, RunEnd};
 use super::sweep::{Case, Outcome, SweepError, SweepOptions, folder_safe, run_cases, shared_sets};
 
 /// The schemes a scene is run with unless told otherwise: the three staggered ones and the
@@ -127,7 +128,75 @@ fn row(scene: &str, o: &Outcome) -> Value {
         "steps_not_converged": get(&["implicit", "steps_not_converged"]),
         "rejections": get(&["adaptive", "rejections"]),
         "wall_time_s": get(&["wall_time_s"]),
+        "warned": get(&["stability", "warning"]).is_some(),
     })
+}
+
+/// The table as a picture: scenes down, schemes across, each run coloured by how it ended, with
+/// its exit, its first violation or worst interface energy error, and its iterations per step.
+fn picture(rows: &[Value], stem: &Path) -> Result<Vec<PathBuf>, plot::PlotError> {
+    let mut scenes: Vec<String> = Vec::new();
+    let mut schemes: Vec<String> = Vec::new();
+    for r in rows {
+        for (list, key) in [(&mut scenes, "scene"), (&mut schemes, "scheme")] {
+            let v = cell(&r[key]);
+            if !list.contains(&v) {
+                list.push(v);
+            }
+        }
+    }
+    let grid_cell = |r: &Value| {
+        let (exit, verdict) = (cell(&r["exit"]), cell(&r["verdict"]));
+        let outcome = match (exit.as_str(), verdict.as_str()) {
+            ("0", "stable") if r["warned"] == true => RunEnd::Close,
+            ("0", "stable") => RunEnd::Good,
+            ("3", _) => RunEnd::Stopped,
+            // An exit 0 without the verdict `stable` would be the guard's failure: not green.
+            _ => RunEnd::Failed,
+        };
+        let mut lines = vec![match outcome {
+            RunEnd::Stopped => format!(
+                "{} at {} s",
+                cell(&r["first_violation"]),
+                cell(&r["violation_t_s"])
+            ),
+            RunEnd::Failed if exit != "0" => exit.chars().take(24).collect(),
+            _ => format!("interface {}", cell(&r["worst_interface"])),
+        }];
+        if !r["iterations_per_step"].is_null() {
+            lines.push(format!(
+                "{} it/step, {} rej.",
+                cell(&r["iterations_per_step"]),
+                cell(&r["rejections"])
+            ));
+        }
+        if !r["wall_time_s"].is_null() {
+            lines.push(format!("{} s wall", cell(&r["wall_time_s"])));
+        }
+        GridCell { outcome, lines }
+    };
+    let cells = scenes
+        .iter()
+        .map(|scene| {
+            schemes
+                .iter()
+                .map(|scheme| {
+                    rows.iter()
+                        .find(|r| cell(&r["scene"]) == *scene && cell(&r["scheme"]) == *scheme)
+                        .map(grid_cell)
+                })
+                .collect()
+        })
+        .collect();
+    plot::outcome_grid(
+        &OutcomeGrid {
+            title: "How each scene ended with each scheme".into(),
+            rows: scenes,
+            columns: schemes,
+            cells,
+        },
+        stem,
+    )
 }
 
 const COLUMNS: &[&str] = &[
@@ -205,6 +274,12 @@ fn write(out: &Path, rows: &[Value]) -> Result<PathBuf, SweepError> {
             unphysical_exit_0.join(", ")
         }
     );
+    match picture(rows, &out.join("plots").join("stability")) {
+        Ok(_) => md.push_str("\n![each scene with each scheme](plots/stability.png)\n"),
+        Err(e) => {
+            let _ = writeln!(md, "\n(no picture: {e})");
+        }
+    }
     std::fs::write(&md_path, md).map_err(io(&md_path))?;
     Ok(md_path)
 }

@@ -1,5 +1,5 @@
 //! The report's pictures: line plots of histories and spectra, force-chain pictures of the
-//! granular layer, and the speed-against-error front of a sweep.
+//! granular layer, the speed-against-error front of a sweep, and grids of outcomes.
 //!
 //! Every figure is written twice from the same drawing code: as SVG (sharp at any zoom, text
 //! left to the viewer's fonts) and as PNG (for viewers that do not show SVG). The PNG's text is
@@ -7,6 +7,7 @@
 
 mod chains;
 mod front;
+mod grid;
 
 use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
@@ -18,6 +19,7 @@ use std::sync::Once;
 
 pub use chains::*;
 pub use front::*;
+pub use grid::*;
 
 /// Why a figure could not be drawn or written.
 #[derive(Debug, Clone, PartialEq)]
