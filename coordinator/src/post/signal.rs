@@ -413,6 +413,26 @@ pub fn fit_line(x: &[f64], y: &[f64]) -> Option<LinearFit> {
     })
 }
 
+/// The stiffness line of a force-controlled record: force against deflection, fitted as the
+/// deflection against the force. The applied force is known exactly and the deflection carries
+/// the beam's ringing, so the least squares must take the deflection as the noisy variable;
+/// fitting the force against a ringing deflection attenuates the slope by the ringing's share of
+/// the deflection's variance (regression dilution: 2.4 % low on `gleb-bending` at a coupling step
+/// of 3.75e-5 s, where the beam's numerical damping no longer calms it). The returned line is
+/// `force = slope * deflection + intercept`; `None` with fewer than two distinct forces or a
+/// deflection that does not change with the force.
+pub fn stiffness_fit(deflection: &[f64], force: &[f64]) -> Option<LinearFit> {
+    let compliance = fit_line(force, deflection)?;
+    if compliance.slope == 0.0 || !compliance.slope.is_finite() {
+        return None;
+    }
+    Some(LinearFit {
+        slope: 1.0 / compliance.slope,
+        intercept: -compliance.intercept / compliance.slope,
+        ..compliance
+    })
+}
+
 /// The least-squares line through the points whose `x` lies in `[lo, hi]`: the stiffness over a
 /// chosen deflection range, away from the settling at the start and any yielding at the end.
 pub fn fit_line_in(x: &[f64], y: &[f64], (lo, hi): (f64, f64)) -> Option<LinearFit> {
@@ -498,6 +518,37 @@ mod tests {
         // y = -(x - 0.25)^2 at -1, 0, 1.
         let f = |x: f64| -(x - 0.25) * (x - 0.25);
         assert!((parabola_vertex(f(-1.0), f(0.0), f(1.0)) - 0.25).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_ringing_deflection_does_not_bias_the_stiffness() {
+        // A load ramp to 1 N on a 1400 N/m spring, the deflection ringing at 44 Hz by 50 um (the
+        // 3.75e-5 s bending run rings by 32 um rms on a 0.7 mm push): the force-on-deflection fit
+        // reads low by the ringing's share of the variance (3 %); the deflection-on-force fit
+        // reads the spring.
+        let k = 1400.0;
+        let n = 2000;
+        let (mut w, mut p) = (Vec::new(), Vec::new());
+        for i in 0..n {
+            let t = 0.5 * i as f64 / n as f64;
+            let load = 2.0 * t;
+            p.push(load);
+            w.push(load / k + 5e-5 * (2.0 * PI * 44.0 * t).cos());
+        }
+        let diluted = fit_line(&w, &p).unwrap().slope;
+        let fit = stiffness_fit(&w, &p).unwrap();
+        assert!((fit.slope - k).abs() < 1e-3 * k, "{}", fit.slope);
+        assert!(diluted < 0.98 * k, "the naive fit is diluted: {diluted}");
+        // The same line: the intercept puts the mean point on it.
+        let (mw, mp) = (
+            w.iter().sum::<f64>() / n as f64,
+            p.iter().sum::<f64>() / n as f64,
+        );
+        assert!((fit.intercept + fit.slope * mw - mp).abs() < 1e-9);
+        assert!(
+            stiffness_fit(&w, &vec![0.5; n]).is_none(),
+            "a constant load says nothing"
+        );
     }
 
     #[test]

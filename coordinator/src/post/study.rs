@@ -267,8 +267,8 @@ pub fn figures(
             out.insert("bare_beam_stiffness_n_per_m".into(), json!(bare));
             if let Some(cycle) = signal::load_cycle(&dw, &p) {
                 let turn = cycle.turning_point;
-                let loading = signal::fit_line(&dw[..=turn], &p[..=turn]);
-                let unloading = signal::fit_line(&dw[turn..], &p[turn..]);
+                let loading = signal::stiffness_fit(&dw[..=turn], &p[..=turn]);
+                let unloading = signal::stiffness_fit(&dw[turn..], &p[turn..]);
                 let k = loading.map(|f| f.slope);
                 out.insert("bending_stiffness_n_per_m".into(), json!(k));
                 out.insert(

@@ -365,7 +365,7 @@ pub(super) fn force_deflection(
     }
     let mm: Vec<f64> = w.iter().map(|v| v * 1e3).collect();
     let mut curves = vec![Series::new("layer on beam", &mm, &load)];
-    let fit = signal::fit_line(w, &load);
+    let fit = signal::stiffness_fit(w, &load);
     let (lo, hi) = w
         .iter()
         .filter(|v| v.is_finite())
