@@ -88,6 +88,11 @@ enum Command {
     Report {
         /// The output folder of a run.
         dir: PathBuf,
+        /// First work the study's figures out again from the run's time series and frames (as
+        /// at the end of a run) into its summary.json: a run analysed by an older coordinator
+        /// gets this one's analysis.
+        #[arg(long)]
+        refigure: bool,
     },
     /// Run a scene over every combination of parameter values, two runs at a time.
     Sweep {
@@ -674,16 +679,29 @@ fn main() -> ExitCode {
                 Err(e) => refuse(e.to_string()),
             }
         }
-        Command::Report { dir } => match post::report::write_report(&dir) {
-            Ok(path) => {
-                println!("report written to {}", path.display());
-                ExitCode::SUCCESS
+        Command::Report { dir, refigure } => {
+            if refigure {
+                let scene = dir.join("scene.toml");
+                let loaded = match load(&scene.display().to_string(), &[]) {
+                    Ok(s) => s,
+                    Err(status) => return status,
+                };
+                if let Err(e) = post::finish(&loaded, &dir) {
+                    eprintln!("error: no study figures: {e}");
+                    return ExitCode::FAILURE;
+                }
             }
-            Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::FAILURE
+            match post::report::write_report(&dir) {
+                Ok(path) => {
+                    println!("report written to {}", path.display());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::FAILURE
+                }
             }
-        },
+        }
         Command::Accuracy {
             scene,
             tolerance,

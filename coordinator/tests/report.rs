@@ -698,3 +698,58 @@ fn a_case_past_its_time_is_stopped_and_the_sweep_goes_on() {
         String::from_utf8_lossy(&leftover.stdout)
     );
 }
+
+#[test]
+fn report_refigure_works_the_figures_out_again_from_the_run() {
+    let dir = out_dir("refigure");
+    let exe = env!("CARGO_BIN_EXE_coordinator");
+    let run = std::process::Command::new(exe)
+        .args([
+            "run",
+            "gleb-settle",
+            "--quiet",
+            "--mode",
+            "monolithic",
+            "--out",
+        ])
+        .arg(&dir)
+        .args(["--set", "duration=0.02", "--set", "study.settle_time=0.02"])
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let summary = dir.join("summary.json");
+    let figure = |p: &Path| -> serde_json::Value {
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
+        s["figures"]["scene"]["static_deflection_m"].clone()
+    };
+    let measured = figure(&summary);
+    assert!(measured.as_f64().is_some(), "{measured}");
+    // An analysis of another version: the report alone keeps it, --refigure replaces it.
+    let text = std::fs::read_to_string(&summary).unwrap();
+    let stale = text.replacen(&measured.to_string(), "1.0", 1);
+    assert_ne!(stale, text);
+    std::fs::write(&summary, &stale).unwrap();
+    let report = |extra: &[&str]| {
+        let o = std::process::Command::new(exe)
+            .arg("report")
+            .arg(&dir)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    report(&[]);
+    assert_eq!(figure(&summary), serde_json::json!(1.0));
+    report(&["--refigure"]);
+    assert_eq!(
+        figure(&summary),
+        measured,
+        "the same analysis gives the same bits"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
