@@ -1,0 +1,35 @@
+//! A granular participant that drives LAMMPS (its GRANULAR package) through the C library
+//! interface, for layers past what one core of dem-solver handles: the same `[dem]` table, the
+//! same protocol, the beam as LAMMPS's deformable boundary (docs/lammps-dem.md).
+//!
+//! - [`translate`]: the scene in LAMMPS terms and the refusals, pure Rust (always built);
+//! - `lammps` (feature `lammps`): the few C calls, declared by hand;
+//! - `participant` (feature `lammps`): [`interface::Participant`] for the granular role.
+
+pub mod translate;
+
+#[cfg(feature = "lammps")]
+mod lammps;
+#[cfg(feature = "lammps")]
+pub mod participant;
+
+#[cfg(feature = "lammps")]
+pub use participant::LammpsParticipant;
+
+/// Finalize MPI at the end of the process (no LAMMPS instance may be opened after).
+#[cfg(feature = "lammps")]
+pub fn finalize() {
+    lammps::finalize()
+}
+
+/// Build the participant from the resolved scene `table` (the `participant` subcommand's
+/// builder, as `dem_solver::coupled_scene::from_scene_table` is dem-solver's).
+#[cfg(feature = "lammps")]
+pub fn from_scene_table(
+    source: &str,
+    table: &toml::Table,
+    out_dir: Option<std::path::PathBuf>,
+) -> Result<LammpsParticipant, interface::SceneError> {
+    let plan = translate::plan(source, table)?;
+    Ok(LammpsParticipant::new(plan, out_dir))
+}

@@ -1,0 +1,74 @@
+//! `lammps-dem`: the granular participant on LAMMPS.
+//!
+//! ```text
+//! lammps-dem participant --scene FILE --domain PREFIX --name NAME [--out DIR] ...
+//! lammps-dem script SCENE.toml     # the LAMMPS commands the scene becomes (no LAMMPS needed)
+//! lammps-dem check SCENE.toml      # the layer's mass, disks and largest substep (JSON)
+//! ```
+
+use std::process::ExitCode;
+
+fn usage() -> ExitCode {
+    eprintln!(
+        "usage: lammps-dem participant --scene FILE --domain PREFIX --name NAME [--out DIR] \
+         | lammps-dem script SCENE.toml | lammps-dem check SCENE.toml"
+    );
+    ExitCode::from(2)
+}
+
+fn load(path: &str) -> Result<lammps_dem::translate::Plan, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
+    let table: toml::Table = text.parse().map_err(|e| format!("{path}: {e}"))?;
+    lammps_dem::translate::plan(path, &table).map_err(|e| e.to_string())
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match (args.first().map(String::as_str), args.get(1)) {
+        (Some("participant"), _) => participant(&args[1..]),
+        (Some(cmd @ ("script" | "check")), Some(path)) if args.len() == 2 => match load(path) {
+            Ok(plan) => {
+                if cmd == "script" {
+                    print!(
+                        "{}# (atoms: {} disks, then one boundary particle per interface vertex)\n{}",
+                        plan.box_commands([0.0; 2], [1.0; 2]),
+                        plan.disks.len(),
+                        plan.model_commands(f64::NAN)
+                    );
+                } else {
+                    println!(
+                        "{}",
+                        serde_json::json!({
+                            "disks": plan.disks.len(),
+                            "total_mass": plan.total_mass(),
+                            "substeps": plan.substeps,
+                            "lammps": cfg!(feature = "lammps"),
+                        })
+                    );
+                }
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("{e}");
+                ExitCode::from(2)
+            }
+        },
+        _ => usage(),
+    }
+}
+
+#[cfg(feature = "lammps")]
+fn participant(args: &[String]) -> ExitCode {
+    let code = interface::ipc::participant_main(args, lammps_dem::from_scene_table);
+    lammps_dem::finalize();
+    ExitCode::from(code)
+}
+
+#[cfg(not(feature = "lammps"))]
+fn participant(_args: &[String]) -> ExitCode {
+    eprintln!(
+        "lammps-dem was built without LAMMPS: rebuild with `cargo build -p lammps-dem --features \
+         lammps` (Debian: apt-get install liblammps-dev)"
+    );
+    ExitCode::from(2)
+}

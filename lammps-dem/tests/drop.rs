@@ -1,0 +1,149 @@
+//! A disk dropped on the boundary, on LAMMPS and on dem-solver, against the closed form of the
+//! linear spring-dashpot. Needs the `lammps` feature (`cargo test -p lammps-dem --features
+//! lammps`); without it this file is empty and `.ci/run` says the LAMMPS tests were skipped.
+#![cfg(feature = "lammps")]
+
+use dem_solver::contact_law::damping_ratio;
+use interface::{Field, Participant, StepOutcome};
+
+const R: f64 = 1.0e-3;
+const KN: f64 = 2.0e4;
+const DENSITY: f64 = 2650.0;
+const DEPTH: f64 = 0.01;
+const V: f64 = 0.2;
+const GAP: f64 = 0.5e-3;
+
+fn scene(e: f64, gravity: f64, vx: f64) -> toml::Table {
+    format!(
+        "depth = {DEPTH}\ngravity = [0.0, {gravity}]\n[dem]\nsubsteps = 20\n\
+         [dem.contact]\nlaw = \"linear\"\nnormal_stiffness = {KN}\nrestitution = {e}\n\
+         friction = 0.5\n\
+         [[dem.particles]]\nx = 0.0\ny = {}\nradius = {R}\ndensity = {DENSITY}\nvy = {}\nvx = {vx}\n",
+        R + GAP,
+        -V
+    )
+    .parse()
+    .unwrap()
+}
+
+/// 17 vertices 1.25 mm apart, a flat boundary at y = 0 (x = 0 is a vertex).
+fn boundary() -> Vec<[f64; 2]> {
+    (0..17).map(|k| [-0.01 + 1.25e-3 * k as f64, 0.0]).collect()
+}
+
+struct Drop {
+    /// Rebound: vy after / speed before.
+    rebound: f64,
+    /// Contact duration, s, from the entry time and the straight path after the exit.
+    duration: f64,
+    /// Impulse handed to the boundary (sum of window forces times the window), N s.
+    impulse: [f64; 2],
+    /// The disk's momentum change, N s.
+    momentum: [f64; 2],
+}
+
+fn run(p: &mut dyn Participant, windows: usize, dt: f64) -> (Vec<[f64; 2]>, f64) {
+    let b = boundary();
+    p.initialize(b.len()).unwrap();
+    let mut impulse = vec![[0.0; 2]; b.len()];
+    let mut out = vec![[0.0; 2]; b.len()];
+    for k in 0..windows {
+        p.read(Field::WindowStart, &b).unwrap();
+        p.read(Field::WindowEnd, &b).unwrap();
+        assert_eq!(p.do_step(k as f64 * dt, dt).unwrap(), StepOutcome::Ok);
+        p.write(Field::Force, &mut out).unwrap();
+        for (i, f) in impulse.iter_mut().zip(&out) {
+            i[0] += f[0] * dt;
+            i[1] += f[1] * dt;
+        }
+    }
+    (impulse, windows as f64 * dt)
+}
+
+fn drop_on(lammps: bool, e: f64) -> Drop {
+    let t = scene(e, 0.0, 0.0);
+    let m = DENSITY * std::f64::consts::PI * R * R * DEPTH;
+    let dt = 1e-5;
+    // 2.5 ms of flight, 0.22 ms of contact, then 1 ms up.
+    let windows = 380;
+    let (impulse, time, state) = if lammps {
+        let mut p = lammps_dem::from_scene_table(
+            "drop.toml",
+            &t,
+            Some(std::env::temp_dir().join(format!("lammps-dem-drop-{}", std::process::id()))),
+        )
+        .unwrap();
+        let (i, time) = run(&mut p, windows, dt);
+        let s = p.disks()[0];
+        (i, time, [s[1], s[2], s[3]])
+    } else {
+        let mut p = dem_solver::coupled_scene::from_scene_table("drop.toml", &t, None).unwrap();
+        let (i, time) = run(&mut p, windows, dt);
+        let d = &p.simulation().disks;
+        (i, time, [d.packed[0].y, d.packed[0].vx, d.packed[0].vy])
+    };
+    let [y, vx, vy] = state;
+    let total = impulse
+        .iter()
+        .fold([0.0; 2], |a, f| [a[0] + f[0], a[1] + f[1]]);
+    let entry = GAP / V;
+    let exit = time - (y - R) / vy;
+    Drop {
+        rebound: vy / V,
+        duration: exit - entry,
+        impulse: total,
+        momentum: [m * vx, m * (vy + V)],
+    }
+}
+
+#[test]
+fn dropped_disk_rebounds_as_the_closed_form_on_both_dems() {
+    let m = DENSITY * std::f64::consts::PI * R * R * DEPTH;
+    for e in [0.3, 0.5, 0.9] {
+        let zeta = damping_ratio(e);
+        let w = (KN / m).sqrt();
+        let tc = std::f64::consts::PI / (w * (1.0 - zeta * zeta).sqrt());
+        let t0 = std::time::Instant::now();
+        let l = drop_on(true, e);
+        println!("LAMMPS drop: {:.2} s", t0.elapsed().as_secs_f64());
+        let d = drop_on(false, e);
+        println!(
+            "e = {e}: rebound LAMMPS {:.12} dem-solver {:.12}; duration LAMMPS {:.6e} dem-solver \
+             {:.6e} closed form {tc:.6e} s; impulse LAMMPS {:.9e} dem-solver {:.9e} closed form \
+             {:.9e} N s (downward); LAMMPS momentum mismatch {:.2e} N s",
+            l.rebound,
+            d.rebound,
+            l.duration,
+            d.duration,
+            -l.impulse[1],
+            -d.impulse[1],
+            m * V * (1.0 + e),
+            (l.impulse[1] + l.momentum[1]).abs()
+        );
+        // The dashpot sees the half-step velocity: an error of order omega h = 7.7e-3 (430
+        // steps per contact; dem-solver's own tests take 1000 for 2e-3).
+        assert!(
+            (l.rebound - e).abs() < 1e-2 * e,
+            "LAMMPS rebound {} for e = {e}",
+            l.rebound
+        );
+        // Same model, same integrator: the two DEMs agree far closer than either meets e.
+        assert!(
+            (l.rebound - d.rebound).abs() < 1e-9,
+            "{} vs {}",
+            l.rebound,
+            d.rebound
+        );
+        // The exit is found to within a step (5e-7 s) of the linear path.
+        assert!(
+            (l.duration - tc).abs() < 1e-6,
+            "duration {} vs {tc}",
+            l.duration
+        );
+        assert!((l.duration - d.duration).abs() < 1e-9);
+        // Momentum handed over exactly: what the boundary got is what the disk lost.
+        assert!((l.impulse[1] + l.momentum[1]).abs() < 1e-12 * m * V);
+        assert!((l.impulse[0] + l.momentum[0]).abs() < 1e-12 * m * V);
+        assert!((-l.impulse[1] - m * V * (1.0 + e)).abs() < 1e-2 * e * m * V);
+    }
+}
