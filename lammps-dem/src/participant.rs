@@ -165,7 +165,8 @@ extern "C" fn callback(
     let handle = sh.handle;
     let f = Rows(lammps_extract_f(handle));
     let fext = Rows(fext);
-    // The external force this fix would add to its group (the boundary particles): none.
+    // The external force this fix adds to its group (the boundary particles; LAMMPS does not
+    // initialise it): none.
     for k in 0..sh.vertices {
         let i = boundary_index(sh, ids, nlocal, k);
         for c in 0..3 {

@@ -345,7 +345,7 @@ impl Plan {
             );
         }
         if !self.walls.is_empty() {
-            s += "fix gleb_w all external pf/callback 1 1\n";
+            s += "fix gleb_w gleb_bnd external pf/callback 1 1\n";
         }
         for (k, w) in self.walls.iter().enumerate() {
             let (lo, hi) = match w.side {
@@ -354,11 +354,11 @@ impl Plan {
             };
             s += &format!(
                 "fix gleb_wall{k} gleb_disks wall/gran granular {m} {}plane {lo} {hi}\n\
-                 fix gleb_w{k} all external pf/callback 1 1\n",
+                 fix gleb_w{k} gleb_bnd external pf/callback 1 1\n",
                 w.axis
             );
         }
-        s += "fix gleb_boundary all external pf/callback 1 1\n";
+        s += "fix gleb_boundary gleb_bnd external pf/callback 1 1\n";
         s += "fix gleb_freeze gleb_bnd freeze\n";
         s += "fix gleb_2d all enforce2d\n";
         s += &format!(
