@@ -236,6 +236,10 @@ fn lammps_types(handle: *mut c_void) -> *mut Tag {
     Lammps::borrowed(handle).ints("type")
 }
 
+/// One LAMMPS instance at a time in a process: they share `MPI_COMM_WORLD`, which the MPI
+/// library was not initialised to use from several threads (tests run in threads).
+static ONE_INSTANCE: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// A running LAMMPS instance with its callback state.
 struct Engine {
     lmp: Lammps,
@@ -243,6 +247,8 @@ struct Engine {
     _probes: Vec<Probe>,
     substep: f64,
     initial: Vec<[f64; 2]>,
+    /// Held while the instance lives (dropped after it: fields drop in order).
+    _alone: std::sync::MutexGuard<'static, ()>,
 }
 
 /// The granular layer on LAMMPS as a coupling participant.
@@ -372,6 +378,7 @@ impl LammpsParticipant {
             }
             None => "none".into(),
         };
+        let alone = ONE_INSTANCE.lock().unwrap_or_else(|e| e.into_inner());
         let lmp = Lammps::open(&["-screen", "none", "-log", &log, "-nocite"]).map_err(perr)?;
         shared.handle = lmp.raw();
         let mut script = plan.box_commands(lo, hi);
@@ -456,6 +463,7 @@ impl LammpsParticipant {
             _probes: probes,
             substep,
             initial,
+            _alone: alone,
         })
     }
 

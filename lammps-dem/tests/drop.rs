@@ -147,3 +147,65 @@ fn dropped_disk_rebounds_as_the_closed_form_on_both_dems() {
         assert!((-l.impulse[1] - m * V * (1.0 + e)).abs() < 1e-2 * e * m * V);
     }
 }
+
+/// A disk thrown at a side wall (`fix wall/gran xplane`) without gravity: the same rebound as on
+/// dem-solver, and the wall's force probe hands over the disk's momentum change.
+#[test]
+fn disk_thrown_at_a_wall_rebounds_and_the_wall_force_is_its_momentum() {
+    let m = DENSITY * std::f64::consts::PI * R * R * DEPTH;
+    let e = 0.5;
+    let wall = 0.01 + R + GAP;
+    let mut t = scene(e, 0.0, V);
+    // Well above the boundary, moving right at V towards a vertical wall.
+    t["dem"]["particles"][0]["y"] = toml::Value::Float(0.02);
+    t["dem"]["particles"][0]["vy"] = toml::Value::Float(0.0);
+    t["dem"]["particles"][0]["x"] = toml::Value::Float(0.01);
+    t["dem"].as_table_mut().unwrap().insert(
+        "walls".into(),
+        toml::Value::Array(vec![toml::Value::Table(
+            format!("from = [{wall}, -0.01]\nto = [{wall}, 0.05]")
+                .parse()
+                .unwrap(),
+        )]),
+    );
+    let dt = 1e-5;
+    let windows = 380;
+    let b = boundary();
+    let mut l = lammps_dem::from_scene_table("wall.toml", &t, None).unwrap();
+    let mut d = dem_solver::coupled_scene::from_scene_table("wall.toml", &t, None).unwrap();
+    let mut wall_impulse = [0.0; 2];
+    for p in [&mut l as &mut dyn Participant, &mut d] {
+        p.initialize(b.len()).unwrap();
+    }
+    let mut obs = vec![0.0; l.declare().observables.len()];
+    for k in 0..windows {
+        for p in [&mut l as &mut dyn Participant, &mut d] {
+            p.read(Field::WindowStart, &b).unwrap();
+            p.read(Field::WindowEnd, &b).unwrap();
+            assert_eq!(p.do_step(k as f64 * dt, dt).unwrap(), StepOutcome::Ok);
+        }
+        l.observe(&mut obs);
+        let at = l
+            .declare()
+            .observables
+            .iter()
+            .position(|n| n == "wall0_fx")
+            .unwrap();
+        wall_impulse[0] += obs[at] * dt;
+        wall_impulse[1] += obs[at + 1] * dt;
+    }
+    let ours = d.simulation().disks.packed[0].vx;
+    let theirs = l.disks()[0][2];
+    println!(
+        "wall: rebound LAMMPS {:.12} dem-solver {:.12}; wall impulse {:e} N s, the disk's \
+         momentum change {:e} N s",
+        -theirs / V,
+        -ours / V,
+        wall_impulse[0],
+        m * (V - theirs)
+    );
+    assert!((theirs - ours).abs() < 1e-9 * V, "{theirs} vs {ours}");
+    assert!((-theirs / V - e).abs() < 1e-2 * e);
+    assert!((wall_impulse[0] - m * (V - theirs)).abs() < 1e-12 * m * V);
+    assert!(wall_impulse[1].abs() < 1e-12 * m * V);
+}
