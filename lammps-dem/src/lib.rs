@@ -4,14 +4,20 @@
 //!
 //! - [`translate`]: the scene in LAMMPS terms and the refusals, pure Rust (always built);
 //! - `lammps` (feature `lammps`): the few C calls, declared by hand;
-//! - `participant` (feature `lammps`): [`interface::Participant`] for the granular role.
+//! - `participant` (feature `lammps`): [`interface::Participant`] for the granular role;
+//! - `mpi`, `ranks` (feature `lammps`): under `mpirun`, rank 0 serves the protocol and
+//!   broadcasts each call; the other ranks follow.
 
 pub mod translate;
 
 #[cfg(feature = "lammps")]
 mod lammps;
 #[cfg(feature = "lammps")]
+pub mod mpi;
+#[cfg(feature = "lammps")]
 pub mod participant;
+#[cfg(feature = "lammps")]
+pub mod ranks;
 
 #[cfg(feature = "lammps")]
 pub use participant::LammpsParticipant;

@@ -57,9 +57,43 @@ fn main() -> ExitCode {
     }
 }
 
+/// Serve the protocol (rank 0, or the only process), or follow rank 0 under `mpirun`.
 #[cfg(feature = "lammps")]
 fn participant(args: &[String]) -> ExitCode {
-    let code = interface::ipc::participant_main(args, lammps_dem::from_scene_table);
+    use lammps_dem::{mpi, ranks};
+    if mpi::launched() {
+        mpi::init();
+    }
+    let (rank, size) = mpi::rank_size();
+    let code = if rank == 0 {
+        let code = interface::ipc::participant_main(args, |source, table, out| {
+            lammps_dem::from_scene_table(source, table, out).map(ranks::Leader::new)
+        });
+        if size > 1 {
+            ranks::release();
+        }
+        code
+    } else {
+        // The same scene, built the same way; no transport, no output folder.
+        let scene = args
+            .iter()
+            .position(|a| a == "--scene")
+            .and_then(|i| args.get(i + 1));
+        let built = scene
+            .ok_or_else(|| "--scene is required".to_string())
+            .and_then(|path| {
+                let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
+                let table: toml::Table = text.parse().map_err(|e| format!("{path}: {e}"))?;
+                lammps_dem::from_scene_table(path, &table, None).map_err(|e| e.to_string())
+            });
+        match built {
+            Ok(p) => ranks::follow(p),
+            Err(e) => {
+                eprintln!("lammps-dem rank {rank}: {e}");
+                2
+            }
+        }
+    };
     lammps_dem::finalize();
     ExitCode::from(code)
 }

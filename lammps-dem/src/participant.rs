@@ -46,7 +46,7 @@ struct WindowRecord {
 
 /// What a snapshot holds.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-struct Snapshot {
+pub(crate) struct Snapshot {
     tag: String,
     fingerprint: u64,
     windows: Vec<WindowRecord>,
@@ -124,24 +124,25 @@ fn angles(v: &[[f64; 2]]) -> Vec<f64> {
         .collect()
 }
 
-/// The local index of boundary particle `k`.
-fn boundary_index(sh: &Shared, ids: *mut Tag, nlocal: usize, k: usize) -> usize {
-    let want = (sh.disks + 1 + k) as Tag;
-    let guess = sh.disks + k;
-    if guess < nlocal && lammps::id_at(ids, guess) == want {
-        return guess;
+/// The local index of each boundary particle owned by this process (`None`: another rank's).
+fn boundary_locals(sh: &Shared, ids: *mut Tag, nlocal: usize) -> Vec<Option<usize>> {
+    let mut out = vec![None; sh.vertices];
+    for i in 0..nlocal {
+        let id = lammps::id_at(ids, i) as usize;
+        if id > sh.disks {
+            out[id - sh.disks - 1] = Some(i);
+        }
     }
-    (0..nlocal)
-        .find(|&i| lammps::id_at(ids, i) == want)
-        .expect("every boundary particle is a local atom on one process")
+    out
 }
 
-/// Place the chain at fraction `s` of the window.
-fn place(sh: &Shared, lmp_x: Rows, ids: *mut Tag, nlocal: usize, s: f64) {
-    for (k, c) in chain(sh, s).into_iter().enumerate() {
-        let i = boundary_index(sh, ids, nlocal, k);
-        lmp_x.set(i, 0, c[0]);
-        lmp_x.set(i, 1, c[1]);
+/// Place this process's boundary particles at fraction `s` of the window.
+fn place(sh: &Shared, lmp_x: Rows, locals: &[Option<usize>], s: f64) {
+    for (c, i) in chain(sh, s).into_iter().zip(locals) {
+        if let Some(i) = *i {
+            lmp_x.set(i, 0, c[0]);
+            lmp_x.set(i, 1, c[1]);
+        }
     }
 }
 
@@ -165,12 +166,12 @@ extern "C" fn callback(
     let handle = sh.handle;
     let f = Rows(lammps_extract_f(handle));
     let fext = Rows(fext);
+    let locals = boundary_locals(sh, ids, nlocal);
     // The external force this fix adds to its group (the boundary particles; LAMMPS does not
     // initialise it): none.
-    for k in 0..sh.vertices {
-        let i = boundary_index(sh, ids, nlocal, k);
+    for i in locals.iter().flatten() {
         for c in 0..3 {
-            fext.set(i, c, 0.0);
+            fext.set(*i, c, 0.0);
         }
     }
     let type_of = lammps_types(handle);
@@ -182,6 +183,7 @@ extern "C" fn callback(
                 s[1] += f.get(i, 1);
             }
         }
+        crate::mpi::sum(&mut s);
         sh.probe[stage] = s;
         return;
     }
@@ -192,9 +194,16 @@ extern "C" fn callback(
     } else {
         1.0
     };
+    let mut forces = vec![0.0; 2 * sh.vertices];
+    for (k, i) in locals.iter().enumerate() {
+        if let Some(i) = *i {
+            forces[2 * k] = f.get(i, 0);
+            forces[2 * k + 1] = f.get(i, 1);
+        }
+    }
+    crate::mpi::sum(&mut forces);
     for k in 0..sh.vertices {
-        let i = boundary_index(sh, ids, nlocal, k);
-        let fk = [f.get(i, 0), f.get(i, 1)];
+        let fk = [forces[2 * k], forces[2 * k + 1]];
         if !sh.setup {
             sh.sum_boundary[k][0] += weight * fk[0];
             sh.sum_boundary[k][1] += weight * fk[1];
@@ -218,13 +227,7 @@ extern "C" fn callback(
         }
     }
     if !sh.setup && (j as usize) < sh.substeps {
-        place(
-            sh,
-            Rows(x),
-            ids,
-            nlocal,
-            (j + 1) as f64 / sh.substeps as f64,
-        );
+        place(sh, Rows(x), &locals, (j + 1) as f64 / sh.substeps as f64);
     }
 }
 
@@ -398,10 +401,12 @@ impl LammpsParticipant {
             x.extend([c[0], c[1], 0.0]);
             v.extend([0.0; 3]);
         }
-        let made = lmp.create_atoms(&ids, &types, &x, &v);
-        if made != n || lmp.natoms() as usize != n {
+        // Every rank passes every atom; each keeps those in its part of the box.
+        lmp.create_atoms(&ids, &types, &x, &v);
+        if lmp.natoms() as usize != n {
             return Err(perr(format!(
-                "LAMMPS created {made} of {n} atoms (box [{lo:?}, {hi:?}])"
+                "LAMMPS created {} of {n} atoms (box [{lo:?}, {hi:?}])",
+                lmp.natoms()
             )));
         }
         let (r, m, om) = (lmp.scalar("radius"), lmp.scalar("rmass"), lmp.vec3("omega"));
@@ -504,15 +509,15 @@ impl LammpsParticipant {
             let c1 = chain(sh, 1.0);
             let (a0, a1) = (angles(start), angles(end));
             let (x, v, om) = (eng.lmp.vec3("x"), eng.lmp.vec3("v"), eng.lmp.vec3("omega"));
-            let ids = eng.lmp.ids();
-            let nlocal = eng.lmp.nlocal();
-            for k in 0..sh.vertices {
-                let i = boundary_index(sh, ids, nlocal, k);
-                v.set(i, 0, (c1[k][0] - c0[k][0]) / dt);
-                v.set(i, 1, (c1[k][1] - c0[k][1]) / dt);
-                om.set(i, 2, (a1[k] - a0[k]) / dt);
+            let locals = boundary_locals(sh, eng.lmp.ids(), eng.lmp.nlocal());
+            for (k, i) in locals.iter().enumerate() {
+                if let Some(i) = *i {
+                    v.set(i, 0, (c1[k][0] - c0[k][0]) / dt);
+                    v.set(i, 1, (c1[k][1] - c0[k][1]) / dt);
+                    om.set(i, 2, (a1[k] - a0[k]) / dt);
+                }
             }
-            place(sh, x, ids, nlocal, 1.0 / n as f64);
+            place(sh, x, &locals, 1.0 / n as f64);
         }
         eng.lmp.command(&format!("run {n} pre no post no"));
         let sh = &*eng.shared;
@@ -573,10 +578,13 @@ impl LammpsParticipant {
             let x0 = eng.initial[id - 1];
             wg += mi * (g[0] * (x.get(i, 0) - x0[0]) + g[1] * (x.get(i, 1) - x0[1]));
         }
-        (ke, wg)
+        let mut both = [ke, wg];
+        crate::mpi::sum(&mut both);
+        (both[0], both[1])
     }
 
-    /// The disks' state in scene order: x, y, vx, vy, omega.
+    /// The disks' state in scene order: x, y, vx, vy, omega (gathered from every rank: all
+    /// call it together).
     pub fn disks(&self) -> Vec<[f64; 5]> {
         let Some(eng) = &self.engine else {
             return self
@@ -607,6 +615,17 @@ impl LammpsParticipant {
     /// The window-averaged force on each wall, N.
     pub fn wall_forces(&self) -> &[[f64; 2]] {
         &self.wall_forces
+    }
+
+    /// The snapshot in `bytes`, if it is one of this scene's.
+    pub(crate) fn check_snapshot(&self, bytes: &[u8]) -> Result<Snapshot, ParticipantError> {
+        let s: Snapshot = snapshot::decode(bytes).map_err(perr)?;
+        if s.tag != TAG || s.fingerprint != self.fingerprint() {
+            return Err(perr(
+                "the snapshot is not of this lammps-dem scene (another layer or contact law)",
+            ));
+        }
+        Ok(s)
     }
 
     fn observable_names(&self) -> Vec<String> {
@@ -746,12 +765,7 @@ impl Participant for LammpsParticipant {
     }
 
     fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ParticipantError> {
-        let s: Snapshot = snapshot::decode(bytes).map_err(perr)?;
-        if s.tag != TAG || s.fingerprint != self.fingerprint() {
-            return Err(perr(
-                "the snapshot is not of this lammps-dem scene (another layer or contact law)",
-            ));
-        }
+        let s = self.check_snapshot(bytes)?;
         // Replay: a fresh instance and the same windows give the same bits.
         self.engine = None;
         self.windows.clear();
@@ -768,6 +782,8 @@ impl Participant for LammpsParticipant {
     }
 
     fn write_frame(&mut self, index: u64) -> Result<(), ParticipantError> {
+        // Gathered on every rank, before anything returns.
+        let disks = self.disks();
         let Some(dir) = &self.out_dir else {
             return Ok(());
         };
@@ -775,7 +791,7 @@ impl Participant for LammpsParticipant {
         std::fs::create_dir_all(&frames).map_err(|e| perr(format!("{}: {e}", frames.display())))?;
         let p = frames.join(format!("lammps_particles_{index:06}.csv"));
         let mut text = String::from("id,x,y,vx,vy,omega,radius\n");
-        for (k, (s, d)) in self.disks().iter().zip(&self.plan.disks).enumerate() {
+        for (k, (s, d)) in disks.iter().zip(&self.plan.disks).enumerate() {
             text += &format!(
                 "{k},{},{},{},{},{},{}\n",
                 s[0], s[1], s[2], s[3], s[4], d.radius
@@ -785,12 +801,13 @@ impl Participant for LammpsParticipant {
     }
 
     fn terminate(&mut self) -> Result<(), ParticipantError> {
+        // Summed on every rank, before anything returns.
+        let (ke, wg) = self.energies();
         let Some(dir) = self.out_dir.clone() else {
             self.engine = None;
             return Ok(());
         };
         std::fs::create_dir_all(&dir).map_err(|e| perr(format!("{}: {e}", dir.display())))?;
-        let (ke, wg) = self.energies();
         let figures = serde_json::json!({
             "engine": "LAMMPS (GRANULAR, pair granular hooke)",
             "particles": self.plan.disks.len(),
