@@ -57,11 +57,50 @@ fn main() -> ExitCode {
     }
 }
 
+/// Under `mpirun` the parent is mpirun, not the coordinator, which the participant's own
+/// watchdog (`interface::ipc::watch_coordinator`, the parent against `GLEB_COORDINATOR_PID`)
+/// takes for the coordinator's death. Watch the coordinator's pid here instead (exiting and
+/// removing the run's shared memory when it is gone, as that watchdog does), and let that one
+/// watch mpirun: the run stops when either goes.
+#[cfg(feature = "lammps")]
+#[allow(unsafe_code)]
+fn watch_coordinator_across_mpirun(args: &[String]) {
+    let var = interface::ipc::COORDINATOR_PID_ENV;
+    let Some(pid) = std::env::var(var).ok().and_then(|v| v.parse::<u32>().ok()) else {
+        return;
+    };
+    let domain = args
+        .iter()
+        .position(|a| a == "--domain")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|d| interface::ipc::Domain::of_participant(d).ok());
+    // SAFETY: called before MPI (or anything else) starts a thread: no other thread reads the
+    // environment.
+    unsafe { std::env::set_var(var, std::os::unix::process::parent_id().to_string()) };
+    let proc = std::path::PathBuf::from(format!("/proc/{pid}"));
+    let spawned = std::thread::Builder::new()
+        .name("coordinator-watch-mpirun".into())
+        .spawn(move || {
+            while proc.exists() {
+                std::thread::sleep(std::time::Duration::from_millis(20));
+            }
+            eprintln!("lammps-dem: the coordinator (pid {pid}) is gone; exiting");
+            if let Some(d) = &domain {
+                d.remove_leftovers();
+            }
+            std::process::exit(1);
+        });
+    if let Err(e) = spawned {
+        eprintln!("lammps-dem: cannot start the coordinator watchdog: {e}");
+    }
+}
+
 /// Serve the protocol (rank 0, or the only process), or follow rank 0 under `mpirun`.
 #[cfg(feature = "lammps")]
 fn participant(args: &[String]) -> ExitCode {
     use lammps_dem::{mpi, ranks};
     if mpi::launched() {
+        watch_coordinator_across_mpirun(args);
         mpi::init();
     }
     let (rank, size) = mpi::rank_size();

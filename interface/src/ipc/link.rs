@@ -57,7 +57,8 @@ impl IpcLink {
 
     /// As [`IpcLink::connect`], for the participant process `child`: a port on the
     /// participant's services that belongs to another process (a stray of the same user that
-    /// found the run's prefix) is refused at once, so it can neither take the participant's
+    /// found the run's prefix; `child`'s descendants, such as the ranks of `mpirun -np K
+    /// solver ...`, are the participant's) is refused at once, so it can neither take the participant's
     /// place nor swallow a command meant for it.
     pub fn connect_child(
         &mut self,
@@ -66,6 +67,7 @@ impl IpcLink {
     ) -> Result<(), LinkError> {
         let start = Instant::now();
         // iceoryx2 records the host's pid of a port's process (the first `NSpid`).
+        let launched = child;
         let child = child.map(host_pid);
         loop {
             let mut strangers = Vec::new();
@@ -73,6 +75,7 @@ impl IpcLink {
                 if let (Some(child), Some(pid)) = (child, pid)
                     && pid != child
                     && pid != i64::from(std::process::id())
+                    && !launched.is_some_and(|l| descends_from(pid, l))
                 {
                     strangers.push(format!("pid {pid} opened `{what}`"));
                 }
@@ -145,6 +148,39 @@ impl IpcLink {
 
 /// The pid of process `pid` as the host sees it (the first `NSpid` of its status; `pid` itself
 /// outside a pid namespace), as iceoryx2 records it for the ports a process creates.
+/// Whether the process of host pid `pid` is a descendant of `ancestor` (a pid of this
+/// namespace): a participant started through a launcher (`mpirun -np K solver ...`, whose rank 0
+/// opens the ports) is the launched process's descendant, and part of the run. Only a pid that
+/// is the same process in this namespace is followed, up its parents.
+fn descends_from(pid: i64, ancestor: u32) -> bool {
+    let Ok(mut at) = u32::try_from(pid) else {
+        return false;
+    };
+    if host_pid(at) != pid {
+        return false;
+    }
+    for _ in 0..64 {
+        let Some(parent) = std::fs::read_to_string(format!("/proc/{at}/stat"))
+            .ok()
+            .and_then(|s| {
+                // `pid (comm) state ppid ...`: the name may hold spaces and parentheses.
+                let rest = &s[s.rfind(')')? + 1..];
+                rest.split_whitespace().nth(1)?.parse::<u32>().ok()
+            })
+        else {
+            return false;
+        };
+        if parent == ancestor {
+            return true;
+        }
+        if parent <= 1 {
+            return false;
+        }
+        at = parent;
+    }
+    false
+}
+
 fn host_pid(pid: u32) -> i64 {
     std::fs::read_to_string(format!("/proc/{pid}/status"))
         .ok()
