@@ -16,8 +16,8 @@
 //!
 //! State: LAMMPS cannot hand back its contact history (it lives in `fix NEIGH_HISTORY`), so a
 //! snapshot is the list of windows taken since the start, and a restore builds the layer again
-//! and replays them. One process and one rank are deterministic, so the restored state is the
-//! same to the bit; the price is a restore that costs the run so far.
+//! and replays them. LAMMPS on a given number of ranks is deterministic, so the restored state
+//! is the same to the bit; the price is a restore that costs the run so far.
 
 // The fix external callback dereferences the state it was registered with.
 #![allow(unsafe_code)]
