@@ -71,9 +71,10 @@ struct Shared {
     /// Step number before the window's first step, and its substeps.
     step0: i64,
     substeps: usize,
-    /// Sum of the disks' forces at each probe (before the walls, after each wall).
+    /// Sum of this rank's disks' forces at each probe (before the walls, after each wall).
     probe: Vec<[f64; 2]>,
-    /// Force on each boundary particle and on each wall at the last force evaluation, N.
+    /// Force on each boundary particle and on each wall at the last force evaluation, N (this
+    /// rank's share: its own atoms'; summed over the ranks once per window).
     last_boundary: Vec<[f64; 2]>,
     last_wall: Vec<[f64; 2]>,
     /// Trapezoidal sums over the window (in units of substeps: divide by `substeps`).
@@ -183,7 +184,6 @@ extern "C" fn callback(
                 s[1] += f.get(i, 1);
             }
         }
-        crate::mpi::sum(&mut s);
         sh.probe[stage] = s;
         return;
     }
@@ -201,7 +201,6 @@ extern "C" fn callback(
             forces[2 * k + 1] = f.get(i, 1);
         }
     }
-    crate::mpi::sum(&mut forces);
     for k in 0..sh.vertices {
         let fk = [forces[2 * k], forces[2 * k + 1]];
         if !sh.setup {
@@ -522,16 +521,19 @@ impl LammpsParticipant {
         eng.lmp.command(&format!("run {n} pre no post no"));
         let sh = &*eng.shared;
         let inv = 1.0 / n as f64;
-        self.forces = sh
+        // Each rank summed its own atoms' share over the window (the trapezoidal sums are
+        // linear): one reduction per window gives the whole layer's.
+        let mut sums: Vec<f64> = sh
             .sum_boundary
             .iter()
-            .map(|f| [f[0] * inv, f[1] * inv])
+            .chain(&sh.sum_wall)
+            .flatten()
+            .copied()
             .collect();
-        self.wall_forces = sh
-            .sum_wall
-            .iter()
-            .map(|f| [f[0] * inv, f[1] * inv])
-            .collect();
+        crate::mpi::sum(&mut sums);
+        let (b, w) = sums.split_at(2 * sh.vertices);
+        self.forces = b.chunks(2).map(|f| [f[0] * inv, f[1] * inv]).collect();
+        self.wall_forces = w.chunks(2).map(|f| [f[0] * inv, f[1] * inv]).collect();
         for (k, f) in self.forces.iter().enumerate() {
             self.boundary_work -=
                 f[0] * (end[k][0] - start[k][0]) + f[1] * (end[k][1] - start[k][1]);
@@ -609,6 +611,7 @@ impl LammpsParticipant {
                 ];
             }
         }
+        crate::mpi::sum(out.as_flattened_mut());
         out
     }
 

@@ -1,7 +1,8 @@
 //! Several MPI ranks: rank 0 serves the protocol through [`Leader`], which broadcasts every call
 //! that touches LAMMPS before making it; the other ranks [`follow`] and make the same calls, so
-//! LAMMPS's collective operations line up. Forces and energies are summed over the ranks inside
-//! the participant (`crate::mpi::sum`), so rank 0 hands over the whole layer's.
+//! LAMMPS's collective operations line up. Forces and energies are summed over the ranks once
+//! per window inside the participant (`crate::mpi::sum`), so rank 0 hands over the whole
+//! layer's.
 
 use interface::snapshot;
 use interface::{Declaration, Field, Participant, ParticipantError, StepOutcome};
