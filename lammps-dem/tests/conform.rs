@@ -19,9 +19,9 @@ fn coordinator_exe() -> PathBuf {
     c
 }
 
-#[test]
-fn lammps_dem_passes_the_granular_conformance_suite() {
-    let dir = std::env::temp_dir().join(format!("lammps-dem-conform-{}", std::process::id()));
+/// Run the suite on `exe` in a fresh folder `tag`; returns its stdout after checking it passed.
+fn conform(tag: &str, exe: &std::path::Path) -> String {
+    let dir = std::env::temp_dir().join(format!("lammps-dem-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let text =
         dem_solver::CONFORMANCE_SCENE.replace("rolling_friction = 0.05", "rolling_friction = 0.0");
@@ -31,7 +31,7 @@ fn lammps_dem_passes_the_granular_conformance_suite() {
     let out = Command::new(coordinator_exe())
         .arg("conform")
         .arg("--dem")
-        .arg(env!("CARGO_BIN_EXE_lammps-dem"))
+        .arg(exe)
         .arg("--scene")
         .arg(&scene)
         .arg("--layer-mass")
@@ -45,5 +45,69 @@ fn lammps_dem_passes_the_granular_conformance_suite() {
     assert!(out.status.success(), "conform failed: {stdout}");
     assert!(stdout.contains(" 0 failed"), "{stdout}");
     assert!(!stdout.contains("FAIL"), "{stdout}");
+    std::fs::remove_dir_all(&dir).ok();
+    stdout.into_owned()
+}
+
+/// The number after `marker` on the line of `check`.
+fn figure(out: &str, check: &str, marker: &str) -> f64 {
+    let line = out.lines().find(|l| l.contains(check)).unwrap();
+    let rest = &line[line.find(marker).unwrap() + marker.len()..];
+    rest.split_whitespace().next().unwrap().parse().unwrap()
+}
+
+#[test]
+fn lammps_dem_passes_the_granular_conformance_suite() {
+    conform(
+        "conform",
+        std::path::Path::new(env!("CARGO_BIN_EXE_lammps-dem")),
+    );
+}
+
+/// On two MPI ranks (`mpirun -np 2`, started through a two-line script as a scene would name it)
+/// the suite passes too, and the figures agree with one rank's: they differ only where the ranks
+/// sum in another order, which the layer's dynamics amplify over the suite's 1300 windows
+/// (measured: 0.3 % on the weight's offset, 6 % on the landing impulse's; bounds 5 % and 20 %).
+#[test]
+fn two_ranks_pass_and_agree_with_one() {
+    let Some(mpirun) = std::env::var_os("PATH").and_then(|p| {
+        std::env::split_paths(&p)
+            .map(|d| d.join("mpirun"))
+            .find(|m| m.is_file())
+    }) else {
+        println!("two-rank conformance skipped: no mpirun on PATH (apt-get install openmpi-bin)");
+        return;
+    };
+    let dir = std::env::temp_dir().join(format!("lammps-dem-np2-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let script = dir.join("lammps-dem-np2");
+    std::fs::write(
+        &script,
+        format!(
+            "#!/bin/sh\nexec {} --allow-run-as-root --oversubscribe --mca mpi_yield_when_idle 1 \
+             -np 2 {} \"$@\"\n",
+            mpirun.display(),
+            env!("CARGO_BIN_EXE_lammps-dem")
+        ),
+    )
+    .unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let two = conform("conform-np2", &script);
+    let one = conform(
+        "conform-np1",
+        std::path::Path::new(env!("CARGO_BIN_EXE_lammps-dem")),
+    );
+    for (check, marker, tol) in [
+        ("physics.rest-force-balances-weight", "off by ", 0.05),
+        ("physics.force-window-averaged", "times the time by ", 0.2),
+    ] {
+        let (a, b) = (figure(&one, check, marker), figure(&two, check, marker));
+        println!("{check}: off by {a:e} on 1 rank, {b:e} on 2");
+        assert!(
+            (a - b).abs() <= tol * a.abs(),
+            "{check}: {a:e} on 1 rank, {b:e} on 2"
+        );
+    }
     std::fs::remove_dir_all(&dir).ok();
 }
