@@ -67,14 +67,16 @@ fn drop_on(lammps: bool, e: f64) -> Drop {
     // 2.5 ms of flight, 0.22 ms of contact, then 1 ms up.
     let windows = 380;
     let (impulse, time, state) = if lammps {
-        let mut p = lammps_dem::from_scene_table(
-            "drop.toml",
-            &t,
-            Some(std::env::temp_dir().join(format!("lammps-dem-drop-{}", std::process::id()))),
-        )
-        .unwrap();
+        let out = std::env::temp_dir().join(format!("lammps-dem-drop-{}", std::process::id()));
+        let mut p = lammps_dem::from_scene_table("drop.toml", &t, Some(out.clone())).unwrap();
         let (i, time) = run(&mut p, windows, dt);
         let s = p.disks()[0];
+        p.terminate().unwrap();
+        // The script sent, LAMMPS's log and the figures are in the output folder.
+        for f in ["lammps.in", "lammps.log", "dem.json"] {
+            assert!(out.join(f).is_file(), "{f} missing in {}", out.display());
+        }
+        std::fs::remove_dir_all(&out).unwrap();
         (i, time, [s[1], s[2], s[3]])
     } else {
         let mut p = dem_solver::coupled_scene::from_scene_table("drop.toml", &t, None).unwrap();
