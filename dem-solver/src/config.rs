@@ -51,6 +51,12 @@ pub struct SceneConfig {
     /// count, so this is a matter of speed only.
     #[serde(default = "one_thread", skip_serializing_if = "is_one_thread")]
     pub threads: usize,
+    /// Fewest disks per thread worth a split (default [`crate::parallel::DEFAULT_GRAIN`]): a
+    /// layer of fewer than `threads * thread_grain` disks runs on fewer threads. Speed only, like
+    /// `threads`; a small value makes a small layer split (what the thread tests of a coupled
+    /// scene use).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub thread_grain: Option<usize>,
 }
 
 fn default_gravity() -> [f64; 2] {
@@ -432,6 +438,12 @@ impl SceneConfig {
                 ),
             ));
         }
+        if self.thread_grain == Some(0) {
+            return Err(FieldError::new(
+                "thread_grain",
+                "must be a whole number of disks per thread, at least 1, got 0",
+            ));
+        }
         self.contact.model().map_err(|e| e.within("contact"))?;
         for (k, p) in self.particles.iter().enumerate() {
             let f = |name: &str| format!("particles[{k}].{name}");
@@ -550,6 +562,9 @@ impl SceneConfig {
         let mut sim = Simulation::new(&disks, self.depth, self.gravity, model, &walls, skin);
         sim.set_threads(self.threads)
             .map_err(|e| FieldError::new("threads", e))?;
+        if let Some(g) = self.thread_grain {
+            sim.set_grain(g);
+        }
         let dt = check_step(&sim, self.dt, "dt")?;
         Ok((sim, dt))
     }

@@ -16,7 +16,7 @@ use crate::config::SceneConfig;
 use crate::participant::DemParticipant;
 
 /// The keys of `[dem]`.
-const KEYS: [&str; 8] = [
+const KEYS: [&str; 9] = [
     "solver",
     "substeps",
     "skin",
@@ -25,6 +25,7 @@ const KEYS: [&str; 8] = [
     "particles",
     "walls",
     "threads",
+    "thread_grain",
 ];
 
 /// The shared values of the top of a coupled scene that the DEM reads.

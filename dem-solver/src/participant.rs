@@ -125,6 +125,7 @@ impl DemParticipant {
             "steps": self.sim.steps,
             "rebuilds": self.sim.broad.rebuilds,
             "threads": self.sim.threads(),
+            "threads_used": self.sim.threads_used(),
             "contacts": self.sim.contact_count(),
             "contacts_completed": self.completed_contacts,
             "energy": e,
@@ -282,9 +283,10 @@ impl Participant for DemParticipant {
             )));
         }
         // The threads are how this process computes, not state: keep them.
-        let threads = self.sim.threads();
+        let (threads, grain) = (self.sim.threads(), self.sim.grain());
         self.sim = sim;
         self.sim.set_threads(threads).map_err(perr)?;
+        self.sim.set_grain(grain);
         self.window = window;
         self.completed_contacts = completed;
         self.last_substep = sub;

@@ -171,6 +171,20 @@ impl Simulation {
         self.parallel.set_grain(disks_per_thread);
     }
 
+    /// The fewest disks per thread worth a split.
+    pub fn grain(&self) -> usize {
+        self.parallel.grain()
+    }
+
+    /// Threads the work of a step is actually split over for the current disks (at most
+    /// [`Simulation::threads`]; fewer when the layer is small for the grain).
+    pub fn threads_used(&self) -> usize {
+        self.parallel
+            .threads_for(self.disks.len())
+            .min(self.disks.len().div_ceil(pairs::BLOCK_ROWS))
+            .max(1)
+    }
+
     /// The flattened friction and damping coefficients.
     pub fn coefficients(&self) -> Coefficients {
         let (mu_r, eta_r) = self.model.rolling.map_or((0.0, 0.0), |r| (r.mu_r, r.eta_r));

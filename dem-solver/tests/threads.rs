@@ -95,6 +95,7 @@ fn run(model: ContactModel, threads: usize) -> (Simulation, usize) {
     assert_eq!(s.threads(), threads);
     // A layer this small would stay on one thread by default; split it anyway.
     s.set_grain(BLOCK_ROWS);
+    assert_eq!(s.threads_used(), threads);
     let dt = s.step_limits().default_step;
     let mut most = 0;
     for k in 0..80 {
@@ -174,4 +175,12 @@ fn threads_is_validated_and_named() {
         .build(std::path::Path::new("."))
         .unwrap();
     assert_eq!(sim.threads(), 1);
+    // The grain: one disk, so the default keeps 2 threads to one; a grain of 1 splits it
+    // (as far as whole blocks allow: one block, one thread); 0 is refused by name.
+    assert_eq!(sim.grain(), dem_solver::parallel::DEFAULT_GRAIN);
+    let grain = |g: &str| scene(&format!("2\nthread_grain = {g}")).unwrap();
+    let err = grain("0").validate().unwrap_err();
+    assert!(err.to_string().contains("thread_grain"), "{err}");
+    let (sim, _) = grain("1").build(std::path::Path::new(".")).unwrap();
+    assert_eq!((sim.grain(), sim.threads(), sim.threads_used()), (1, 2, 1));
 }

@@ -316,3 +316,73 @@ fn check_refuses_a_dem_step_above_the_stable_one_naming_the_field() {
         "{e}"
     );
 }
+
+#[test]
+fn dem_threads_give_the_bits_of_one_thread_coupled_and_monolithic() {
+    // Eight rows (about 160 disks: three blocks of 64 rows) and a grain of 32 disks per thread,
+    // so 2 and 3 threads really split the sweep (the default grain would keep this layer on
+    // one thread). Contacts with friction and rolling resistance, the beam pushed up under it.
+    let base = [
+        "dem.packing.layers=8",
+        "dem.thread_grain=32",
+        "duration=0.045",
+        "output.frame_interval=0.015",
+    ];
+    let run = |mode: Mode, threads: usize| {
+        let name = format!("cvm-threads-{mode:?}-{threads}").to_lowercase();
+        let out = temp_dir(&name);
+        let mut sets: Vec<String> = base.iter().map(|s| s.to_string()).collect();
+        sets.push(format!("dem.threads={threads}"));
+        let summary = run_scene(SCENE, mode, &out, &sets, None);
+        let dem: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("dem.json")).unwrap()).unwrap();
+        assert_eq!(dem["threads"], threads, "{name}");
+        assert_eq!(
+            dem["threads_used"], threads,
+            "{name}: the sweep did not split"
+        );
+        (out, summary, dem)
+    };
+    let (reference, sa, da) = run(Mode::Monolithic, 1);
+    let series = Series::read(&reference);
+    assert_eq!(series.rows.len(), 300);
+    assert!(series.col("dem.contacts").iter().all(|c| *c > 100.0));
+    assert!(series.col("beam.w_mid").iter().any(|w| w.abs() > 1e-6));
+    assert!(
+        da["particles"].as_u64().unwrap() > 128,
+        "{}",
+        da["particles"]
+    );
+    let ta = std::fs::read(reference.join("timeseries.csv")).unwrap();
+    let frame =
+        |d: &Path| std::fs::read(d.join("frames").join("dem_particles_000003.vtp")).expect("frame");
+    let fa = frame(&reference);
+    for (mode, threads) in [
+        (Mode::Monolithic, 2),
+        (Mode::Coupled, 1),
+        (Mode::Coupled, 2),
+        (Mode::Coupled, 3),
+    ] {
+        let (out, sb, db) = run(mode, threads);
+        let what = format!("{mode:?}, {threads} DEM threads");
+        assert!(
+            ta == std::fs::read(out.join("timeseries.csv")).unwrap(),
+            "{what}: the time series differs from one thread, monolithic"
+        );
+        assert!(fa == frame(&out), "{what}: the particle frame differs");
+        for key in [
+            "energy",
+            "contacts",
+            "contacts_completed",
+            "walls",
+            "steps",
+            "rebuilds",
+        ] {
+            assert_eq!(da[key], db[key], "{what}: dem.json {key}");
+        }
+        assert_eq!(
+            sa["final"]["beam"], sb["final"]["beam"],
+            "{what}: the beam's figures"
+        );
+    }
+}
