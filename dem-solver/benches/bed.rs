@@ -1,6 +1,11 @@
-//! Throughput on the LAMMPS peer's settled 2D bed (`benches/data/`, see its README) with the
-//! peer's exact model: particle-steps per CPU-second on one core, memory per disk, for 1k, 10k
-//! and a 100k bed of ten copies of the settled 10k bed in ten boxes side by side.
+//! Throughput on the LAMMPS peer's settled 2D beds (`benches/data/`, see its README) with the
+//! peer's exact model: particle-steps per second and per CPU-second, memory per disk, for 1k,
+//! 10k and 100k disks. The 100k bed is poured and settled here by the same recipe as the peer's
+//! (radii uniform in [0.9, 1.1], areal density 1, g = 1, one box with walls and a floor, until
+//! the kinetic energy per disk is below 1e-6) and cached as a LAMMPS data file,
+//! `target/dem-beds/settled_100k.data`, so LAMMPS runs the very same bed (`in.bench -var tag
+//! 100k` in a folder with that file); `100k-tiles` is the former stand-in, ten copies of the
+//! settled 10k bed in ten boxes side by side.
 //!
 //! `cargo bench -p dem-solver --bench bed` (add `-- 1k 10k` to choose beds, `threads=1,2` for
 //! the thread counts, `rounds=5` for the repetitions). The thread counts are measured in
@@ -13,7 +18,9 @@ use dem_solver::Simulation;
 use dem_solver::body::DiskInit;
 use dem_solver::cli::{LammpsBed, parse_lammps};
 use dem_solver::contact_law::{ContactModel, Linear, LinearDamping, NormalModel};
-use std::path::Path;
+use dem_solver::packing::{LayerCount, LayerSpec, PackingKind, RadiusSpec, generate, snapshot};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 const DT: f64 = 2.25e-4;
@@ -49,8 +56,8 @@ fn load(name: &str) -> LammpsBed {
 }
 
 /// Ten copies of the settled 10k bed in ten boxes side by side (a wall between neighbours, as
-/// at the peer's box edges), so the 100k bed is as settled as the 10k one.
-fn bed_100k() -> (Vec<DiskInit>, Vec<f64>, f64) {
+/// at the peer's box edges): the stand-in for a 100k bed before one was settled.
+fn bed_100k_tiles() -> (Vec<DiskInit>, Vec<f64>, f64) {
     let b = load("settled_10k.data");
     let mut disks = Vec::new();
     for k in 0..10 {
@@ -61,6 +68,100 @@ fn bed_100k() -> (Vec<DiskInit>, Vec<f64>, f64) {
     }
     let sides = (0..=10).map(|k| k as f64 * b.xhi).collect();
     (disks, sides, b.yhi)
+}
+
+/// Disks of the 100k bed and its box width: the 10k bed's aspect (width 177.1 for 10k disks,
+/// 56.1 for 1k: the width grows as the square root of the count).
+const BED_100K: (usize, f64) = (100_000, 560.0);
+
+/// Where the settled 100k bed is cached.
+fn bed_100k_path() -> PathBuf {
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../target"));
+    target.join("dem-beds").join("settled_100k.data")
+}
+
+/// A bed as a LAMMPS `atom_style sphere` data file (`density` = mass over the sphere volume,
+/// so mass = pi r^2 for our areal density 1), with its velocities and spins; numbers in
+/// shortest round-trip form, so both codes read the same values.
+fn lammps_data(disks: &[DiskInit], xhi: f64, yhi: f64) -> String {
+    let mut t = format!(
+        "LAMMPS data file: a 2D bed poured and settled by dem-solver's bench\n\n{} atoms\n1 atom \
+         types\n\n0 {xhi} xlo xhi\n0 {yhi} ylo yhi\n-0.5 0.5 zlo zhi\n\nAtoms # sphere\n\n",
+        disks.len()
+    );
+    for (k, d) in disks.iter().enumerate() {
+        let rho = d.density * std::f64::consts::PI * d.radius * d.radius
+            / (4.0 / 3.0 * std::f64::consts::PI * d.radius.powi(3));
+        let _ = writeln!(
+            t,
+            "{} 1 {} {rho} {} {} 0 0 0 0",
+            k + 1,
+            2.0 * d.radius,
+            d.x,
+            d.y
+        );
+    }
+    t += "\nVelocities\n\n";
+    for (k, d) in disks.iter().enumerate() {
+        let _ = writeln!(t, "{} {} {} 0 0 0 {}", k + 1, d.vx, d.vy, d.omega);
+    }
+    t
+}
+
+/// The settled 100k bed: from the cache, else poured (a jittered lattice of disks at rest,
+/// seed 12345) and settled with the peer's model in one box (walls at 0 and the width, floor
+/// at 0) on `threads` threads at twice the bench's step (1/25 of the shortest contact, a third
+/// of the stable limit), until the kinetic energy per disk is below 1e-6; then cached.
+fn bed_100k(threads: usize) -> LammpsBed {
+    let path = bed_100k_path();
+    if let Ok(text) = std::fs::read_to_string(&path) {
+        return parse_lammps(&text).expect("cached 100k bed");
+    }
+    let (count, width) = BED_100K;
+    let spec = LayerSpec {
+        kind: PackingKind::Random,
+        seed: 12345,
+        x0: 0.0,
+        x1: width,
+        floor: 0.0,
+        count: LayerCount::Layers(count.div_ceil((width / 2.222).floor() as usize)),
+        radius: RadiusSpec::Uniform(0.9, 1.1),
+        density: 1.0,
+    };
+    let mut disks = generate(&spec);
+    disks.truncate(count);
+    let top = disks.iter().map(|d| d.y + d.radius).fold(0.0, f64::max);
+    let mut sim = bed(&disks, &[0.0, width], top);
+    sim.set_threads(threads).expect("threads");
+    let (clock, dt, n) = (Instant::now(), 2.0 * DT, count as f64);
+    eprintln!(
+        "100k: settling {count} disks in a box {width} wide (cached at {})",
+        path.display()
+    );
+    loop {
+        sim.advance(2000, dt);
+        sim.completed = Vec::new();
+        let (t, r) = sim.disks.kinetic_energy();
+        let ke = (t + r) / n;
+        eprintln!(
+            "100k: t = {:.1}, kinetic energy per disk {ke:.2e}, {} contacts, {:.0} s",
+            sim.time,
+            sim.contact_count(),
+            clock.elapsed().as_secs_f64()
+        );
+        assert!(sim.disks.is_finite(), "settling blew up");
+        if ke < 1e-6 && sim.contact_count() > 0 {
+            break;
+        }
+    }
+    let settled = snapshot(&sim);
+    let top = settled.iter().map(|d| d.y + d.radius).fold(0.0, f64::max);
+    let text = lammps_data(&settled, width, (1.2 * top).ceil());
+    std::fs::create_dir_all(path.parent().unwrap()).expect("cache folder");
+    std::fs::write(&path, &text).expect("cache the bed");
+    parse_lammps(&text).expect("the written bed")
 }
 
 /// CPU time of this process (all its threads), s, from `/proc/self/stat` (clock ticks): the
@@ -217,8 +318,19 @@ fn main() {
         );
     }
     if want("100k") {
-        let (d, sides, top) = bed_100k();
-        measure("100k", &d, (&sides, top), 400, &threads, rounds);
+        let b = bed_100k(*threads.iter().max().unwrap_or(&1));
+        measure(
+            "100k",
+            &b.disks,
+            (&[0.0, b.xhi], b.yhi),
+            400,
+            &threads,
+            rounds,
+        );
+    }
+    if args.iter().any(|a| *a == "100k-tiles") {
+        let (d, sides, top) = bed_100k_tiles();
+        measure("100kt", &d, (&sides, top), 400, &threads, rounds);
     }
     if let Some(kib) = peak_rss_kib() {
         println!(
