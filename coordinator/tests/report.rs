@@ -690,3 +690,144 @@ fn a_case_past_its_time_is_stopped_and_the_sweep_goes_on() {
         String::from_utf8_lossy(&leftover.stdout)
     );
 }
+
+/// A push-up's report draws the settled network above the peak's on one scale and the arch
+/// index over the load cycle; the frames are chosen by the settling's end and the summary's peak
+/// time.
+#[test]
+fn a_push_up_report_sets_the_settled_network_against_the_peak_and_follows_the_load_cycle() {
+    let dir = out_dir("push-up-pictures");
+    write(
+        &dir,
+        "scene.toml",
+        &format!("{SCENE}[study]\nkind = \"bending\"\nsettle_time = 0.25\n"),
+    );
+    write(
+        &dir,
+        "summary.json",
+        &summary(serde_json::json!({
+            "arch_index_peak_time_s": 0.52,
+            "arch_index_settled": 0.02,
+            "arch_index_peak": -0.05,
+        })),
+    );
+    // Load up from 0.3 s to its peak at 0.5 s, down to 0 at 0.9 s.
+    let mut csv = String::from("step,t,beam.w_mid,beam.load\n");
+    for i in 0..=100 {
+        let t = i as f64 * 0.01;
+        let load = if t < 0.3 {
+            0.0
+        } else if t <= 0.5 {
+            (t - 0.3) / 0.2
+        } else {
+            (1.0 - (t - 0.5) / 0.4).max(0.0)
+        };
+        let _ = writeln!(csv, "{i},{t},{},{load}", -1e-4 + 1e-4 * load);
+    }
+    write(&dir, "timeseries.csv", &csv);
+    write_frames(&dir, 10);
+    let mut arches = String::from(
+        "frame,t,arch_index,arch_index_error,strong_contacts,wall_thrust_n,beam_middle_share\n",
+    );
+    for k in 0..10 {
+        let t = k as f64 * 0.1;
+        let _ = writeln!(
+            arches,
+            "{k},{t},{},0.01,20,0.003,0.5",
+            0.02 - 0.01 * k as f64
+        );
+    }
+    write(&dir, "arches.csv", &arches);
+    let report = std::fs::read_to_string(write_report(&dir).unwrap()).unwrap();
+    let files = referenced_files(&dir, &report);
+    for stem in ["settled_vs_peak", "arches_load_cycle", "arches"] {
+        assert!(
+            files.contains(&dir.join("plots").join(format!("{stem}.png"))),
+            "{stem} missing:\n{report}"
+        );
+    }
+    // The settled frame is the last at or before 0.25 s (frame 2), the peak's the one nearest
+    // 0.52 s (frame 5); the arch figures name both.
+    let svg = std::fs::read_to_string(dir.join("plots/settled_vs_peak.svg")).unwrap();
+    assert!(
+        svg.contains("settled: t = 0.20000 s (frame 2), arch index +0.020"),
+        "settled title"
+    );
+    assert!(
+        svg.contains("push-up peak: t = 0.50000 s (frame 5), arch index -0.050"),
+        "peak title"
+    );
+    // The settled picture sits above the peak's: the PNG is two pictures tall.
+    let png = std::fs::read(dir.join("plots/settled_vs_peak.png")).unwrap();
+    let height = u32::from_be_bytes(png[20..24].try_into().unwrap());
+    let single = std::fs::read(dir.join("plots/force_chains_000000.png")).unwrap();
+    let one = u32::from_be_bytes(single[20..24].try_into().unwrap());
+    assert_eq!(height, 2 * one, "two pictures one above the other");
+    // The loop starts at the last settled frame (t = 0.2 s) and has 8 frames.
+    assert!(report.contains("8 frames from t = 0.20000 s"), "{report}");
+}
+
+/// A folder of sweeps: cases differing only in their seed are one point, the mean +- its
+/// standard error; the page draws the figures against the groups and each sweep's peak
+/// networks.
+#[test]
+fn a_folder_of_sweeps_gets_means_over_packings_with_their_errors() {
+    let dir = out_dir("collection");
+    let sweep = dir.join("rolling");
+    let mut csv = String::from(
+        "case,dem.contact.rolling_friction,dem.packing.seed,status,wall_time_s,throughput,\
+         figures.scene.arch_index_peak_time_s,figures.scene.arch_reversal,\
+         figures.scene.peak_deflection_m,figures.scene.stiffness_ratio\n",
+    );
+    let stiffness = [[1.0, 1.2, 1.1], [1.3, 1.3, 1.6]];
+    for (i, rolling) in [0.0, 0.3].iter().enumerate() {
+        for seed in 1..=3 {
+            let case = format!("case{}_r={rolling}_s={seed}", 3 * i + seed - 1);
+            let k = stiffness[i][seed - 1];
+            let _ = writeln!(csv, "{case},{rolling},{seed},ok,1,1,0.5,-0.1,0.001,{k}");
+            let folder = sweep.join(&case);
+            write(
+                &folder,
+                "scene.toml",
+                &format!(
+                    "[dem.packing]\nlayers = 6\nradius_range = [0.0008, 0.0012]\n\
+                     [dem.contact]\nrolling_friction = {rolling:?}\nfriction = 0.5\n"
+                ),
+            );
+            write(
+                &folder,
+                "summary.json",
+                &summary(serde_json::json!({ "arch_index_peak_time_s": 0.5 })),
+            );
+            write_frames(&folder, 10);
+        }
+    }
+    // A failed case is left out of the means.
+    let _ = writeln!(csv, "case9,0.3,4,failed: stopped,1,1,0.5,-0.1,0.001,50.0");
+    write(&sweep, "sweep.csv", &csv);
+    let report = std::fs::read_to_string(write_report(&dir).unwrap()).unwrap();
+    let files = referenced_files(&dir, &report);
+    for stem in ["collection_bending", "peak_networks_rolling"] {
+        assert!(
+            files.contains(&dir.join("plots").join(format!("{stem}.png"))),
+            "{stem} missing:\n{report}"
+        );
+    }
+    // Means over three packings with standard errors sd / sqrt 3: 1.1 +- 0.057735 and
+    // 1.4 +- 0.1; w/d = 1 mm / 2 mm.
+    assert!(
+        report.contains("| 1 | rolling | rolling_friction=0 | 3 | 6 | 2 | 0 | 0.50000 | - | 0.50000 +- 0 | 1.1000 +- 0.057735 |"),
+        "{report}"
+    );
+    assert!(
+        report.contains("| 2 | rolling | rolling_friction=0.3 | 3 | 6 | 2 | 0.30000 |"),
+        "{report}"
+    );
+    assert!(report.contains("1.4000 +- 0.10000"), "{report}");
+    let (m, e) = coordinator::post::report::mean_and_error(&[1.0, 1.2, 1.1]);
+    assert!((m - 1.1).abs() < 1e-12 && (e - 0.1 / 3f64.sqrt()).abs() < 1e-12);
+    // Both groups' peak frames, stacked.
+    let svg = std::fs::read_to_string(dir.join("plots/peak_networks_rolling.svg")).unwrap();
+    assert!(svg.contains("#1 rolling_friction=0: push-up peak, t = 0.50000 s"));
+    assert!(svg.contains("#2 rolling_friction=0.3: push-up peak"));
+}

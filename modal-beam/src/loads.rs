@@ -31,11 +31,57 @@ pub enum TimeFunction {
         #[serde(default)]
         phase: f64,
     },
+    /// A harmonic drive stepped in frequency (fem-solver's `stepped-sine`, the forced-vibration
+    /// study's drive): from `start`, each of `frequencies` (Hz) in turn for `dwell` s, the whole
+    /// list once per entry of `amplitudes` (default `[1]`); 0 before `start` and after the last
+    /// step. The phase runs on continuously across the steps, so the force does not jump within
+    /// a sweep.
+    SteppedSine {
+        /// When the first step begins, s.
+        start: f64,
+        /// How long each frequency is held, s.
+        dwell: f64,
+        /// The frequencies of one sweep, Hz, in order.
+        frequencies: Vec<f64>,
+        /// One sweep per amplitude, in order.
+        #[serde(default = "unit_amplitude")]
+        amplitudes: Vec<f64>,
+    },
     /// Piecewise linear through `[t, value]` pairs, held beyond the first and the last.
     Table {
         /// `[t (s), value]`, times strictly increasing.
         points: Vec<[f64; 2]>,
     },
+}
+
+fn unit_amplitude() -> Vec<f64> {
+    vec![1.0]
+}
+
+/// Where a stepped sine is at time `t`: `(step, amplitude, frequency, phase)`, the step numbered
+/// over all sweeps and the phase that of `sin`; `None` before the start or after the end. The
+/// same arithmetic as fem-solver's `stepped_sine_state` (the crates share no code; a test in
+/// `tests/tests/forced_vibration.rs` holds the two to the same bits).
+pub fn stepped_sine_state(
+    start: f64,
+    dwell: f64,
+    frequencies: &[f64],
+    amplitudes: &[f64],
+    t: f64,
+) -> Option<(usize, f64, f64, f64)> {
+    let n = frequencies.len();
+    if t < start || n == 0 || dwell <= 0.0 {
+        return None;
+    }
+    let k = ((t - start) / dwell).floor() as usize;
+    if k >= n * amplitudes.len() {
+        return None;
+    }
+    // The phase reached at the step's start: the sum over the earlier steps.
+    let before: f64 = (0..k).map(|j| frequencies[j % n]).sum::<f64>() * dwell;
+    let f = frequencies[k % n];
+    let phase = 2.0 * std::f64::consts::PI * (before + f * (t - start - k as f64 * dwell));
+    Some((k, amplitudes[k / n], f, phase))
 }
 
 impl TimeFunction {
@@ -47,6 +93,13 @@ impl TimeFunction {
             TimeFunction::Sine { frequency, phase } => {
                 (std::f64::consts::TAU * frequency * t + phase).sin()
             }
+            TimeFunction::SteppedSine {
+                start,
+                dwell,
+                frequencies,
+                amplitudes,
+            } => stepped_sine_state(*start, *dwell, frequencies, amplitudes, t)
+                .map_or(0.0, |(_, a, _, phase)| a * phase.sin()),
             TimeFunction::Table { points } => {
                 let i = points.partition_point(|p| p[0] <= t);
                 if i == 0 {
@@ -83,6 +136,34 @@ impl TimeFunction {
             TimeFunction::Sine { frequency, phase } => {
                 non_negative("frequency", *frequency)?;
                 finite("phase", *phase)
+            }
+            TimeFunction::SteppedSine {
+                start,
+                dwell,
+                frequencies,
+                amplitudes,
+            } => {
+                finite("start", *start)?;
+                positive("dwell", *dwell)?;
+                if frequencies.is_empty() {
+                    return Err(FieldError::new(
+                        "frequencies",
+                        "needs at least one frequency",
+                    ));
+                }
+                if amplitudes.is_empty() {
+                    return Err(FieldError::new(
+                        "amplitudes",
+                        "needs at least one amplitude",
+                    ));
+                }
+                for (i, f) in frequencies.iter().enumerate() {
+                    positive(&format!("frequencies[{i}]"), *f)?;
+                }
+                for (i, a) in amplitudes.iter().enumerate() {
+                    finite(&format!("amplitudes[{i}]"), *a)?;
+                }
+                Ok(())
             }
             TimeFunction::Table { points } => {
                 if points.is_empty() {

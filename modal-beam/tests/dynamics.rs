@@ -266,3 +266,106 @@ fn scene_loads_and_damping_keep_the_balance() {
         assert!(last > 0.0);
     }
 }
+
+#[test]
+fn a_stepped_sine_settles_on_the_damped_steady_state_at_each_step() {
+    // A midspan point force F a_k sin(phase) stepped through 0.8, 1.0 and 1.25 times the first
+    // frequency (the forced-vibration study's drive), 5 % damping in every mode. Each dwell is
+    // 40 first-mode periods, so the transient left by the step falls by exp(-0.05 * 2 pi * 30)
+    // = 8e-5 before the last 10 periods, where the response's amplitude at the drive's own phase
+    // (least squares on sin, cos and a constant) must equal the closed-form steady state
+    // F |sum_n phi_n(x0) phi_n(xp) / (w_n^2 - W^2 + 2 i zeta w_n W)| within 1e-3 (at 400 steps
+    // per first-mode period the sine's linearisation over a step costs about 1e-5, the transient
+    // 1e-4). The second sweep at twice the amplitude doubles every step's response.
+    let zeta = 0.05;
+    let ends = [End::Clamped, End::Clamped];
+    let b0 = beam(ends, 10, "");
+    let w1 = b0.modes()[0].omega;
+    let f1 = w1 / std::f64::consts::TAU;
+    let (x0, probe) = (0.5 * LENGTH, 0.3 * LENGTH);
+    let ratios = [0.8, 1.0, 1.25];
+    let freqs: Vec<f64> = ratios.iter().map(|r| r * f1).collect();
+    let dwell = 40.0 / f1;
+    let start_t = 0.1 / f1;
+    let amps = [1.0, 2.0];
+    let freq_list = freqs
+        .iter()
+        .map(|f| format!("{f:?}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let text = format!(
+        "damping_ratio = {zeta}\nprobes = [{probe}]\n[[beam.loads]]\nkind = \"point\"\nx = {x0}\nfy = 0.7\n\
+         time = {{ kind = \"stepped-sine\", start = {start_t:?}, dwell = {dwell:?}, frequencies = [{freq_list}], amplitudes = [1.0, 2.0] }}"
+    );
+    let mut b = beam(ends, 10, &text);
+    start(&mut b);
+    let dt = 1.0 / f1 / 400.0;
+    let steps = ((start_t + 6.0 * dwell) / dt).ceil() as usize;
+    // Per step of the drive: the normal equations of w = a sin + c cos + d over its last 10
+    // periods of the first mode.
+    let mut sums = vec![[0.0_f64; 9]; 6];
+    for k in 0..steps {
+        b.do_step(k as f64 * dt, dt).unwrap();
+        let t = (k + 1) as f64 * dt;
+        let Some((step, _, _, phase)) =
+            modal_beam::loads::stepped_sine_state(start_t, dwell, &freqs, &amps, t)
+        else {
+            continue;
+        };
+        if t - start_t - step as f64 * dwell < dwell - 10.0 / f1 {
+            continue;
+        }
+        let w = observable(&b, &format!("w_at_{probe}"));
+        let (s, c) = phase.sin_cos();
+        let e = &mut sums[step];
+        for (i, v) in [s * s, s * c, s, c * c, c, 1.0, s * w, c * w, w]
+            .iter()
+            .enumerate()
+        {
+            e[i] += v;
+        }
+    }
+    let mut measured = Vec::new();
+    for (step, e) in sums.iter().enumerate() {
+        // Solve the 3x3 symmetric system by Cramer's rule.
+        let m = [[e[0], e[1], e[2]], [e[1], e[3], e[4]], [e[2], e[4], e[5]]];
+        let r = [e[6], e[7], e[8]];
+        let det = |m: [[f64; 3]; 3]| {
+            m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+                - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+                + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+        };
+        let d = det(m);
+        let col = |j: usize| {
+            let mut mm = m;
+            for i in 0..3 {
+                mm[i][j] = r[i];
+            }
+            det(mm) / d
+        };
+        let amplitude = col(0).hypot(col(1));
+        let big_w = std::f64::consts::TAU * freqs[step % 3];
+        let (mut re, mut im) = (0.0, 0.0);
+        for mode in b0.modes() {
+            let g = mode.eval(x0, 0) * mode.eval(probe, 0);
+            let (a, c) = (
+                mode.omega * mode.omega - big_w * big_w,
+                2.0 * zeta * mode.omega * big_w,
+            );
+            re += g * a / (a * a + c * c);
+            im -= g * c / (a * a + c * c);
+        }
+        let exact = 0.7 * amps[step / 3] * re.hypot(im);
+        eprintln!("step {step}: {amplitude:e} m against {exact:e} m");
+        assert!(
+            (amplitude / exact - 1.0).abs() < 1e-3,
+            "step {step} ({} f1, amplitude {}): {amplitude} m against {exact} m",
+            ratios[step % 3],
+            amps[step / 3]
+        );
+        measured.push(amplitude);
+    }
+    for k in 0..3 {
+        assert!((measured[k + 3] / measured[k] - 2.0).abs() < 1e-3);
+    }
+}

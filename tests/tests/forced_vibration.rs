@@ -62,13 +62,41 @@ fn closed_form(modes: &[(f64, f64)], alpha: f64, f: f64, hz: f64) -> f64 {
 /// folds into the first). Measured: -0.11 % and -0.06 %.
 #[test]
 fn the_bare_beams_resonance_is_the_damped_beams_closed_form() {
-    let s = run_scene(
-        BARE,
-        Mode::Monolithic,
-        &temp_dir("forced-bare"),
-        &[] as &[&str],
-        None,
-    );
+    check_bare_resonance("forced-bare", &[]);
+}
+
+/// The same drive on modal-beam (20 closed-form modes, each stepped by generalized-alpha with
+/// rho_inf = 0 as the scene's `scheme` says, Rayleigh damping exact per mode): the modal force
+/// of each mode is the mode shape at the load point times the stepped-sine load. Same closed
+/// form, same tolerances and for the same reasons (the per-mode generalized-alpha has
+/// fem-solver's period error).
+#[test]
+fn the_modal_beams_bare_resonance_is_the_damped_beams_closed_form() {
+    check_bare_resonance("forced-bare-modal", &["beam.solver=\"modal-beam\""]);
+}
+
+/// Both beams read the stepped sine of one `[[beam.loads]]` table as the same function of time,
+/// to the bit (the crates share no code), including across steps and sweeps and outside them.
+#[test]
+fn both_beams_read_the_stepped_sine_alike() {
+    let (start, dwell) = (0.3, 0.13);
+    let (freqs, amps) = ([36.0, 41.5, 44.0, 52.0], [0.002, 0.01, 0.03]);
+    for k in 0..20_000 {
+        let t = 0.25 + k as f64 * 1.7e-4;
+        let fem = fem_solver::config::stepped_sine_state(start, dwell, &freqs, &amps, t);
+        let modal = modal_beam::loads::stepped_sine_state(start, dwell, &freqs, &amps, t);
+        assert_eq!(
+            fem.map(|(k, a, f, p)| (k, a.to_bits(), f.to_bits(), p.to_bits())),
+            modal.map(|(k, a, f, p)| (k, a.to_bits(), f.to_bits(), p.to_bits())),
+            "t = {t}"
+        );
+    }
+}
+
+/// Run the bare strip's stepped sine (`sets` on top, output in `temp_dir(name)`) and hold its
+/// resonance, peak, every step and the fitted damping to the closed form.
+fn check_bare_resonance(name: &str, sets: &[&str]) {
+    let s = run_scene(BARE, Mode::Monolithic, &temp_dir(name), sets, None);
     let fig = &s["figures"]["scene"];
     let sweep = &fig["sweeps"][0];
     let measured_f = sweep["resonance_frequency_hz"]
@@ -86,6 +114,7 @@ fn the_bare_beams_resonance_is_the_damped_beams_closed_form() {
         }
     }
     let (ef, ea) = (measured_f / best_f - 1.0, measured_a / best_a - 1.0);
+    eprintln!("{name}: resonance {ef:+.2e}, peak {ea:+.2e} against the closed form");
     assert!(
         ef.abs() < 3e-3,
         "resonance {measured_f} Hz against the closed form's {best_f} Hz ({ef:.2e})"
@@ -96,8 +125,8 @@ fn the_bare_beams_resonance_is_the_damped_beams_closed_form() {
     );
     // Each step's amplitude on the closed-form curve too, within 1.5 % (the steps off the peak
     // carry more of the transient: the dwell is 6 decay times).
-    let csv = std::fs::read_to_string(temp_dir_path("forced-bare").join("resonance.csv"))
-        .expect("resonance.csv");
+    let csv =
+        std::fs::read_to_string(temp_dir_path(name).join("resonance.csv")).expect("resonance.csv");
     for line in csv.lines().skip(1) {
         let v: Vec<f64> = line.split(',').map(|c| c.parse().unwrap()).collect();
         let exact = closed_form(&modes, alpha, force, v[2]);

@@ -372,3 +372,55 @@ pub(super) fn draw_colour_bar<DB: DrawingBackend>(
 pub fn force_chains(picture: &ForceChains, stem: &Path) -> Result<Vec<PathBuf>, PlotError> {
     render(picture, stem)
 }
+
+/// Force-chain pictures one above the other on one force scale, so a pair (settled and pushed
+/// up, rolling resistance off and on) can be read side by side: each keeps its own title and
+/// colour bar; the scale is the largest force over all of them unless one is given.
+#[derive(Debug, Clone, Default)]
+pub struct ChainsStack {
+    /// The pictures, top to bottom.
+    pub pictures: Vec<ForceChains>,
+}
+
+impl ChainsStack {
+    /// The pictures with their force scale set to the largest force of any of them (if none of
+    /// them sets its own).
+    pub fn on_one_scale(mut pictures: Vec<ForceChains>) -> ChainsStack {
+        let scale = pictures
+            .iter()
+            .flat_map(|p| p.contacts.iter().map(|c| c.normal_force.abs()))
+            .fold(0.0, f64::max);
+        for p in &mut pictures {
+            if p.force_scale_n <= 0.0 && scale > 0.0 {
+                p.force_scale_n = scale;
+            }
+        }
+        ChainsStack { pictures }
+    }
+}
+
+impl Figure for ChainsStack {
+    fn size(&self) -> (u32, u32) {
+        let height = self.pictures.iter().map(|p| p.size().1).sum::<u32>();
+        (PICTURE_WIDTH, height.max(1))
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn {
+        let mut rest = root.clone();
+        for (k, p) in self.pictures.iter().enumerate() {
+            if k + 1 == self.pictures.len() {
+                p.draw(&rest)?;
+            } else {
+                let (top, bottom) = rest.split_vertically(p.size().1);
+                p.draw(&top)?;
+                rest = bottom;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Draw force-chain pictures stacked on one scale to `stem.svg` and `stem.png`.
+pub fn force_chains_stack(stack: &ChainsStack, stem: &Path) -> Result<Vec<PathBuf>, PlotError> {
+    render(stack, stem)
+}

@@ -5,6 +5,7 @@
 //! left to the viewer's fonts) and as PNG (for viewers that do not show SVG). The PNG's text is
 //! rendered with DejaVu Sans embedded in the program, so no system font library is needed.
 
+mod bars;
 mod chains;
 mod front;
 
@@ -16,6 +17,7 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
+pub use bars::*;
 pub use chains::*;
 pub use front::*;
 

@@ -259,3 +259,70 @@ pub(super) fn frame_counts(f: &Frame) -> String {
         number(max)
     )
 }
+
+/// A push-up (`bending` study): the force network of the last frame of the settling above the
+/// one nearest the push-up's turning point (`figures.scene.arch_index_peak_time_s`), on one force
+/// scale, with both frames' arch index.
+pub(super) fn settled_and_peak_section(
+    page: &mut Page,
+    summary: Option<&serde_json::Value>,
+) -> Result<(), ReportError> {
+    let Some(peak_t) = scene_figure(summary, "arch_index_peak_time_s") else {
+        return Ok(());
+    };
+    let Some(settle) = std::fs::read_to_string(page.dir.join("scene.toml"))
+        .ok()
+        .and_then(|t| t.parse::<toml::Table>().ok())
+        .and_then(|t| t.get("study")?.get("settle_time")?.as_float())
+    else {
+        return Ok(());
+    };
+    let Ok(index) = frame_index(&page.dir) else {
+        return Ok(());
+    };
+    let settled = index.iter().rev().find(|f| f.1 <= settle).copied();
+    let peak = index
+        .iter()
+        .min_by(|a, b| (a.1 - peak_t).abs().total_cmp(&(b.1 - peak_t).abs()))
+        .copied();
+    let (Some(settled), Some(peak)) = (settled, peak) else {
+        return Ok(());
+    };
+    let dir = page.dir.clone();
+    let mut notes = Vec::new();
+    let arch =
+        |key: &str| scene_figure(summary, key).map_or("-".to_string(), |v| format!("{v:+.3}"));
+    let pictures: Vec<ForceChains> = [
+        (settled, "settled", arch("arch_index_settled")),
+        (peak, "push-up peak", arch("arch_index_peak")),
+    ]
+    .into_iter()
+    .map(|((n, t), what, a)| {
+        let f = read_frame(&dir, n, t, &mut notes);
+        ForceChains {
+            title: format!("{what}: t = {} s (frame {n}), arch index {a}", number(t)),
+            disks: f.disks,
+            contacts: f.contacts,
+            beam: f.beam,
+            force_scale_n: 0.0,
+        }
+    })
+    .collect();
+    page.notes.extend(notes);
+    if pictures.iter().all(|p| p.contacts.is_empty()) {
+        return Ok(());
+    }
+    page.section("Settled against the push-up's peak");
+    page.text(
+        "The strong network's arches of the settled layer (a vault onto the walls if its arch \
+         index is positive) against those at the push-up's turning point (negative: leaning on \
+         the beam's middle), one above the other on one force scale.",
+    );
+    let stack = plot::ChainsStack::on_one_scale(pictures);
+    let files = plot::force_chains_stack(&stack, &page.plot_stem("settled_vs_peak"))?;
+    page.image(
+        "Force networks settled (top) and at the push-up's peak (bottom)",
+        &files,
+    );
+    Ok(())
+}

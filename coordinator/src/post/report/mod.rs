@@ -4,6 +4,7 @@
 //! `frames/`), so it can be written for any run after the fact, including one that stopped early:
 //! whatever is missing is listed at the top and the rest is still shown.
 
+mod collection;
 mod frames;
 mod series;
 
@@ -15,6 +16,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+pub use collection::{Group, groups_of, is_collection, mean_and_error, write_collection};
 pub use frames::*;
 use series::*;
 
@@ -195,10 +197,15 @@ pub(super) fn scene_figure(summary: Option<&serde_json::Value>, key: &str) -> Op
     summary?.get("figures")?.get("scene")?.get(key)?.as_f64()
 }
 
-/// Write `dir/report.md` and its plots in `dir/plots/`; returns the report's path.
+/// Write `dir/report.md` and its plots in `dir/plots/`; returns the report's path. A folder that
+/// holds no run but sweeps (subfolders with a `sweep.csv`) gets the collection's page
+/// ([`write_collection`]).
 pub fn write_report(dir: &Path) -> Result<PathBuf, ReportError> {
     let has = |name: &str| dir.join(name).is_file();
     if !has("scene.toml") && !has("summary.json") && !has("timeseries.csv") {
+        if is_collection(dir) {
+            return write_collection(dir);
+        }
         return Err(ReportError::NotAnOutputFolder(dir.to_path_buf()));
     }
     let mut page = Page {
@@ -217,6 +224,7 @@ pub fn write_report(dir: &Path) -> Result<PathBuf, ReportError> {
     }
     resonance_section(&mut page, summary.as_ref())?;
     arches_section(&mut page)?;
+    settled_and_peak_section(&mut page, summary.as_ref())?;
     frames_section(&mut page)?;
     let path = dir.join("report.md");
     std::fs::write(&path, assemble(&page, summary.as_ref()))

@@ -673,5 +673,85 @@ pub(super) fn arches_section(page: &mut Page) -> Result<(), ReportError> {
         "The arch measure per frame (arches.csv; docs/report.md, \"Arches\")",
         &files,
     );
+    arches_over_the_load_cycle(page, &t, &a, &e)?;
+    Ok(())
+}
+
+/// The value of column `y` at the row of `series` nearest each of `at` (the rows' `t`).
+fn nearest_rows(series: &Table, y: &str, at: &[f64]) -> Option<Vec<f64>> {
+    let (t, v) = (series.numbers("t")?, series.numbers(y)?);
+    if t.is_empty() {
+        return None;
+    }
+    Some(
+        at.iter()
+            .map(|&x| {
+                let i = t.partition_point(|&ti| ti < x).min(t.len() - 1);
+                let j = if i > 0 && (t[i - 1] - x).abs() < (t[i] - x).abs() {
+                    i - 1
+                } else {
+                    i
+                };
+                v[j]
+            })
+            .collect(),
+    )
+}
+
+/// A push-up's arch index against its load, frame by frame in time order (the loop over the
+/// load cycle: rising load, then falling), with its one-standard-error band, after the settling.
+fn arches_over_the_load_cycle(
+    page: &mut Page,
+    t: &[f64],
+    a: &[f64],
+    e: &[f64],
+) -> Result<(), ReportError> {
+    let phases = Phases::read(&page.dir);
+    let Ok(series) = Table::read(&page.dir.join("timeseries.csv")) else {
+        return Ok(());
+    };
+    if !phases.bends(&series) {
+        return Ok(());
+    }
+    let Some(load) = nearest_rows(&series, "beam.load", t) else {
+        return Ok(());
+    };
+    let settle = phases.settle_time.unwrap_or(f64::NEG_INFINITY);
+    // From the last frame of the settling on, so the loop starts at the settled state.
+    let first = t.iter().rposition(|&ti| ti <= settle).unwrap_or(0);
+    let keep = |v: &[f64]| v[first..].to_vec();
+    let (t, a, e, p) = (keep(t), keep(a), keep(e), keep(&load));
+    if t.len() < 2 {
+        return Ok(());
+    }
+    let turn = p
+        .iter()
+        .enumerate()
+        .max_by(|x, y| x.1.abs().total_cmp(&y.1.abs()))
+        .map_or(0, |(i, _)| i);
+    let up: Vec<f64> = a.iter().zip(&e).map(|(a, e)| a + e).collect();
+    let down: Vec<f64> = a.iter().zip(&e).map(|(a, e)| a - e).collect();
+    let plot = LinePlot {
+        title: "Arch index over the push-up's load cycle (after the settling)".into(),
+        x_label: "push-up load (N)".into(),
+        y_label: "arch index".into(),
+        series: vec![
+            Series::new("loading", &p[..=turn], &a[..=turn]),
+            Series::new("unloading", &p[turn..], &a[turn..]),
+            Series::new("+ 1 standard error", &p, &up),
+            Series::new("- 1 standard error", &p, &down),
+        ],
+        markers: Vec::new(),
+    };
+    let files = plot::line_plot(&plot, &page.plot_stem("arches_load_cycle"))?;
+    page.image(
+        &format!(
+            "Arch index against the push-up load, {} frames from t = {} s (negative: the arches \
+             lean on the beam's middle)",
+            t.len(),
+            number(t[0])
+        ),
+        &files,
+    );
     Ok(())
 }

@@ -1,0 +1,400 @@
+//! A folder of sweeps (`DIR/<sweep>/sweep.csv`, each written by `coordinator sweep`): one page
+//! that sets their cases side by side. Cases that differ only in a parameter whose name ends in
+//! `seed` (the packing) are one point: the mean over them with its standard error (standard
+//! deviation over the packings / sqrt n), so every point carries its scatter between packings.
+
+use super::*;
+
+/// The figures drawn, grouped into one image each, when any case has them: the bending study's
+/// stiffness against its arches, and the free vibration's frequency.
+/// A drawn figure: its name in `figures.scene`, its axis label, its reference line.
+type Drawn = (&'static str, &'static str, Option<f64>);
+
+/// An image: its file stem, its title, its panels.
+type Image = (&'static str, &'static str, &'static [Drawn]);
+
+const IMAGES: [Image; 2] = [
+    (
+        "collection_bending",
+        "Push-up: stiffness against the bare beam, and the arches (mean over packings +- 1 s.e.)",
+        &[
+            ("stiffness_ratio", "stiffness / bare beam", Some(1.0)),
+            ("arch_reversal", "arch reversal (peak - settled)", Some(0.0)),
+            ("arch_index_peak", "arch index at the peak", Some(0.0)),
+        ],
+    ),
+    (
+        "collection_free",
+        "Free vibration: first frequency against the mass-loaded beam (mean over packings +- 1 s.e.)",
+        &[
+            ("frequency_ratio", "f1 / mass-loaded", Some(1.0)),
+            ("layer_mass_kg", "layer mass (kg)", None),
+        ],
+    ),
+];
+
+/// The figures tabulated (besides those drawn).
+const TABLED: [&str; 9] = [
+    "stiffness_ratio",
+    "arch_index_settled",
+    "arch_index_peak",
+    "arch_reversal",
+    "wall_thrust_peak_n",
+    "peak_deflection_m",
+    "frequency_ratio",
+    "first_frequency_hz",
+    "layer_mass_kg",
+];
+
+/// Whether `dir` holds sweeps rather than a run: some subfolder has a `sweep.csv`.
+pub fn is_collection(dir: &Path) -> bool {
+    !sweep_folders(dir).is_empty()
+}
+
+fn sweep_folders(dir: &Path) -> Vec<PathBuf> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut out: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.join("sweep.csv").is_file())
+        .collect();
+    out.sort();
+    out
+}
+
+/// One point of the page: the cases of a sweep that differ only in their packing.
+#[derive(Debug, Clone)]
+pub struct Group {
+    /// The sweep's folder name.
+    pub sweep: String,
+    /// The non-seed parameters' values, `key=value`.
+    pub values: Vec<String>,
+    /// The cases' folders (status `ok` only), in the sweep's order.
+    pub cases: Vec<PathBuf>,
+    /// Per tabulated figure, the cases' values.
+    pub figures: BTreeMap<String, Vec<f64>>,
+}
+
+/// Mean and standard error of the mean (NaN with fewer than two values).
+pub fn mean_and_error(values: &[f64]) -> (f64, f64) {
+    let v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    let n = v.len() as f64;
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let mean = v.iter().sum::<f64>() / n;
+    if v.len() < 2 {
+        return (mean, f64::NAN);
+    }
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, (var / n).sqrt())
+}
+
+/// A parameter value as a label shows it: short values whole, long ones (a whole load table)
+/// cut.
+fn short_value(v: &str) -> String {
+    let v = v.trim_matches('"');
+    if v.chars().count() <= 24 {
+        v.to_string()
+    } else {
+        format!("{}...", v.chars().take(21).collect::<String>())
+    }
+}
+
+/// The groups of one sweep folder, from its `sweep.csv` (parameters are the columns between
+/// `case` and `status`).
+pub fn groups_of(sweep: &Path) -> Vec<Group> {
+    let Ok(table) = Table::read(&sweep.join("sweep.csv")) else {
+        return Vec::new();
+    };
+    let Some(status_col) = table.columns.iter().position(|c| c == "status") else {
+        return Vec::new();
+    };
+    let params: Vec<(usize, &str)> = (1..status_col)
+        .map(|i| (i, table.columns[i].as_str()))
+        .filter(|(_, k)| !k.ends_with("seed"))
+        .collect();
+    let name = sweep
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let mut groups: Vec<Group> = Vec::new();
+    for row in &table.rows {
+        if row[status_col] != "ok" {
+            continue;
+        }
+        let values: Vec<String> = params
+            .iter()
+            .map(|(i, k)| {
+                let key = k.rsplit('.').next().unwrap_or(k);
+                format!("{key}={}", short_value(&row[*i]))
+            })
+            .collect();
+        let at = match groups.iter().position(|g| g.values == values) {
+            Some(at) => at,
+            None => {
+                groups.push(Group {
+                    sweep: name.clone(),
+                    values: values.clone(),
+                    cases: Vec::new(),
+                    figures: BTreeMap::new(),
+                });
+                groups.len() - 1
+            }
+        };
+        let g = &mut groups[at];
+        g.cases.push(sweep.join(&row[0]));
+        for f in TABLED
+            .iter()
+            .chain(IMAGES.iter().flat_map(|i| i.2.iter().map(|p| &p.0)))
+        {
+            let col = format!("figures.scene.{f}");
+            if let Some(i) = table.columns.iter().position(|c| *c == col)
+                && let Ok(v) = row[i].parse::<f64>()
+            {
+                let list = g.figures.entry(f.to_string()).or_default();
+                if list.len() < g.cases.len() {
+                    list.push(v);
+                }
+            }
+        }
+    }
+    groups
+}
+
+/// What a case's scene says about its layer: rows, mean grain diameter (m), rolling and sliding
+/// friction, contact stiffness.
+type Layer = (
+    Option<f64>,
+    Option<f64>,
+    Option<f64>,
+    Option<f64>,
+    Option<f64>,
+);
+
+/// The layer of `case` (its `scene.toml`).
+fn layer_of(case: &Path) -> Layer {
+    let table: Option<toml::Table> = std::fs::read_to_string(case.join("scene.toml"))
+        .ok()
+        .and_then(|t| t.parse().ok());
+    let dem = table.as_ref().and_then(|t| t.get("dem"));
+    let num = |v: Option<&toml::Value>| {
+        v.and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
+    };
+    let packing = dem.and_then(|d| d.get("packing"));
+    let contact = dem.and_then(|d| d.get("contact"));
+    let diameter = packing.and_then(|p| {
+        if let Some(r) = num(p.get("radius")) {
+            return Some(2.0 * r);
+        }
+        let r = p.get("radius_range")?.as_array()?;
+        Some(num(r.first())? + num(r.get(1))?)
+    });
+    (
+        num(packing.and_then(|p| p.get("layers"))),
+        diameter,
+        num(contact.and_then(|c| c.get("rolling_friction"))),
+        num(contact.and_then(|c| c.get("friction"))),
+        num(contact.and_then(|c| c.get("normal_stiffness"))),
+    )
+}
+
+fn pm(values: Option<&Vec<f64>>, scale: f64) -> String {
+    match values {
+        None => "-".into(),
+        Some(v) => {
+            let (m, e) = mean_and_error(v);
+            if e.is_finite() {
+                format!("{} +- {}", number(m * scale), number(e * scale))
+            } else {
+                number(m * scale)
+            }
+        }
+    }
+}
+
+/// Write `dir/report.md` for a folder of sweeps: a table of every group (its layer, its
+/// figures as mean +- standard error over packings), the figures drawn against the group's
+/// number, and for each sweep of push-ups the force networks at the push-up's peak of the
+/// first packing of each group, stacked on one force scale.
+pub fn write_collection(dir: &Path) -> Result<PathBuf, ReportError> {
+    let mut page = Page {
+        dir: dir.to_path_buf(),
+        notes: Vec::new(),
+        body: String::new(),
+    };
+    let sweeps = sweep_folders(dir);
+    let groups: Vec<Group> = sweeps.iter().flat_map(|s| groups_of(s)).collect();
+    page.section("Cases");
+    page.text(&format!(
+        "{} sweeps, {} groups of cases that differ only in the packing (seed). Each figure is \
+         the mean over the group's packings +- its standard error (standard deviation / sqrt n; \
+         `n` the packings). `w/d` is the push-up's peak midspan deflection over the mean grain \
+         diameter.",
+        sweeps.len(),
+        groups.len()
+    ));
+    let mut md = String::from(
+        "| # | sweep | parameters | n | rows | grain d (mm) | rolling | friction | kn (N/m) | w/d | \
+         stiffness ratio | arch settled | arch peak | arch reversal | wall thrust peak (mN) | \
+         f1 / mass-loaded | f1 (Hz) | layer mass (g) |\n|",
+    );
+    md.push_str(&"---|".repeat(18));
+    md.push('\n');
+    for (k, g) in groups.iter().enumerate() {
+        let (rows, d, rolling, friction, kn) = g
+            .cases
+            .first()
+            .map_or((None, None, None, None, None), |c| layer_of(c));
+        let opt = |v: Option<f64>| v.map_or("-".to_string(), number);
+        let w_over_d = match (g.figures.get("peak_deflection_m"), d) {
+            (Some(w), Some(d)) => pm(Some(&w.iter().map(|w| w / d).collect()), 1.0),
+            _ => "-".into(),
+        };
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            k + 1,
+            escape(&g.sweep),
+            escape(&g.values.join(", ")),
+            g.cases.len(),
+            opt(rows),
+            opt(d.map(|d| d * 1e3)),
+            opt(rolling),
+            opt(friction),
+            opt(kn),
+            w_over_d,
+            pm(g.figures.get("stiffness_ratio"), 1.0),
+            pm(g.figures.get("arch_index_settled"), 1.0),
+            pm(g.figures.get("arch_index_peak"), 1.0),
+            pm(g.figures.get("arch_reversal"), 1.0),
+            pm(g.figures.get("wall_thrust_peak_n"), 1e3),
+            pm(g.figures.get("frequency_ratio"), 1.0),
+            pm(g.figures.get("first_frequency_hz"), 1.0),
+            pm(g.figures.get("layer_mass_kg"), 1e3),
+        );
+    }
+    page.body.push_str(&md);
+    page.body.push('\n');
+    for (stem, title, panels) in IMAGES {
+        let panels: Vec<plot::BarPanel> = panels
+            .iter()
+            .filter_map(|(figure, label, reference)| {
+                let points: Vec<(usize, f64, f64)> = groups
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(k, g)| {
+                        let (m, e) = mean_and_error(g.figures.get(*figure)?);
+                        m.is_finite().then_some((k + 1, m, e))
+                    })
+                    .collect();
+                (!points.is_empty()).then(|| plot::BarPanel {
+                    y_label: label.to_string(),
+                    points,
+                    reference: *reference,
+                })
+            })
+            .collect();
+        if panels.is_empty() {
+            continue;
+        }
+        let figure = plot::ErrorBarPlot {
+            title: title.to_string(),
+            x_label: "group # (the table above)".into(),
+            panels,
+        };
+        let files = plot::error_bar_plot(&figure, &page.plot_stem(stem))?;
+        page.image(title, &files);
+    }
+    peak_networks(&mut page, &sweeps, &groups)?;
+    let path = dir.join("report.md");
+    let mut out = format!("# Report: sweeps in `{}`\n", dir.display());
+    if !page.notes.is_empty() {
+        out.push_str("\n## Missing or partial data\n\n");
+        for n in &page.notes {
+            let _ = writeln!(out, "- {n}");
+        }
+    }
+    out.push_str(&page.body);
+    std::fs::write(&path, out).map_err(|e| ReportError::Io(format!("{}: {e}", path.display())))?;
+    Ok(path)
+}
+
+/// The frame of `case` nearest its push-up's peak (`figures.scene.arch_index_peak_time_s`).
+fn peak_frame(case: &Path, notes: &mut Vec<String>) -> Option<Frame> {
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(case.join("summary.json")).ok()?).ok()?;
+    let t = scene_figure(Some(&summary), "arch_index_peak_time_s")?;
+    let index = frame_index(case).ok()?;
+    let &(n, tf) = index
+        .iter()
+        .min_by(|a, b| (a.1 - t).abs().total_cmp(&(b.1 - t).abs()))?;
+    Some(read_frame(case, n, tf, notes))
+}
+
+fn peak_networks(page: &mut Page, sweeps: &[PathBuf], groups: &[Group]) -> Result<(), ReportError> {
+    let mut first = true;
+    for sweep in sweeps {
+        let name = sweep
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let mine: Vec<(usize, &Group)> = groups
+            .iter()
+            .enumerate()
+            .filter(|(_, g)| g.sweep == name)
+            .collect();
+        let picks = evenly_spaced(mine.len(), MAX_PICTURES);
+        let mut notes = Vec::new();
+        let pictures: Vec<ForceChains> = picks
+            .iter()
+            .filter_map(|&i| {
+                let (k, g) = mine[i];
+                let case = g.cases.first()?;
+                let f = peak_frame(case, &mut notes)?;
+                let label = if g.values.is_empty() {
+                    g.sweep.clone()
+                } else {
+                    g.values.join(", ")
+                };
+                Some(ForceChains {
+                    title: format!(
+                        "#{} {label}: push-up peak, t = {} s ({})",
+                        k + 1,
+                        number(f.t),
+                        case.file_name()
+                            .map(|n| n.to_string_lossy().into_owned())
+                            .unwrap_or_default()
+                    ),
+                    disks: f.disks,
+                    contacts: f.contacts,
+                    beam: f.beam,
+                    force_scale_n: 0.0,
+                })
+            })
+            .collect();
+        page.notes.extend(notes);
+        if pictures.is_empty() {
+            continue;
+        }
+        if first {
+            page.section("Force networks at the push-up's peak");
+            page.text(
+                "Per sweep, the first packing of each group at the frame nearest the push-up's \
+                 turning point, one above the other on one force scale.",
+            );
+            first = false;
+        }
+        let stack = plot::ChainsStack::on_one_scale(pictures);
+        let files = plot::force_chains_stack(
+            &stack,
+            &page.plot_stem(&format!(
+                "peak_networks_{}",
+                crate::post::sweep::folder_safe(&name)
+            )),
+        )?;
+        page.image(&format!("{name}: force networks at the peak"), &files);
+    }
+    Ok(())
+}
