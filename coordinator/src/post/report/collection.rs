@@ -46,6 +46,11 @@ const TABLED: [&str; 9] = [
     "layer_mass_kg",
 ];
 
+/// The axis label of an image's headline figure.
+fn figures_label(figures: &[Drawn]) -> &'static str {
+    figures.first().map_or("", |f| f.1)
+}
+
 /// Whether `dir` holds sweeps rather than a run: some subfolder has a `sweep.csv`.
 pub fn is_collection(dir: &Path) -> bool {
     !sweep_folders(dir).is_empty()
@@ -91,15 +96,57 @@ pub fn mean_and_error(values: &[f64]) -> (f64, f64) {
     (mean, (var / n).sqrt())
 }
 
-/// A parameter value as a label shows it: short values whole, long ones (a whole load table)
-/// cut.
-fn short_value(v: &str) -> String {
-    let v = v.trim_matches('"');
-    if v.chars().count() <= 24 {
-        v.to_string()
-    } else {
-        format!("{}...", v.chars().take(21).collect::<String>())
+/// Labels for the values of one parameter: short values whole; long ones (a whole load table)
+/// by what sets them apart, the part between their common beginning and end, widened to whole
+/// `key=value` items (`...fy=0.25...`).
+pub fn short_values(values: &[&str]) -> Vec<String> {
+    let trimmed: Vec<&str> = values.iter().map(|v| v.trim_matches('"')).collect();
+    let mut distinct: Vec<&str> = trimmed.clone();
+    distinct.sort_unstable();
+    distinct.dedup();
+    let long = trimmed.iter().any(|v| v.chars().count() > 24);
+    if !long {
+        return trimmed.iter().map(|v| v.to_string()).collect();
     }
+    if distinct.len() < 2 {
+        return trimmed
+            .iter()
+            .map(|v| format!("{}...", v.chars().take(21).collect::<String>()))
+            .collect();
+    }
+    let first = distinct[0].as_bytes();
+    let prefix = distinct
+        .iter()
+        .map(|v| v.bytes().zip(first).take_while(|(a, b)| a == *b).count())
+        .min()
+        .unwrap_or(0);
+    let suffix = distinct
+        .iter()
+        .map(|v| {
+            v.bytes()
+                .rev()
+                .zip(first.iter().rev())
+                .take_while(|(a, b)| a == *b)
+                .count()
+        })
+        .min()
+        .unwrap_or(0);
+    let separator = |c: u8| b";,{}[] ".contains(&c);
+    trimmed
+        .iter()
+        .map(|v| {
+            let b = v.as_bytes();
+            let mut start = prefix.min(b.len());
+            while start > 0 && !separator(b[start - 1]) {
+                start -= 1;
+            }
+            let mut end = b.len().saturating_sub(suffix).max(start);
+            while end < b.len() && !separator(b[end]) {
+                end += 1;
+            }
+            format!("...{}...", String::from_utf8_lossy(&b[start..end]))
+        })
+        .collect()
 }
 
 /// The groups of one sweep folder, from its `sweep.csv` (parameters are the columns between
@@ -119,21 +166,30 @@ pub fn groups_of(sweep: &Path) -> Vec<Group> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
+    let labels: Vec<Vec<String>> = params
+        .iter()
+        .map(|(i, k)| {
+            let key = k.rsplit('.').next().unwrap_or(k);
+            let column: Vec<&str> = table.rows.iter().map(|r| r[*i].as_str()).collect();
+            short_values(&column)
+                .into_iter()
+                .map(|v| format!("{key}={v}"))
+                .collect()
+        })
+        .collect();
     let mut groups: Vec<Group> = Vec::new();
-    for row in &table.rows {
+    let mut keys: Vec<Vec<&str>> = Vec::new();
+    for (r, row) in table.rows.iter().enumerate() {
         if row[status_col] != "ok" {
             continue;
         }
-        let values: Vec<String> = params
-            .iter()
-            .map(|(i, k)| {
-                let key = k.rsplit('.').next().unwrap_or(k);
-                format!("{key}={}", short_value(&row[*i]))
-            })
-            .collect();
-        let at = match groups.iter().position(|g| g.values == values) {
+        // Grouped by the whole values, labelled by the short ones.
+        let key: Vec<&str> = params.iter().map(|(i, _)| row[*i].as_str()).collect();
+        let values: Vec<String> = labels.iter().map(|l| l[r].clone()).collect();
+        let at = match keys.iter().position(|k| *k == key) {
             Some(at) => at,
             None => {
+                keys.push(key);
                 groups.push(Group {
                     sweep: name.clone(),
                     values: values.clone(),
@@ -277,8 +333,8 @@ pub fn write_collection(dir: &Path) -> Result<PathBuf, ReportError> {
     }
     page.body.push_str(&md);
     page.body.push('\n');
-    for (stem, title, panels) in IMAGES {
-        let panels: Vec<plot::BarPanel> = panels
+    for (stem, title, figures) in IMAGES {
+        let panels: Vec<plot::BarPanel> = figures
             .iter()
             .filter_map(|(figure, label, reference)| {
                 let points: Vec<(usize, f64, f64)> = groups
@@ -296,7 +352,12 @@ pub fn write_collection(dir: &Path) -> Result<PathBuf, ReportError> {
                 })
             })
             .collect();
-        if panels.is_empty() {
+        // An image is drawn for the study whose headline figure (its first panel) some group
+        // has: a push-up's layer mass alone is no free vibration.
+        if panels
+            .first()
+            .is_none_or(|p| p.y_label != figures_label(figures))
+        {
             continue;
         }
         let figure = plot::ErrorBarPlot {
@@ -397,4 +458,29 @@ fn peak_networks(page: &mut Page, sweeps: &[PathBuf], groups: &[Group]) -> Resul
         page.image(&format!("{name}: force networks at the peak"), &files);
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_values_are_labelled_by_what_sets_them_apart() {
+        let a = r#"[{kind="point";x=0.1;fy=0.25;time={kind="table";points=[[0.3;0.0]]}}]"#;
+        let b = r#"[{kind="point";x=0.1;fy=4.0;time={kind="table";points=[[0.3;0.0]]}}]"#;
+        assert_eq!(
+            short_values(&[a, b, a]),
+            vec!["...fy=0.25...", "...fy=4.0...", "...fy=0.25..."]
+        );
+        assert_eq!(short_values(&["0.1", "\"x\""]), vec!["0.1", "x"]);
+        assert_eq!(short_values(&[a]), vec![r#"[{kind="point";x=0.1;..."#]);
+    }
+
+    #[test]
+    fn the_error_is_the_standard_error_of_the_mean() {
+        let (m, e) = mean_and_error(&[1.0, 2.0, 3.0, f64::NAN]);
+        assert_eq!(m, 2.0);
+        assert!((e - 1.0 / 3f64.sqrt()).abs() < 1e-15);
+        assert!(mean_and_error(&[1.0]).1.is_nan());
+    }
 }
