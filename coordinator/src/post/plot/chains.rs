@@ -52,6 +52,9 @@ pub struct ForceChains {
     /// The force that gets the full colour and width, N; share it across frames so pictures
     /// compare. Non-positive: the largest force in this frame.
     pub force_scale_n: f64,
+    /// Strips the layer is cut into; 0: as many as its aspect needs (pictures set side by side
+    /// share one count, so they cut the layer at the same places).
+    pub panels: usize,
 }
 
 pub(super) const PICTURE_WIDTH: u32 = 1400;
@@ -157,6 +160,9 @@ pub(super) const MAX_PANELS: usize = 4;
 
 impl ForceChains {
     pub(super) fn panels(&self) -> usize {
+        if self.panels > 0 {
+            return self.panels.min(MAX_PANELS);
+        }
         let ((x0, x1), (y0, y1)) = self.bounds();
         let aspect = (x1 - x0) / (y1 - y0);
         ((aspect / PANEL_ASPECT).ceil() as usize).clamp(1, MAX_PANELS)
@@ -383,17 +389,19 @@ pub struct ChainsStack {
 }
 
 impl ChainsStack {
-    /// The pictures with their force scale set to the largest force of any of them (if none of
-    /// them sets its own).
+    /// The pictures with their force scale set to the largest force of any of them (where one
+    /// sets none of its own) and all cut into as many strips as the one that needs most.
     pub fn on_one_scale(mut pictures: Vec<ForceChains>) -> ChainsStack {
         let scale = pictures
             .iter()
             .flat_map(|p| p.contacts.iter().map(|c| c.normal_force.abs()))
             .fold(0.0, f64::max);
+        let panels = pictures.iter().map(ForceChains::panels).max().unwrap_or(1);
         for p in &mut pictures {
             if p.force_scale_n <= 0.0 && scale > 0.0 {
                 p.force_scale_n = scale;
             }
+            p.panels = panels;
         }
         ChainsStack { pictures }
     }

@@ -432,6 +432,7 @@ fn peak_networks(page: &mut Page, sweeps: &[PathBuf], groups: &[Group]) -> Resul
                     contacts: f.contacts,
                     beam: f.beam,
                     force_scale_n: 0.0,
+                    panels: 0,
                 })
             })
             .collect();

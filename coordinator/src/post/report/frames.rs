@@ -218,6 +218,7 @@ pub(super) fn frames_section(page: &mut Page) -> Result<(), ReportError> {
             contacts: f.contacts.clone(),
             beam: f.beam.clone(),
             force_scale_n: scale,
+            panels: 0,
         };
         let files = plot::force_chains(
             &picture,
@@ -305,6 +306,7 @@ pub(super) fn settled_and_peak_section(
             contacts: f.contacts,
             beam: f.beam,
             force_scale_n: 0.0,
+            panels: 0,
         }
     })
     .collect();
