@@ -777,14 +777,19 @@ fn a_folder_of_sweeps_gets_means_over_packings_with_their_errors() {
     let mut csv = String::from(
         "case,dem.contact.rolling_friction,dem.packing.seed,status,wall_time_s,throughput,\
          figures.scene.arch_index_peak_time_s,figures.scene.arch_reversal,\
-         figures.scene.peak_deflection_m,figures.scene.stiffness_ratio\n",
+         figures.scene.peak_deflection_m,figures.scene.stiffness_ratio,\
+         figures.scene.bare_beam_stiffness_n_per_m,figures.scene.unloading_stiffness_n_per_m\n",
     );
     let stiffness = [[1.0, 1.2, 1.1], [1.3, 1.3, 1.6]];
     for (i, rolling) in [0.0, 0.3].iter().enumerate() {
         for seed in 1..=3 {
             let case = format!("case{}_r={rolling}_s={seed}", 3 * i + seed - 1);
             let k = stiffness[i][seed - 1];
-            let _ = writeln!(csv, "{case},{rolling},{seed},ok,1,1,0.5,-0.1,0.001,{k}");
+            let _ = writeln!(
+                csv,
+                "{case},{rolling},{seed},ok,1,1,0.5,-0.1,0.001,{k},1000,{}",
+                1000.0 + 100.0 * seed as f64
+            );
             let folder = sweep.join(&case);
             write(
                 &folder,
@@ -803,7 +808,10 @@ fn a_folder_of_sweeps_gets_means_over_packings_with_their_errors() {
         }
     }
     // A failed case is left out of the means.
-    let _ = writeln!(csv, "case9,0.3,4,failed: stopped,1,1,0.5,-0.1,0.001,50.0");
+    let _ = writeln!(
+        csv,
+        "case9,0.3,4,failed: stopped,1,1,0.5,-0.1,0.001,50.0,1,1"
+    );
     write(&sweep, "sweep.csv", &csv);
     let report = std::fs::read_to_string(write_report(&dir).unwrap()).unwrap();
     let files = referenced_files(&dir, &report);
@@ -816,7 +824,7 @@ fn a_folder_of_sweeps_gets_means_over_packings_with_their_errors() {
     // Means over three packings with standard errors sd / sqrt 3: 1.1 +- 0.057735 and
     // 1.4 +- 0.1; w/d = 1 mm / 2 mm.
     assert!(
-        report.contains("| 1 | rolling | rolling_friction=0 | 3 | 6 | 2 | 0 | 0.50000 | - | 0.50000 +- 0 | 1.1000 +- 0.057735 |"),
+        report.contains("| 1 | rolling | rolling_friction=0 | 3 | 6 | 2 | 0 | 0.50000 | - | 0.50000 +- 0 | 1.1000 +- 0.057735 | - | 1.2000 +- 0.057735 |"),
         "{report}"
     );
     assert!(

@@ -34,8 +34,12 @@ const IMAGES: [Image; 2] = [
 ];
 
 /// The figures tabulated (besides those drawn).
-const TABLED: [&str; 9] = [
+const TABLED: [&str; 13] = [
     "stiffness_ratio",
+    "bending_stiffness_r_squared",
+    "unloading_stiffness_n_per_m",
+    "bare_beam_stiffness_n_per_m",
+    "damping_ratio",
     "arch_index_settled",
     "arch_index_peak",
     "arch_reversal",
@@ -293,10 +297,10 @@ pub fn write_collection(dir: &Path) -> Result<PathBuf, ReportError> {
     ));
     let mut md = String::from(
         "| # | sweep | parameters | n | rows | grain d (mm) | rolling | friction | kn (N/m) | w/d | \
-         stiffness ratio | arch settled | arch peak | arch reversal | wall thrust peak (mN) | \
-         f1 / mass-loaded | f1 (Hz) | layer mass (g) |\n|",
+         stiffness ratio | loading fit r^2 | unloading / bare | arch settled | arch peak | arch reversal | wall thrust peak (mN) | \
+         f1 / mass-loaded | f1 (Hz) | damping ratio | layer mass (g) |\n|",
     );
-    md.push_str(&"---|".repeat(18));
+    md.push_str(&"---|".repeat(21));
     md.push('\n');
     for (k, g) in groups.iter().enumerate() {
         let (rows, d, rolling, friction, kn) = g
@@ -308,9 +312,19 @@ pub fn write_collection(dir: &Path) -> Result<PathBuf, ReportError> {
             (Some(w), Some(d)) => pm(Some(&w.iter().map(|w| w / d).collect()), 1.0),
             _ => "-".into(),
         };
+        // The unloading secant against the bare beam, case by case.
+        let unloading: Option<Vec<f64>> = match (
+            g.figures.get("unloading_stiffness_n_per_m"),
+            g.figures.get("bare_beam_stiffness_n_per_m"),
+        ) {
+            (Some(u), Some(b)) if u.len() == b.len() => {
+                Some(u.iter().zip(b).map(|(u, b)| u / b).collect())
+            }
+            _ => None,
+        };
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             k + 1,
             escape(&g.sweep),
             escape(&g.values.join(", ")),
@@ -322,12 +336,15 @@ pub fn write_collection(dir: &Path) -> Result<PathBuf, ReportError> {
             opt(kn),
             w_over_d,
             pm(g.figures.get("stiffness_ratio"), 1.0),
+            pm(g.figures.get("bending_stiffness_r_squared"), 1.0),
+            pm(unloading.as_ref(), 1.0),
             pm(g.figures.get("arch_index_settled"), 1.0),
             pm(g.figures.get("arch_index_peak"), 1.0),
             pm(g.figures.get("arch_reversal"), 1.0),
             pm(g.figures.get("wall_thrust_peak_n"), 1e3),
             pm(g.figures.get("frequency_ratio"), 1.0),
             pm(g.figures.get("first_frequency_hz"), 1.0),
+            pm(g.figures.get("damping_ratio"), 1.0),
             pm(g.figures.get("layer_mass_kg"), 1e3),
         );
     }
