@@ -325,10 +325,13 @@ impl Figure for ForceChains {
             let (_, py) = self.draw_panel(area, (k, n), scale)?;
             rows = (rows.0.min(py.start), rows.1.max(py.end));
         }
+        // The plotting rows are the backend's pixels; the bar's margins are within this area,
+        // which need not start at the top (a picture below another in a stack).
+        let (_, top) = root.get_base_pixel();
         let (_, root_height) = root.dim_in_pixel();
         let rows = (
-            rows.0.max(0) as u32,
-            root_height.saturating_sub(rows.1.max(0) as u32),
+            (rows.0 - top).max(0) as u32,
+            root_height.saturating_sub((rows.1 - top).max(0) as u32),
         );
         draw_colour_bar(&bar, scale, rows)
     }
