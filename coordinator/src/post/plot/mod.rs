@@ -387,6 +387,50 @@ mod tests {
     }
 
     #[test]
+    fn pictures_in_a_stack_keep_their_colour_bars_beside_their_own_plots() {
+        let disk = |x: f64| Disk {
+            x,
+            y: 0.001,
+            radius: 0.001,
+        };
+        let picture = ForceChains {
+            title: "t".into(),
+            disks: (0..30).map(|i| disk(0.002 * i as f64)).collect(),
+            contacts: (0..29)
+                .map(|i| Contact {
+                    from: (0.002 * i as f64, 0.001),
+                    to: (0.002 * (i + 1) as f64, 0.001),
+                    normal_force: 0.1 * i as f64,
+                    kind: ContactKind::Particle,
+                })
+                .collect(),
+            ..ForceChains::default()
+        };
+        let stack = ChainsStack::on_one_scale(vec![picture.clone(), picture.clone()]);
+        let stem = std::env::temp_dir().join(format!("gleb-stack-{}", std::process::id()));
+        render(&stack, &stem).unwrap();
+        let svg = std::fs::read_to_string(stem.with_extension("svg")).unwrap();
+        // The bar's lowest level, once per picture: the same height, one picture apart.
+        let c = force_colour(0.5 / 64.0);
+        let fill = format!("fill=\"#{:02X}{:02X}{:02X}\"", c.0, c.1, c.2);
+        let attr = |rect: &str, name: &str| -> i64 {
+            let at = rect.find(&format!(" {name}=\"")).unwrap() + name.len() + 3;
+            rect[at..].split('"').next().unwrap().parse().unwrap()
+        };
+        let bars: Vec<(i64, i64)> = svg
+            .split("<rect")
+            .filter(|r| r.contains(&fill))
+            .map(|r| (attr(r, "y"), attr(r, "height")))
+            .collect();
+        assert_eq!(bars.len(), 2, "{bars:?}");
+        let one = i64::from(stack.pictures[0].size().1);
+        assert_eq!(bars[1].1, bars[0].1, "{bars:?}");
+        assert_eq!(bars[1].0 - bars[0].0, one, "{bars:?}");
+        let _ = std::fs::remove_file(stem.with_extension("svg"));
+        let _ = std::fs::remove_file(stem.with_extension("png"));
+    }
+
+    #[test]
     fn force_colours_run_from_light_to_dark() {
         let lightness = |c: RGBColor| u32::from(c.0) + u32::from(c.1) + u32::from(c.2);
         let samples: Vec<u32> = (0..=10)
