@@ -52,6 +52,9 @@ pub struct ForceChains {
     /// The force that gets the full colour and width, N; share it across frames so pictures
     /// compare. Non-positive: the largest force in this frame.
     pub force_scale_n: f64,
+    /// Strips the layer is cut into; 0: as many as its aspect needs (pictures set side by side
+    /// share one count, so they cut the layer at the same places).
+    pub panels: usize,
 }
 
 pub(super) const PICTURE_WIDTH: u32 = 1400;
@@ -157,6 +160,9 @@ pub(super) const MAX_PANELS: usize = 4;
 
 impl ForceChains {
     pub(super) fn panels(&self) -> usize {
+        if self.panels > 0 {
+            return self.panels.min(MAX_PANELS);
+        }
         let ((x0, x1), (y0, y1)) = self.bounds();
         let aspect = (x1 - x0) / (y1 - y0);
         ((aspect / PANEL_ASPECT).ceil() as usize).clamp(1, MAX_PANELS)
@@ -319,10 +325,13 @@ impl Figure for ForceChains {
             let (_, py) = self.draw_panel(area, (k, n), scale)?;
             rows = (rows.0.min(py.start), rows.1.max(py.end));
         }
+        // The plotting rows are the backend's pixels; the bar's margins are within this area,
+        // which need not start at the top (a picture below another in a stack).
+        let (_, top) = root.get_base_pixel();
         let (_, root_height) = root.dim_in_pixel();
         let rows = (
-            rows.0.max(0) as u32,
-            root_height.saturating_sub(rows.1.max(0) as u32),
+            (rows.0 - top).max(0) as u32,
+            root_height.saturating_sub((rows.1 - top).max(0) as u32),
         );
         draw_colour_bar(&bar, scale, rows)
     }
@@ -371,4 +380,58 @@ pub(super) fn draw_colour_bar<DB: DrawingBackend>(
 /// Draw a force-chain picture to `stem.svg` and `stem.png`.
 pub fn force_chains(picture: &ForceChains, stem: &Path) -> Result<Vec<PathBuf>, PlotError> {
     render(picture, stem)
+}
+
+/// Force-chain pictures one above the other on one force scale, so a pair (settled and pushed
+/// up, rolling resistance off and on) can be read side by side: each keeps its own title and
+/// colour bar; the scale is the largest force over all of them unless one is given.
+#[derive(Debug, Clone, Default)]
+pub struct ChainsStack {
+    /// The pictures, top to bottom.
+    pub pictures: Vec<ForceChains>,
+}
+
+impl ChainsStack {
+    /// The pictures with their force scale set to the largest force of any of them (where one
+    /// sets none of its own) and all cut into as many strips as the one that needs most.
+    pub fn on_one_scale(mut pictures: Vec<ForceChains>) -> ChainsStack {
+        let scale = pictures
+            .iter()
+            .flat_map(|p| p.contacts.iter().map(|c| c.normal_force.abs()))
+            .fold(0.0, f64::max);
+        let panels = pictures.iter().map(ForceChains::panels).max().unwrap_or(1);
+        for p in &mut pictures {
+            if p.force_scale_n <= 0.0 && scale > 0.0 {
+                p.force_scale_n = scale;
+            }
+            p.panels = panels;
+        }
+        ChainsStack { pictures }
+    }
+}
+
+impl Figure for ChainsStack {
+    fn size(&self) -> (u32, u32) {
+        let height = self.pictures.iter().map(|p| p.size().1).sum::<u32>();
+        (PICTURE_WIDTH, height.max(1))
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn {
+        let mut rest = root.clone();
+        for (k, p) in self.pictures.iter().enumerate() {
+            if k + 1 == self.pictures.len() {
+                p.draw(&rest)?;
+            } else {
+                let (top, bottom) = rest.split_vertically(p.size().1);
+                p.draw(&top)?;
+                rest = bottom;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Draw force-chain pictures stacked on one scale to `stem.svg` and `stem.png`.
+pub fn force_chains_stack(stack: &ChainsStack, stem: &Path) -> Result<Vec<PathBuf>, PlotError> {
+    render(stack, stem)
 }
