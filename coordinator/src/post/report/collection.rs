@@ -436,21 +436,15 @@ fn peak_networks(page: &mut Page, sweeps: &[PathBuf], groups: &[Group]) -> Resul
                 } else {
                     g.values.join(", ")
                 };
-                Some(ForceChains {
-                    title: format!(
-                        "#{} {label}: push-up peak, t = {} s ({})",
-                        k + 1,
-                        number(f.t),
-                        case.file_name()
-                            .map(|n| n.to_string_lossy().into_owned())
-                            .unwrap_or_default()
-                    ),
-                    disks: f.disks,
-                    contacts: f.contacts,
-                    beam: f.beam,
-                    force_scale_n: 0.0,
-                    panels: 0,
-                })
+                let title = format!(
+                    "#{} {label}: push-up peak, t = {} s ({})",
+                    k + 1,
+                    number(f.t),
+                    case.file_name()
+                        .map(|n| n.to_string_lossy().into_owned())
+                        .unwrap_or_default()
+                );
+                Some(f.into_chains(title, 0.0))
             })
             .collect();
         page.notes.extend(notes);

@@ -18,6 +18,21 @@ pub struct Frame {
     pub beam: Vec<(f64, f64)>,
 }
 
+impl Frame {
+    /// Its force network as a picture titled `title`, full colour at `force_scale_n` (non-positive:
+    /// at this frame's largest force), cut into as many strips as its aspect needs.
+    pub fn into_chains(self, title: String, force_scale_n: f64) -> ForceChains {
+        ForceChains {
+            title,
+            disks: self.disks,
+            contacts: self.contacts,
+            beam: self.beam,
+            force_scale_n,
+            panels: 0,
+        }
+    }
+}
+
 /// The frames `(number, time)` listed in `DIR/frames/index.csv`.
 pub fn frame_index(dir: &Path) -> std::io::Result<Vec<(u64, f64)>> {
     let table = Table::read(&dir.join("frames").join("index.csv"))?;
@@ -212,14 +227,8 @@ pub(super) fn frames_section(page: &mut Page) -> Result<(), ReportError> {
     ));
     let mut rows = Vec::new();
     for f in &frames {
-        let picture = ForceChains {
-            title: format!("Force chains at t = {} s (frame {})", number(f.t), f.index),
-            disks: f.disks.clone(),
-            contacts: f.contacts.clone(),
-            beam: f.beam.clone(),
-            force_scale_n: scale,
-            panels: 0,
-        };
+        let title = format!("Force chains at t = {} s (frame {})", number(f.t), f.index);
+        let picture = f.clone().into_chains(title, scale);
         let files = plot::force_chains(
             &picture,
             &page.plot_stem(&format!("force_chains_{:06}", f.index)),
@@ -299,15 +308,8 @@ pub(super) fn settled_and_peak_section(
     ]
     .into_iter()
     .map(|((n, t), what, a)| {
-        let f = read_frame(&dir, n, t, &mut notes);
-        ForceChains {
-            title: format!("{what}: t = {} s (frame {n}), arch index {a}", number(t)),
-            disks: f.disks,
-            contacts: f.contacts,
-            beam: f.beam,
-            force_scale_n: 0.0,
-            panels: 0,
-        }
+        let title = format!("{what}: t = {} s (frame {n}), arch index {a}", number(t));
+        read_frame(&dir, n, t, &mut notes).into_chains(title, 0.0)
     })
     .collect();
     page.notes.extend(notes);
