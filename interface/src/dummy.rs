@@ -90,6 +90,10 @@ pub struct DummyBeam {
     pub width: f64,
     /// Number of surface samples.
     pub vertices: usize,
+    /// `Some(rho_inf)`: integrate with generalized-alpha (Chung and Hulbert 1993) at that
+    /// spectral radius at infinite step, the built-in beam's scheme, so the numerical damping a
+    /// scheme's stability depends on can be set; `None`: the trapezoidal rule (no damping).
+    pub rho_inf: Option<f64>,
     /// A failure to report on cue, if any.
     pub fault: Option<Fault>,
     /// A stall in one call, if any (taken once).
@@ -102,6 +106,8 @@ pub struct DummyBeam {
 struct BeamState {
     y: f64,
     v: f64,
+    /// The acceleration generalized-alpha carries from step to step (`None` until the first).
+    a: Option<f64>,
     interface_work: f64,
 }
 
@@ -113,15 +119,22 @@ impl DummyBeam {
             stiffness,
             width,
             vertices,
+            rho_inf: None,
             fault: None,
             stall: None,
             state: BeamState {
                 y: 0.0,
                 v: 0.0,
+                a: None,
                 interface_work: 0.0,
             },
             force: vec![[0.0; 2]; vertices],
         }
+    }
+
+    /// Start the plate displaced by `y`, at rest (a perturbation away from equilibrium).
+    pub fn start_at(&mut self, y: f64) {
+        self.state.y = y;
     }
 
     /// Current plate displacement, m.
@@ -135,6 +148,32 @@ impl DummyBeam {
             stall(phase, s.seconds);
         }
     }
+}
+
+/// One generalized-alpha step (Chung and Hulbert 1993) of `m y'' + k y = f`, `f` constant over
+/// the step, from `[y, v]` and the carried acceleration (`None` at the start: the one the
+/// equation gives). Returns the displacement, velocity and acceleration at the step's end.
+fn generalized_alpha(
+    m: f64,
+    k: f64,
+    f: f64,
+    rho_inf: f64,
+    dt: f64,
+    [y0, v0]: [f64; 2],
+    a0: Option<f64>,
+) -> (f64, f64, f64) {
+    let alpha_m = (2.0 * rho_inf - 1.0) / (rho_inf + 1.0);
+    let alpha_f = rho_inf / (rho_inf + 1.0);
+    let gamma = 0.5 - alpha_m + alpha_f;
+    let beta = 0.25 * (1.0 - alpha_m + alpha_f).powi(2);
+    let a0 = a0.unwrap_or((f - k * y0) / m);
+    // m a(n+1-alpha_m) + k y(n+1-alpha_f) = f, with the Newmark updates for y1 and v1.
+    let predictor = y0 + dt * v0 + dt * dt * (0.5 - beta) * a0;
+    let a1 = (f - m * alpha_m * a0 - k * ((1.0 - alpha_f) * predictor + alpha_f * y0))
+        / (m * (1.0 - alpha_m) + k * (1.0 - alpha_f) * beta * dt * dt);
+    let y1 = predictor + dt * dt * beta * a1;
+    let v1 = v0 + dt * ((1.0 - gamma) * a0 + gamma * a1);
+    (y1, v1, a1)
 }
 
 fn stall(phase: StallPhase, seconds: f64) {
@@ -194,12 +233,23 @@ impl Participant for DummyBeam {
         }
         let f: f64 = self.force.iter().map(|p| p[1]).sum();
         let (m, k) = (self.mass, self.stiffness);
+        let rho_inf = self.rho_inf;
         let s = &mut self.state;
-        // Trapezoidal rule for m y'' + k y = f with f constant over the step.
-        let a0 = (f - k * s.y) / m;
-        let y1 = (s.y + dt * s.v + dt * dt / 4.0 * (a0 + f / m)) / (1.0 + k * dt * dt / (4.0 * m));
-        let a1 = (f - k * y1) / m;
-        let v1 = s.v + dt / 2.0 * (a0 + a1);
+        let (y1, v1) = match rho_inf {
+            None => {
+                // Trapezoidal rule for m y'' + k y = f with f constant over the step.
+                let a0 = (f - k * s.y) / m;
+                let y1 = (s.y + dt * s.v + dt * dt / 4.0 * (a0 + f / m))
+                    / (1.0 + k * dt * dt / (4.0 * m));
+                let a1 = (f - k * y1) / m;
+                (y1, s.v + dt / 2.0 * (a0 + a1))
+            }
+            Some(rho) => {
+                let (y1, v1, a1) = generalized_alpha(m, k, f, rho, dt, [s.y, s.v], s.a);
+                s.a = Some(a1);
+                (y1, v1)
+            }
+        };
         s.interface_work += f * (y1 - s.y);
         s.y = y1;
         s.v = v1;
@@ -275,6 +325,12 @@ pub struct DummyLayer {
     pub gravity: f64,
     /// Substeps per window.
     pub substeps: usize,
+    /// Whether the contact spring also pulls (a layer glued to the plate): the system is then
+    /// linear at any amplitude, as the linear stability analysis of the schemes assumes.
+    pub bonded: bool,
+    /// Contact dashpot, N s/m (0: an elastic contact), acting on the approach speed while the
+    /// contact is closed, as a DEM's normal dashpot.
+    pub damping: f64,
     /// A failure to report on cue, if any.
     pub fault: Option<Fault>,
     state: LayerState,
@@ -292,6 +348,8 @@ struct LayerState {
     force: f64,
     boundary_work: f64,
     gravity_work: f64,
+    /// Energy the contact dashpot took out, J.
+    dissipated: f64,
 }
 
 impl DummyLayer {
@@ -302,6 +360,8 @@ impl DummyLayer {
             stiffness,
             gravity,
             substeps,
+            bonded: false,
+            damping: 0.0,
             fault: None,
             state: LayerState {
                 y: y0,
@@ -309,6 +369,7 @@ impl DummyLayer {
                 force: 0.0,
                 boundary_work: 0.0,
                 gravity_work: 0.0,
+                dissipated: 0.0,
             },
             start: Vec::new(),
             end: Vec::new(),
@@ -316,10 +377,12 @@ impl DummyLayer {
         }
     }
 
-    fn contact_force(&self, y: f64, boundary: f64) -> f64 {
+    /// The contact's push on the mass at height `y` and speed `v` against a boundary at `boundary`
+    /// moving at `vb`: spring and dashpot while closed (always, when bonded).
+    fn contact_force(&self, y: f64, v: f64, boundary: f64, vb: f64) -> f64 {
         let overlap = boundary - y;
-        if overlap > 0.0 {
-            self.stiffness * overlap
+        if overlap > 0.0 || self.bonded {
+            self.stiffness * overlap + self.damping * (vb - v)
         } else {
             0.0
         }
@@ -344,13 +407,18 @@ impl Participant for DummyLayer {
             vertices: None,
             provides: FieldSet::of(&[Field::Force]),
             needs: FieldSet::of(&[Field::WindowStart, Field::WindowEnd]),
-            observables: vec![
-                "kinetic_energy".into(),
-                "stored_energy".into(),
-                "gravity_work".into(),
-                "boundary_work".into(),
-                "height".into(),
-            ],
+            observables: [
+                "kinetic_energy",
+                "stored_energy",
+                "gravity_work",
+                "boundary_work",
+                "height",
+            ]
+            .into_iter()
+            // Declared only with a dashpot, so the undamped dummy's columns stay as they were.
+            .chain((self.damping > 0.0).then_some("dissipated_energy"))
+            .map(String::from)
+            .collect(),
         }
     }
 
@@ -384,13 +452,17 @@ impl Participant for DummyLayer {
         let vb = (b1 - b0) / dt;
         let mut s = self.state;
         let mut impulse = 0.0;
-        let mut f = self.contact_force(s.y, b0);
+        let mut f = self.contact_force(s.y, s.v, b0, vb);
         for k in 0..n {
             let a = f / self.mass + self.gravity;
             let v_half = s.v + 0.5 * h * a;
             let y1 = s.y + h * v_half;
             let b_end = b0 + vb * h * (k + 1) as f64;
-            let f1 = self.contact_force(y1, b_end);
+            // The dashpot at the end of the substep sees the half-step speed (explicit).
+            let f1 = self.contact_force(y1, v_half, b_end, vb);
+            if self.damping > 0.0 && (b_end - y1 > 0.0 || self.bonded) {
+                s.dissipated += self.damping * (vb - v_half).powi(2) * h;
+            }
             // The boundary force over the substep, trapezoidal like the kick it gives the mass.
             let f_avg = 0.5 * (f + f1);
             impulse += f_avg * h;
@@ -420,14 +492,21 @@ impl Participant for DummyLayer {
 
     fn observe(&self, out: &mut [f64]) {
         let s = &self.state;
-        let overlap = (mean_height(&self.end) - s.y).max(0.0);
-        out.copy_from_slice(&[
+        let overlap = mean_height(&self.end) - s.y;
+        let overlap = if self.bonded {
+            overlap
+        } else {
+            overlap.max(0.0)
+        };
+        let values = [
             0.5 * self.mass * s.v * s.v,
             0.5 * self.stiffness * overlap * overlap,
             s.gravity_work,
             s.boundary_work,
             s.y,
-        ]);
+            s.dissipated,
+        ];
+        out.copy_from_slice(&values[..out.len()]);
     }
 
     fn save_state(&self) -> Vec<u8> {

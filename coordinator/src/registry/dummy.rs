@@ -37,6 +37,20 @@ pub struct DummyConfig {
     /// Initial height of the layer relative to the plate at rest, m (negative: pressed in).
     #[serde(default)]
     pub height: f64,
+    /// Initial displacement of the plate from its unloaded rest position, m (default 0).
+    #[serde(default)]
+    pub plate_height: f64,
+    /// Whether the contact spring also pulls (the layer glued to the plate): a linear system at
+    /// any amplitude, for measuring a scheme's growth per step against the linear analysis.
+    #[serde(default)]
+    pub bonded: bool,
+    /// The plate's integrator: absent, the trapezoidal rule (no numerical damping); a value in
+    /// [0, 1], generalized-alpha at that spectral radius at infinite step, as `beam.rho_inf`.
+    #[serde(default)]
+    pub rho_inf: Option<f64>,
+    /// Damping ratio of the contact dashpot, `c = 2 zeta sqrt(kc m)` (default 0: elastic).
+    #[serde(default)]
+    pub contact_damping_ratio: f64,
     /// A failure planted in one dummy (`[dummy.fault]`), for testing how a run stops.
     #[serde(default)]
     pub fault: Option<FaultConfig>,
@@ -113,6 +127,29 @@ impl DummyConfig {
             positive("dummy.width", c.width)?;
             positive("dummy.layer_mass", c.layer_mass)?;
             positive("dummy.contact_stiffness", c.contact_stiffness)?;
+            for (key, v) in [
+                ("dummy.gravity", c.gravity),
+                ("dummy.height", c.height),
+                ("dummy.plate_height", c.plate_height),
+            ] {
+                if !v.is_finite() {
+                    return Err(FieldError::new(key, format!("must be finite, got {v}")));
+                }
+            }
+            if !(c.contact_damping_ratio.is_finite() && c.contact_damping_ratio >= 0.0) {
+                return Err(FieldError::new(
+                    "dummy.contact_damping_ratio",
+                    format!("must be >= 0 and finite, got {}", c.contact_damping_ratio),
+                ));
+            }
+            if let Some(rho) = c.rho_inf
+                && !(0.0..=1.0).contains(&rho)
+            {
+                return Err(FieldError::new(
+                    "dummy.rho_inf",
+                    format!("must lie in [0, 1], got {rho}"),
+                ));
+            }
             if c.vertices < 2 {
                 return Err(FieldError::new("dummy.vertices", "must be at least 2"));
             }
@@ -190,6 +227,8 @@ pub const LAYER: Entry = Entry {
 fn build_beam(scene: &Scene, _out: Option<PathBuf>) -> Result<Box<dyn Participant>, SceneError> {
     let c = DummyConfig::from_scene(scene)?;
     let mut beam = DummyBeam::new(c.plate_mass, c.plate_stiffness, c.width, c.vertices);
+    beam.start_at(c.plate_height);
+    beam.rho_inf = c.rho_inf;
     beam.fault = c.fault_in(FaultySide::Beam);
     beam.stall = c.stall.as_ref().map(|s| interface::dummy::Stall {
         during: s.during,
@@ -207,6 +246,8 @@ fn build_layer(scene: &Scene, _out: Option<PathBuf>) -> Result<Box<dyn Participa
         substeps(scene)?,
         c.height,
     );
+    layer.bonded = c.bonded;
+    layer.damping = 2.0 * c.contact_damping_ratio * (c.contact_stiffness * c.layer_mass).sqrt();
     layer.fault = c.fault_in(FaultySide::Layer);
     Ok(Box::new(layer))
 }
