@@ -31,6 +31,10 @@ pub struct SegmentSet {
     pub segments: Vec<[u32; 2]>,
     /// Per segment, the index it is reported under (the wall index for rigid walls).
     pub owner: Vec<u32>,
+    /// Per owner, its own Coulomb coefficient (a wall's `friction`); `None`, or an owner past
+    /// the end, takes the contact model's.
+    #[serde(default)]
+    pub friction: Vec<Option<f64>>,
     /// CSR offsets of the segments meeting at each vertex.
     incident_start: Vec<u32>,
     incident: Vec<u32>,
@@ -337,6 +341,14 @@ impl SegmentSet {
             Feature::Face(k) => self.owner[k as usize],
             Feature::Corner(v) => self.owner[self.incident(v)[0] as usize],
         }
+    }
+
+    /// The own Coulomb coefficient of the owner of `f`, if it has one.
+    pub fn friction_of(&self, f: Feature) -> Option<f64> {
+        self.friction
+            .get(self.owner_of(f) as usize)
+            .copied()
+            .flatten()
     }
 
     /// Axis-aligned bounds of segment `k`.

@@ -133,6 +133,10 @@ pub struct WallConfig {
     pub from: [f64; 2],
     /// Second end point, m.
     pub to: [f64; 2],
+    /// The wall's own Coulomb coefficient against the disks; default the contact's `friction`
+    /// (a wall of the grains' material).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction: Option<f64>,
 }
 
 /// `[packing]`: a generated layer, or a saved one with `file`.
@@ -475,6 +479,9 @@ impl SceneConfig {
                     "equals `from`: a wall needs two distinct end points",
                 ));
             }
+            if let Some(mu) = w.friction {
+                non_negative(&format!("walls[{k}].friction"), mu)?;
+            }
         }
         if let Some(p) = &self.packing {
             if p.file.is_none() {
@@ -569,6 +576,11 @@ impl SceneConfig {
         let skin = self.skin.unwrap_or(0.1 * mean_d);
         let walls: Vec<_> = self.walls.iter().map(|w| (w.from, w.to)).collect();
         let mut sim = Simulation::new(&disks, self.depth, self.gravity, model, &walls, skin);
+        for (k, w) in self.walls.iter().enumerate() {
+            if let Some(mu) = w.friction {
+                sim.set_wall_friction(k, mu);
+            }
+        }
         sim.set_threads(self.threads)
             .map_err(|e| FieldError::new("threads", e))?;
         if let Some(g) = self.thread_grain {

@@ -272,7 +272,13 @@ pub fn boundary_forces<L: NormalLaw, const ROLL: bool>(
                 r_eff: ri,
                 roll_inertia: 1.0 / (disks.packed[i].inv_inertia / 3.0),
             };
-            let (fnormal, ft, moment) = resolve::<L, ROLL>(law, c, &kin, &mut history, dt, d);
+            // A wall with its own friction: the contact model's coefficients with its mu.
+            let own = set
+                .friction_of(t.feature)
+                .map(|mu| Coefficients { mu, ..*c });
+            let coefficients = own.as_ref().unwrap_or(c);
+            let (fnormal, ft, moment) =
+                resolve::<L, ROLL>(law, coefficients, &kin, &mut history, dt, d);
             tr.update(time, kin.overlap, fnormal);
             let fxk = fnormal * nx - ft * ny;
             let fyk = fnormal * ny + ft * nx;

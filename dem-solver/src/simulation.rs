@@ -185,6 +185,14 @@ impl Simulation {
             .max(1)
     }
 
+    /// Give rigid wall `wall` (scene order) its own Coulomb coefficient against the disks,
+    /// instead of the contact model's.
+    pub fn set_wall_friction(&mut self, wall: usize, mu: f64) {
+        let owners = self.walls.owner.iter().max().map_or(0, |m| *m as usize + 1);
+        self.walls.friction.resize(owners.max(wall + 1), None);
+        self.walls.friction[wall] = Some(mu);
+    }
+
     /// The flattened friction and damping coefficients.
     pub fn coefficients(&self) -> Coefficients {
         let (mu_r, eta_r) = self.model.rolling.map_or((0.0, 0.0), |r| (r.mu_r, r.eta_r));

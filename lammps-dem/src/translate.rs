@@ -69,6 +69,9 @@ pub struct PlaneWall {
     pub at: f64,
     /// Where the disks are.
     pub side: Side,
+    /// Its Coulomb coefficient against the disks (`dem.walls[k].friction`, default the
+    /// contact's): `fix wall/gran` takes its own model arguments.
+    pub mu: f64,
 }
 
 /// Everything LAMMPS needs of a scene, and the disks' initial state.
@@ -233,7 +236,8 @@ pub fn walls(config: &SceneConfig, disks: &[DiskInit]) -> Result<Vec<PlaneWall>,
                 ),
             ));
         };
-        out.push(PlaneWall { axis, at, side });
+        let mu = w.friction.unwrap_or(config.contact.friction);
+        out.push(PlaneWall { axis, at, side, mu });
     }
     Ok(out)
 }
@@ -283,9 +287,14 @@ impl Plan {
         self.disks.iter().map(|d| self.mass(d)).sum()
     }
 
-    /// The `pair_coeff` / `fix wall/gran` model arguments: `hooke kn DAMP tangential
-    /// linear_history kt 0 mu damping MODEL`.
+    /// The `pair_coeff` model arguments: `hooke kn DAMP tangential linear_history kt 0 mu
+    /// damping MODEL`.
     pub fn model_args(&self) -> String {
+        self.model_args_with(self.law.mu)
+    }
+
+    /// The model arguments with Coulomb coefficient `mu` (a wall's own, for `fix wall/gran`).
+    fn model_args_with(&self, mu: f64) -> String {
         let l = &self.law;
         let (damp, model) = match l.damping {
             Damping::Tsuji { cor, .. } => (cor, "tsuji"),
@@ -296,7 +305,7 @@ impl Plan {
             num(l.kn),
             num(damp),
             num(l.kt),
-            num(l.mu)
+            num(mu)
         )
     }
 
@@ -353,8 +362,9 @@ impl Plan {
                 Side::Hi => ("NULL".to_string(), num(w.at)),
             };
             s += &format!(
-                "fix gleb_wall{k} gleb_disks wall/gran granular {m} {}plane {lo} {hi}\n\
+                "fix gleb_wall{k} gleb_disks wall/gran granular {} {}plane {lo} {hi}\n\
                  fix gleb_w{k} gleb_bnd external pf/callback 1 1\n",
+                self.model_args_with(w.mu),
                 w.axis
             );
         }
@@ -416,12 +426,14 @@ mod tests {
                 PlaneWall {
                     axis: 'x',
                     at: -0.01,
-                    side: Side::Lo
+                    side: Side::Lo,
+                    mu: 0.5
                 },
                 PlaneWall {
                     axis: 'x',
                     at: 0.01,
-                    side: Side::Hi
+                    side: Side::Hi,
+                    mu: 0.5
                 }
             ]
         );
@@ -440,6 +452,35 @@ mod tests {
             .parse()
             .unwrap();
         assert_eq!(tsuji_alpha(cor), alpha);
+    }
+
+    /// `fix wall/gran` takes its own model arguments: a wall's `friction` is its `mu` there, the
+    /// pair keeps the contact's; a wall without the key takes the contact's.
+    #[test]
+    fn a_walls_own_friction_goes_to_its_wall_gran_line() {
+        let mut t =
+            scene("law = \"linear\"\nnormal_stiffness = 2.0e4\nrestitution = 0.5\nfriction = 0.5");
+        t["dem"]["walls"][1]
+            .as_table_mut()
+            .unwrap()
+            .insert("friction".into(), 0.2.into());
+        let p = plan("s.toml", &t).unwrap();
+        assert_eq!((p.walls[0].mu, p.walls[1].mu), (0.5, 0.2));
+        let s = p.model_commands(1e-5);
+        let line = |k: usize| {
+            s.lines()
+                .find(|l| l.starts_with(&format!("fix gleb_wall{k} ")))
+                .unwrap()
+                .to_string()
+        };
+        assert!(line(0).contains(" 0 5e-1 damping tsuji xplane"), "{s}");
+        assert!(line(1).contains(" 0 2e-1 damping tsuji xplane"), "{s}");
+        assert!(s.contains(&format!("pair_coeff * * {}\n", p.model_args())));
+        assert!(
+            p.model_args().contains(" 0 5e-1 damping"),
+            "{}",
+            p.model_args()
+        );
     }
 
     #[test]
