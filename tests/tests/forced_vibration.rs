@@ -72,7 +72,17 @@ fn the_bare_beams_resonance_is_the_damped_beams_closed_form() {
 /// fem-solver's period error).
 #[test]
 fn the_modal_beams_bare_resonance_is_the_damped_beams_closed_form() {
-    check_bare_resonance("forced-bare-modal", &["beam.solver=\"modal-beam\""]);
+    let fig = check_bare_resonance("forced-bare-modal", &["beam.solver=\"modal-beam\""]);
+    // The prediction is modal-beam's own (its closed-form modes), said so, as in the free
+    // vibration study; the clamped-clamped strip's first frequency is 22.3733 / (2 pi L^2)
+    // sqrt(EI / mu) = 130.85 Hz.
+    let reference = fig["mass_loaded_reference"].as_str().unwrap_or_default();
+    assert!(reference.contains("modal-beam"), "{reference:?}");
+    let bare = fig["bare_beam_frequency_hz"].as_f64().unwrap();
+    let (l, ei, mu): (f64, f64, f64) = (0.2, 70e9 * 0.01 * 1e-9 / 12.0, 2700.0 * 0.01 * 0.001);
+    let exact = 4.730_040_745_f64.powi(2) / (std::f64::consts::TAU * l * l) * (ei / mu).sqrt();
+    assert!((bare / exact - 1.0).abs() < 1e-6, "{bare} Hz against {exact} Hz");
+    assert!(fig["mass_loaded_frequency_hz"].as_f64().unwrap() < bare);
 }
 
 /// Both beams read the stepped sine of one `[[beam.loads]]` table as the same function of time,
@@ -94,8 +104,9 @@ fn both_beams_read_the_stepped_sine_alike() {
 }
 
 /// Run the bare strip's stepped sine (`sets` on top, output in `temp_dir(name)`) and hold its
-/// resonance, peak, every step and the fitted damping to the closed form.
-fn check_bare_resonance(name: &str, sets: &[&str]) {
+/// resonance, peak, every step and the fitted damping to the closed form; returns the study's
+/// figures.
+fn check_bare_resonance(name: &str, sets: &[&str]) -> serde_json::Value {
     let s = run_scene(BARE, Mode::Monolithic, &temp_dir(name), sets, None);
     let fig = &s["figures"]["scene"];
     let sweep = &fig["sweeps"][0];
@@ -140,6 +151,7 @@ fn check_bare_resonance(name: &str, sets: &[&str]) {
     // The fitted damping ratio is the prescribed one.
     let zeta = sweep["damping_ratio"].as_f64().unwrap();
     assert!((zeta / 0.05 - 1.0).abs() < 0.02, "damping ratio {zeta}");
+    fig.clone()
 }
 
 /// The folder `temp_dir(name)` made, without emptying it again.

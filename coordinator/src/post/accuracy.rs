@@ -30,11 +30,17 @@ use crate::scene::Scene;
 
 /// The study figures whose discretization error decides the recommendation, and each one's
 /// model-error companion (against a closed form), when the study has one.
-const FIGURES: [(&str, Option<&str>); 4] = [
+const FIGURES: [(&str, Option<&str>); 6] = [
     ("first_frequency_hz", Some("frequency_ratio")),
     ("damping_ratio", None),
     ("static_deflection_m", Some("deflection_ratio")),
     ("bending_stiffness_n_per_m", Some("stiffness_ratio")),
+    // The forced vibration's first sweep (its smallest drive in the built-in scene).
+    (
+        "first_sweep_resonance_frequency_hz",
+        Some("first_sweep_resonance_ratio"),
+    ),
+    ("first_sweep_peak_amplitude_m", None),
 ];
 
 /// Words in a key that make it a model knob: it changes the physics, not its resolution.
@@ -85,13 +91,15 @@ pub struct AccuracyOptions {
     pub run: SweepOptions,
 }
 
-/// The figure each study is about: the one whose error decides, unless `--figure` says others.
-/// A scene without a study is judged by its midspan history.
+/// The figure each study is about: the one whose error decides, unless `--figure` says others
+/// (a forced vibration's: the resonance of its first sweep). A scene without a study is judged
+/// by its midspan history.
 pub fn criterion_figures(scene: &Scene) -> Vec<String> {
     let figure = match super::study_of(scene) {
         Ok(Some(s)) => match s.name() {
             "settle" => "static_deflection_m",
             "bending" => "bending_stiffness_n_per_m",
+            "forced-vibration" => "first_sweep_resonance_frequency_hz",
             _ => "first_frequency_hz",
         },
         _ => return Vec::new(),
@@ -935,6 +943,22 @@ mod tests {
         let r = ledger_residual(&leaky).unwrap();
         assert!((r - 0.15 / 15.15).abs() < 1e-12, "{r}");
         assert_eq!(ledger_residual(&Table::parse("t,beam.w_mid\n0,0\n")), None);
+    }
+
+    /// Each study is judged by its own figure; the forced vibration by its first sweep's
+    /// resonance, which the study writes as a number (the sweeps' list is no figure to judge).
+    #[test]
+    fn each_study_is_judged_by_its_own_figure() {
+        for (name, figure) in [
+            ("gleb-settle", "static_deflection_m"),
+            ("gleb-bending", "bending_stiffness_n_per_m"),
+            ("gleb-free-vibration", "first_frequency_hz"),
+            ("gleb-forced-vibration", "first_sweep_resonance_frequency_hz"),
+        ] {
+            let scene = Scene::load(name, &[]).unwrap();
+            assert_eq!(criterion_figures(&scene), vec![figure.to_string()], "{name}");
+            assert!(FIGURES.iter().any(|(f, _)| *f == figure));
+        }
     }
 
     #[test]

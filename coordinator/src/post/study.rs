@@ -291,24 +291,7 @@ pub fn figures(
             }
         }
         Study::FreeVibration { release_time, .. } => {
-            // The beam's own prediction when it can make one, else fem-solver's of the strip.
-            let (bare, loaded, reference) = match &own {
-                Some(m) => (
-                    (m.hz)(0.0)?,
-                    (m.hz)(layer_mass / length)?,
-                    format!("{}'s own model of [beam]", m.name),
-                ),
-                None => (
-                    first_frequency(&beam, 0.0)?,
-                    first_frequency(&beam, layer_mass / length)?,
-                    "fem-solver's modal analysis of the strip in [beam]: the beam that ran \
-                     cannot compute its own"
-                        .to_string(),
-                ),
-            };
-            out.insert("bare_beam_frequency_hz".into(), json!(bare));
-            out.insert("mass_loaded_frequency_hz".into(), json!(loaded));
-            out.insert("mass_loaded_reference".into(), json!(reference));
+            let (bare, loaded) = mass_loaded(own.as_ref(), &beam, layer_mass / length, &mut out)?;
             // Skip the first few samples after the release: the load drops within one step.
             let start = release_time + 2.0 * (t.get(1).copied().unwrap_or(0.0) - t[0]).abs();
             let (mut tv, mut wv): (Vec<f64>, Vec<f64>) = t
@@ -353,14 +336,41 @@ pub fn figures(
             if !(*window > 0.0 && *window <= 1.0) {
                 return Err(format!("study.window must lie in (0, 1], got {window}"));
             }
-            let bare = first_frequency(&beam, 0.0)?;
-            let loaded = first_frequency(&beam, layer_mass / length)?;
-            out.insert("bare_beam_frequency_hz".into(), json!(bare));
-            out.insert("mass_loaded_frequency_hz".into(), json!(loaded));
+            let (_, loaded) = mass_loaded(own.as_ref(), &beam, layer_mass / length, &mut out)?;
             resonance::figures(&beam.loads, dir, *window, loaded, g, &mut out)?;
         }
     }
     Ok(Value::Object(out))
+}
+
+/// The first bending frequency of the bare beam and of the beam with `added` kg/m, the
+/// vibration studies' predictions (`bare_beam_frequency_hz`, `mass_loaded_frequency_hz`, and
+/// `mass_loaded_reference` saying whose): the beam solver's own when it can compute them, else
+/// fem-solver's modal analysis of the strip. Returns the two, bare first.
+fn mass_loaded(
+    own: Option<&OwnFrequency>,
+    beam: &BeamConfig,
+    added: f64,
+    out: &mut serde_json::Map<String, Value>,
+) -> Result<(f64, f64), String> {
+    let (bare, loaded, reference) = match own {
+        Some(m) => (
+            (m.hz)(0.0)?,
+            (m.hz)(added)?,
+            format!("{}'s own model of [beam]", m.name),
+        ),
+        None => (
+            first_frequency(beam, 0.0)?,
+            first_frequency(beam, added)?,
+            "fem-solver's modal analysis of the strip in [beam]: the beam that ran cannot \
+             compute its own"
+                .to_string(),
+        ),
+    };
+    out.insert("bare_beam_frequency_hz".into(), json!(bare));
+    out.insert("mass_loaded_frequency_hz".into(), json!(loaded));
+    out.insert("mass_loaded_reference".into(), json!(reference));
+    Ok((bare, loaded))
 }
 
 /// The walls' horizontal thrust per row, N: the mean over walls of `|F_x|` (the time series'
