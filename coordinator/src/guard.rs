@@ -278,16 +278,28 @@ impl Guard {
         if self.violation.is_some() || !self.config.enabled || it.residual <= limit {
             return Ok(());
         }
+        let gain = match (it.gain, it.hopeless) {
+            (Some(g), Some(n)) => format!(
+                " A relaxed guess diverged: the interface map's gain is at least {g:.3e}, and \
+                 constant relaxation would need about {n:.0} more iterations, so it stopped \
+                 iterating."
+            ),
+            (Some(g), None) => {
+                format!(" A relaxed guess diverged: the interface map's gain is at least {g:.3e}.")
+            }
+            _ => String::new(),
+        };
         let diagnosis = format!(
-            "the implicit iteration did not converge: after {} iterations \
-             (coupling.max_iterations) the interface force residual is {:.3e} of the force, \
-             more than ten times coupling.tolerance = {:e}. The interface map's gain grows \
+            "the implicit iteration did not converge: after {} iterations (of \
+             coupling.max_iterations = {}) the interface force residual is {:.3e} of the force, \
+             more than ten times coupling.tolerance = {:e}.{gain} The interface map's gain grows \
              with the contact stiffness times the step squared over the beam's mass per \
              sample (docs/stability.md). Change: coupling.adaptive = true (retry the step at \
              shorter windows; each halving divides the gain by four), a shorter coupling.dt \
              (now {:.3e} s), coupling.acceleration = \"iqn-ils\" (now \"{}\"), more \
              coupling.max_iterations, or a smaller coupling.relaxation (now {})",
             it.iterations,
+            config.max_iterations,
             it.residual,
             config.tolerance,
             self.context.dt,

@@ -92,6 +92,12 @@ pub struct StepIterations {
     pub residual: f64,
     /// Whether it fell below the tolerance.
     pub converged: bool,
+    /// The interface map's largest gain, estimated from a relaxed guess that diverged (see
+    /// [`Iteration::gain`]); `None` when no guess diverged.
+    pub gain: Option<f64>,
+    /// Iterations constant relaxation would still need at that gain, when more than were left:
+    /// the step stopped iterating early instead of spending them.
+    pub hopeless: Option<f64>,
 }
 
 /// Iterations without a smaller residual after which a step within ten times the tolerance is
@@ -125,6 +131,10 @@ pub struct Iteration<'a> {
     best: Option<(Vec<f64>, Vec<f64>, f64)>,
     /// Restarts of this step (columns dropped after a divergent guess).
     restarts: u32,
+    /// The largest gain seen (see [`Iteration::gain`]).
+    gain: Option<f64>,
+    /// Residual norms since the last restart, oldest first.
+    since_restart: Vec<f64>,
     omega: f64,
     k: u32,
 }
@@ -143,6 +153,8 @@ impl<'a> Iteration<'a> {
             last: None,
             best: None,
             restarts: 0,
+            gain: None,
+            since_restart: Vec::new(),
             omega,
             k: 0,
         }
@@ -177,6 +189,23 @@ impl<'a> Iteration<'a> {
             .map(|(f, g)| f - g)
             .collect();
         let size = norm(&r);
+        if let (Some((r_old, _)), Acceleration::Constant) = (&self.last, self.config.acceleration)
+        {
+            // Relaxation by omega multiplies the residual's component along an eigenvalue
+            // lambda of the map by 1 - omega (1 - lambda). A growth by q > 1 with the sign
+            // flipped (the interface's case: the layer pushes back, lambda < 0) says
+            // |lambda| >= (1 + q) / omega - 1 in the direction that grew; without the flip,
+            // lambda >= 1 + (q - 1) / omega.
+            let q = size / norm(r_old).max(f64::MIN_POSITIVE);
+            if q > 1.0 {
+                let lambda = if dot(&r, r_old) < 0.0 {
+                    (1.0 + q) / self.omega - 1.0
+                } else {
+                    1.0 + (q - 1.0) / self.omega
+                };
+                self.gain = Some(self.gain.map_or(lambda, |g| g.max(lambda)));
+            }
+        }
         match &self.best {
             Some((_, _, best)) if size > 10.0 * best => {
                 let (best_input, best_output, _) = self.best.clone().expect("matched");
@@ -184,6 +213,7 @@ impl<'a> Iteration<'a> {
                 self.memory.past.clear();
                 self.last = None;
                 self.restarts += 1;
+                self.since_restart.clear();
                 let r_best: Vec<f64> = best_output
                     .iter()
                     .zip(&best_input)
@@ -200,6 +230,7 @@ impl<'a> Iteration<'a> {
             Some((_, _, best)) if size >= *best => {}
             _ => self.best = Some((input.to_vec(), output.to_vec(), size)),
         }
+        self.since_restart.push(size);
         let previous = self.last.replace((r.clone(), output.to_vec()));
         self.k += 1;
         match self.config.acceleration {
@@ -225,6 +256,45 @@ impl<'a> Iteration<'a> {
                 }
             }
         }
+    }
+
+    /// The interface map's largest gain seen in this step: a relaxed guess whose residual grew
+    /// bounds it from below (constant relaxation only; the accelerated schemes change the factor
+    /// every iteration).
+    pub fn gain(&self) -> Option<f64> {
+        self.gain
+    }
+
+    /// Iterations constant relaxation still needs, when that is more than the `left` ones, to
+    /// bring `residual` to the tolerance; `None` when it may still make it. Two measures, both
+    /// from what this step's iterations showed:
+    /// - diverging: a factor converges only below `2 / (1 + G)` at gain `G`, and each restart
+    ///   lowers it to `relaxation / (1 + restarts)`, so it needs about
+    ///   `relaxation (1 + G) / 2 - 1` restarts in all;
+    /// - converging: at the contraction per iteration of the last three since the last
+    ///   restart, `ln(residual / tolerance) / -ln(rate)` iterations.
+    pub fn hopeless(&self, residual: f64, left: u32) -> Option<f64> {
+        if self.config.acceleration != Acceleration::Constant {
+            return None;
+        }
+        let left = f64::from(left);
+        if let Some(gain) = self.gain {
+            let restarts = self.config.relaxation * (1.0 + gain) / 2.0 - 1.0;
+            let needed = restarts - f64::from(self.restarts);
+            if needed > left {
+                return Some(needed);
+            }
+        }
+        if let [.., first, _, _, last] = self.since_restart[..] {
+            let rate = (last / first).powf(1.0 / 3.0);
+            if rate < 1.0 {
+                let needed = (residual / self.config.tolerance).ln() / -rate.ln();
+                if needed > left {
+                    return Some(needed);
+                }
+            }
+        }
+        None
     }
 
     /// `F~ = F + W alpha` with `alpha` minimizing `|V alpha + r|`, over this step's columns and
@@ -484,6 +554,54 @@ mod tests {
             ka < kc && kq < ka,
             "constant {kc}, aitken {ka}, iqn-ils {kq}"
         );
+    }
+
+    #[test]
+    fn constant_relaxation_on_a_map_of_large_gain_gives_up_at_once_with_the_gain() {
+        // H(x) = -1000 x + 1, the stiff contact's interface map: relaxed by 0.5 the residual is
+        // multiplied by 1 - 0.5 * 1001 = -499.5, which says the gain is (1 + 499.5) / 0.5 - 1
+        // = 1000. A factor converges only below 2 / 1001, which the restarts (0.5 / (1 + k))
+        // reach after about 249 of them; the divergent guess was the first, so 248.25 are
+        // left, far more than the 48 iterations allowed: it gives up at once.
+        let config = ImplicitConfig {
+            acceleration: Acceleration::Constant,
+            relaxation: 0.5,
+            tolerance: 1e-10,
+            max_iterations: 50,
+            ..ImplicitConfig::default()
+        };
+        let mut memory = Memory::default();
+        let mut it = Iteration::new(config, &mut memory);
+        let mut x = [0.0];
+        let mut given_up = None;
+        for k in 1..=config.max_iterations {
+            let y = [-1000.0 * x[0] + 1.0];
+            let residual = it.residual(&x, &y);
+            it.next_guess(&mut x, &y);
+            if let Some(needed) = it.hopeless(residual, config.max_iterations - k) {
+                given_up = Some((k, needed));
+                break;
+            }
+        }
+        let (k, needed) = given_up.expect("gave up");
+        let gain = it.gain().expect("gain");
+        assert!((gain - 1000.0).abs() < 1e-6, "gain {gain}");
+        assert_eq!(k, 2, "after the first divergent guess");
+        assert!((needed - 248.25).abs() < 1e-6, "needed {needed}");
+        // The accelerated schemes never give up this way (their factor changes every
+        // iteration, so a growth does not measure the gain).
+        let iqn = ImplicitConfig {
+            acceleration: Acceleration::IqnIls,
+            ..config
+        };
+        let mut memory = Memory::default();
+        let mut it = Iteration::new(iqn, &mut memory);
+        let mut x = [0.0];
+        for _ in 0..4 {
+            let y = [-1000.0 * x[0] + 1.0];
+            it.next_guess(&mut x, &y);
+            assert!(it.hopeless(1.0, 0).is_none() && it.gain().is_none());
+        }
     }
 
     #[test]

@@ -224,6 +224,8 @@ impl Coupler {
                     sum.iterations += it.iterations;
                     sum.residual = sum.residual.max(it.residual);
                     sum.converged &= it.converged;
+                    sum.gain = larger(sum.gain, it.gain);
+                    sum.hopeless = larger(sum.hopeless, it.hopeless);
                 }
                 None => {
                     step_via_coordinator(self.scheme, beam, dem, state, &mut self.scratch, t, dt)?
@@ -559,6 +561,14 @@ fn step_implicit<B: Link, D: Link>(
             break;
         }
         iteration.next_guess(&mut guess, &answer);
+        done.gain = iteration.gain();
+        // Constant relaxation on a map of large gain cannot converge within the iterations
+        // left: stop now, so a rejection retries at shorter windows (a quarter of the gain per
+        // halving) or the guard says so, instead of spending them.
+        done.hopeless = iteration.hopeless(done.residual, config.max_iterations - done.iterations);
+        if done.hopeless.is_some() {
+            break;
+        }
     }
     iteration.finish(&answer);
     state.force.clone_from(&pairs);
@@ -566,6 +576,14 @@ fn step_implicit<B: Link, D: Link>(
     take_kinematics(beam, state)?;
     take_force(dem, state, dt)?;
     Ok(done)
+}
+
+/// The larger of two optional figures; either when the other is absent.
+fn larger(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some(a.max(b)),
+        (a, b) => a.or(b),
+    }
 }
 
 fn window(scratch: &Scratch) -> [(Field, &[[f64; 2]]); 2] {
