@@ -189,8 +189,7 @@ impl<'a> Iteration<'a> {
             .map(|(f, g)| f - g)
             .collect();
         let size = norm(&r);
-        if let (Some((r_old, _)), Acceleration::Constant) = (&self.last, self.config.acceleration)
-        {
+        if let (Some((r_old, _)), Acceleration::Constant) = (&self.last, self.config.acceleration) {
             // Relaxation by omega multiplies the residual's component along an eigenvalue
             // lambda of the map by 1 - omega (1 - lambda). A growth by q > 1 with the sign
             // flipped (the interface's case: the layer pushes back, lambda < 0) says

@@ -878,7 +878,12 @@ fn a_folder_of_sweeps_gets_means_over_packings_with_their_errors() {
     write(&sweep, "sweep.csv", &csv);
     let report = std::fs::read_to_string(write_report(&dir).unwrap()).unwrap();
     let files = referenced_files(&dir, &report);
-    for stem in ["collection_bending", "peak_networks_rolling"] {
+    // The knob grid: rolling resistance is the one knob that takes two values.
+    for stem in [
+        "collection_bending",
+        "collection_knobs",
+        "peak_networks_rolling",
+    ] {
         assert!(
             files.contains(&dir.join("plots").join(format!("{stem}.png"))),
             "{stem} missing:\n{report}"
@@ -887,7 +892,7 @@ fn a_folder_of_sweeps_gets_means_over_packings_with_their_errors() {
     // Means over three packings with standard errors sd / sqrt 3: 1.1 +- 0.057735 and
     // 1.4 +- 0.1; w/d = 1 mm / 2 mm.
     assert!(
-        report.contains("| 1 | rolling | rolling_friction=0 | 3 | 6 | 2 | 0 | 0.50000 | - | 0.50000 +- 0 | 1.1000 +- 0.057735 | - | 1.2000 +- 0.057735 |"),
+        report.contains("| 1 | rolling | rolling_friction=0 | 3 | 6 | 2 | 0 | 0.50000 | - | - | - | 0.50000 +- 0 | 1.1000 +- 0.057735 | - | 1.2000 +- 0.057735 |"),
         "{report}"
     );
     assert!(

@@ -953,10 +953,17 @@ mod tests {
             ("gleb-settle", "static_deflection_m"),
             ("gleb-bending", "bending_stiffness_n_per_m"),
             ("gleb-free-vibration", "first_frequency_hz"),
-            ("gleb-forced-vibration", "first_sweep_resonance_frequency_hz"),
+            (
+                "gleb-forced-vibration",
+                "first_sweep_resonance_frequency_hz",
+            ),
         ] {
             let scene = Scene::load(name, &[]).unwrap();
-            assert_eq!(criterion_figures(&scene), vec![figure.to_string()], "{name}");
+            assert_eq!(
+                criterion_figures(&scene),
+                vec![figure.to_string()],
+                "{name}"
+            );
             assert!(FIGURES.iter().any(|(f, _)| *f == figure));
         }
     }

@@ -223,15 +223,34 @@ pub fn groups_of(sweep: &Path) -> Vec<Group> {
     groups
 }
 
-/// What a case's scene says about its layer: rows, mean grain diameter (m), rolling and sliding
-/// friction, contact stiffness.
-type Layer = (
-    Option<f64>,
-    Option<f64>,
-    Option<f64>,
-    Option<f64>,
-    Option<f64>,
-);
+/// What a case's scene says about the knobs of the bending-resistance study.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Layer {
+    rows: Option<f64>,
+    /// Mean grain diameter, m.
+    diameter: Option<f64>,
+    rolling: Option<f64>,
+    /// The contact's Coulomb coefficient.
+    friction: Option<f64>,
+    /// Normal contact stiffness, N/m.
+    stiffness: Option<f64>,
+    /// The side walls' Coulomb coefficient: their mean own `friction`, else the contact's.
+    wall_friction: Option<f64>,
+    /// The first point load's peak, N (the push-up).
+    push: Option<f64>,
+}
+
+/// The knobs, in the table's and the grid's order: a label with its unit, how a layer reads
+/// it, and the scale the figure shows it at.
+const KNOBS: [(&str, fn(&Layer) -> Option<f64>, f64); 7] = [
+    ("rows", |l| l.rows, 1.0),
+    ("grain d (mm)", |l| l.diameter, 1e3),
+    ("rolling", |l| l.rolling, 1.0),
+    ("friction", |l| l.friction, 1.0),
+    ("wall friction", |l| l.wall_friction, 1.0),
+    ("log10 kn (N/m)", |l| l.stiffness.map(f64::log10), 1.0),
+    ("push-up (N)", |l| l.push, 1.0),
+];
 
 /// The layer of `case` (its `scene.toml`).
 fn layer_of(case: &Path) -> Layer {
@@ -251,13 +270,102 @@ fn layer_of(case: &Path) -> Layer {
         let r = p.get("radius_range")?.as_array()?;
         Some(num(r.first())? + num(r.get(1))?)
     });
-    (
-        num(packing.and_then(|p| p.get("layers"))),
+    let friction = num(contact.and_then(|c| c.get("friction")));
+    let walls = dem
+        .and_then(|d| d.get("walls"))
+        .and_then(|w| w.as_array())
+        .map_or(&[][..], |w| &w[..]);
+    let wall_friction = (!walls.is_empty())
+        .then(|| {
+            let own: Option<Vec<f64>> = walls
+                .iter()
+                .map(|w| num(w.get("friction")).or(friction))
+                .collect();
+            own.map(|v| v.iter().sum::<f64>() / v.len() as f64)
+        })
+        .flatten();
+    let push = table
+        .as_ref()
+        .and_then(|t| t.get("beam")?.get("loads")?.as_array()?.first()?.get("fy"))
+        .and_then(|v| num(Some(v)));
+    Layer {
+        rows: num(packing.and_then(|p| p.get("layers"))),
         diameter,
-        num(contact.and_then(|c| c.get("rolling_friction"))),
-        num(contact.and_then(|c| c.get("friction"))),
-        num(contact.and_then(|c| c.get("normal_stiffness"))),
-    )
+        rolling: num(contact.and_then(|c| c.get("rolling_friction"))),
+        friction,
+        stiffness: num(contact.and_then(|c| c.get("normal_stiffness"))),
+        wall_friction,
+        push,
+    }
+}
+
+/// The figures against each knob, one knob per column ([`plot::KnobGrid`]): a group enters a
+/// knob's column when every other knob is at the baseline, the value most groups share (ties:
+/// the smaller), so each column is a one-at-a-time sweep through the baseline; a knob that
+/// takes fewer than two values that way has no column. Only groups with the first figure
+/// count (a free vibration's sweep is no push-up).
+fn knob_columns(groups: &[Group], layers: &[Layer], figures: &[&str]) -> Vec<plot::KnobColumn> {
+    let eligible: Vec<usize> = (0..groups.len())
+        .filter(|&g| {
+            figures
+                .first()
+                .is_some_and(|f| groups[g].figures.contains_key(*f))
+        })
+        .collect();
+    let values = |knob: usize| -> Vec<Option<f64>> {
+        eligible
+            .iter()
+            .map(|&g| (KNOBS[knob].1)(&layers[g]))
+            .collect()
+    };
+    let baseline: Vec<Option<f64>> = (0..KNOBS.len())
+        .map(|knob| {
+            let v = values(knob);
+            let mut distinct: Vec<f64> = v.iter().flatten().copied().collect();
+            distinct.sort_by(f64::total_cmp);
+            distinct.dedup();
+            distinct
+                .into_iter()
+                .rev()
+                .max_by_key(|d| v.iter().filter(|x| **x == Some(*d)).count())
+        })
+        .collect();
+    (0..KNOBS.len())
+        .filter_map(|knob| {
+            let (label, read, scale) = KNOBS[knob];
+            let members: Vec<usize> = eligible
+                .iter()
+                .copied()
+                .filter(|&g| {
+                    read(&layers[g]).is_some()
+                        && (0..KNOBS.len())
+                            .all(|o| o == knob || (KNOBS[o].1)(&layers[g]) == baseline[o])
+                })
+                .collect();
+            let mut xs: Vec<f64> = members.iter().filter_map(|&g| read(&layers[g])).collect();
+            xs.sort_by(f64::total_cmp);
+            xs.dedup();
+            if xs.len() < 2 {
+                return None;
+            }
+            let points = figures
+                .iter()
+                .map(|f| {
+                    members
+                        .iter()
+                        .filter_map(|&g| {
+                            let (m, e) = mean_and_error(groups[g].figures.get(*f)?);
+                            Some((read(&layers[g])? * scale, m, e)).filter(|p| p.1.is_finite())
+                        })
+                        .collect()
+                })
+                .collect();
+            Some(plot::KnobColumn {
+                x_label: label.to_string(),
+                points,
+            })
+        })
+        .collect()
 }
 
 fn pm(values: Option<&Vec<f64>>, scale: f64) -> String {
@@ -286,6 +394,10 @@ pub fn write_collection(dir: &Path) -> Result<PathBuf, ReportError> {
     };
     let sweeps = sweep_folders(dir);
     let groups: Vec<Group> = sweeps.iter().flat_map(|s| groups_of(s)).collect();
+    let layers: Vec<Layer> = groups
+        .iter()
+        .map(|g| g.cases.first().map(|c| layer_of(c)).unwrap_or_default())
+        .collect();
     page.section("Cases");
     page.text(&format!(
         "{} sweeps, {} groups of cases that differ only in the packing (seed). Each figure is \
@@ -296,17 +408,15 @@ pub fn write_collection(dir: &Path) -> Result<PathBuf, ReportError> {
         groups.len()
     ));
     let mut md = String::from(
-        "| # | sweep | parameters | n | rows | grain d (mm) | rolling | friction | kn (N/m) | w/d | \
+        "| # | sweep | parameters | n | rows | grain d (mm) | rolling | friction | wall friction | kn (N/m) | push-up (N) | w/d | \
          stiffness ratio | loading fit r^2 | unloading / bare | arch settled | arch peak | arch reversal | wall thrust peak (mN) | \
          f1 / mass-loaded | f1 (Hz) | damping ratio | layer mass (g) |\n|",
     );
-    md.push_str(&"---|".repeat(21));
+    md.push_str(&"---|".repeat(23));
     md.push('\n');
     for (k, g) in groups.iter().enumerate() {
-        let (rows, d, rolling, friction, kn) = g
-            .cases
-            .first()
-            .map_or((None, None, None, None, None), |c| layer_of(c));
+        let layer = layers[k];
+        let d = layer.diameter;
         let opt = |v: Option<f64>| v.map_or("-".to_string(), number);
         let w_over_d = match (g.figures.get("peak_deflection_m"), d) {
             (Some(w), Some(d)) => pm(Some(&w.iter().map(|w| w / d).collect()), 1.0),
@@ -324,16 +434,18 @@ pub fn write_collection(dir: &Path) -> Result<PathBuf, ReportError> {
         };
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             k + 1,
             escape(&g.sweep),
             escape(&g.values.join(", ")),
             g.cases.len(),
-            opt(rows),
+            opt(layer.rows),
             opt(d.map(|d| d * 1e3)),
-            opt(rolling),
-            opt(friction),
-            opt(kn),
+            opt(layer.rolling),
+            opt(layer.friction),
+            opt(layer.wall_friction),
+            opt(layer.stiffness),
+            opt(layer.push),
             w_over_d,
             pm(g.figures.get("stiffness_ratio"), 1.0),
             pm(g.figures.get("bending_stiffness_r_squared"), 1.0),
@@ -384,6 +496,27 @@ pub fn write_collection(dir: &Path) -> Result<PathBuf, ReportError> {
         };
         let files = plot::error_bar_plot(&figure, &page.plot_stem(stem))?;
         page.image(title, &files);
+    }
+    let rows = [
+        ("stiffness_ratio", "stiffness / bare beam", Some(1.0)),
+        ("arch_reversal", "arch reversal (peak - settled)", Some(0.0)),
+    ];
+    let figures: Vec<&str> = rows.iter().map(|r| r.0).collect();
+    let columns = knob_columns(&groups, &layers, &figures);
+    if !columns.is_empty() {
+        let grid = plot::KnobGrid {
+            title: "Push-up: each knob on its own, the others at the baseline (mean over \
+                    packings +- 1 s.e.)"
+                .into(),
+            rows: rows.iter().map(|r| (r.1.to_string(), r.2)).collect(),
+            columns,
+        };
+        let files = plot::knob_grid(&grid, &page.plot_stem("collection_knobs"))?;
+        page.text(
+            "Each knob on its own: a column per knob that takes two values or more while every \
+             other knob is at the baseline (the value most groups share).",
+        );
+        page.image("Push-up against each knob", &files);
     }
     peak_networks(&mut page, &sweeps, &groups)?;
     let path = dir.join("report.md");
@@ -486,6 +619,47 @@ mod tests {
         );
         assert_eq!(short_values(&["0.1", "\"x\""]), vec!["0.1", "x"]);
         assert_eq!(short_values(&[a]), vec![r#"[{kind="point";x=0.1;..."#]);
+    }
+
+    /// One-at-a-time columns through the baseline: the rows-and-rolling grid's off-axis
+    /// group (6 rows with rolling) enters neither column, a free vibration's group none.
+    #[test]
+    fn each_knob_gets_the_groups_that_leave_the_others_at_the_baseline() {
+        let group = |ratio: Option<f64>| Group {
+            sweep: "s".into(),
+            values: Vec::new(),
+            cases: Vec::new(),
+            figures: ratio
+                .map(|r| ("stiffness_ratio".to_string(), vec![r, r + 0.002]))
+                .into_iter()
+                .collect(),
+        };
+        let layer = |rows: f64, rolling: f64| Layer {
+            rows: Some(rows),
+            rolling: Some(rolling),
+            stiffness: Some(2e4),
+            ..Layer::default()
+        };
+        let cases = [
+            (layer(20.0, 0.0), Some(1.03)),
+            (layer(20.0, 0.0), Some(1.03)),
+            (layer(6.0, 0.0), Some(1.0)),
+            (layer(12.0, 0.0), Some(1.01)),
+            (layer(20.0, 0.3), Some(1.05)),
+            (layer(6.0, 0.3), Some(0.9)),
+            (layer(6.0, 0.3), None),
+            (layer(6.0, 0.3), None),
+        ];
+        let groups: Vec<Group> = cases.iter().map(|c| group(c.1)).collect();
+        let layers: Vec<Layer> = cases.iter().map(|c| c.0).collect();
+        let columns = knob_columns(&groups, &layers, &["stiffness_ratio", "arch_reversal"]);
+        let labels: Vec<&str> = columns.iter().map(|c| c.x_label.as_str()).collect();
+        assert_eq!(labels, ["rows", "rolling"]);
+        let xs = |c: &plot::KnobColumn| c.points[0].iter().map(|p| p.0).collect::<Vec<_>>();
+        assert_eq!(xs(&columns[0]), [20.0, 20.0, 6.0, 12.0]);
+        assert_eq!(xs(&columns[1]), [0.0, 0.0, 0.3]);
+        assert!((columns[1].points[0][2].1 - 1.051).abs() < 1e-12);
+        assert!(columns.iter().all(|c| c.points[1].is_empty()));
     }
 
     #[test]
