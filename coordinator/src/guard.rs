@@ -281,8 +281,8 @@ impl Guard {
         let gain = match (it.gain, it.hopeless) {
             (Some(g), Some(n)) => format!(
                 " A relaxed guess diverged: the interface map's gain is at least {g:.3e}, and \
-                 constant relaxation would need about {n:.0} more iterations, so it stopped \
-                 iterating."
+                 constant relaxation would have needed about {n:.0} more iterations, more than \
+                 were left."
             ),
             (Some(g), None) => {
                 format!(" A relaxed guess diverged: the interface map's gain is at least {g:.3e}.")

@@ -95,8 +95,8 @@ pub struct StepIterations {
     /// The interface map's largest gain, estimated from a relaxed guess that diverged (see
     /// [`Iteration::gain`]); `None` when no guess diverged.
     pub gain: Option<f64>,
-    /// Iterations constant relaxation would still need at that gain, when more than were left:
-    /// the step stopped iterating early instead of spending them.
+    /// Iterations constant relaxation would still need at that gain, when more than were left
+    /// (the step stops iterating there when step rejection can retry it at shorter windows).
     pub hopeless: Option<f64>,
 }
 

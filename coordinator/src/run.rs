@@ -652,7 +652,14 @@ fn drive<B: Link, D: Link>(
                 dem.mark(scheme::STEP_SLOT).map_err(|e| fail(e, step))?;
             }
             let stepped = match adaptive {
-                Some(_) => coupler.step_windows(&mut beam, &mut dem, &mut state, step, level),
+                Some(a) => coupler.step_windows(
+                    &mut beam,
+                    &mut dem,
+                    &mut state,
+                    step,
+                    level,
+                    level < a.max_halvings,
+                ),
                 None => coupler.step(&mut beam, &mut dem, &mut state, step, stops_after),
             };
             let refused = match stepped {

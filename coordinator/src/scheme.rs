@@ -200,6 +200,8 @@ impl Coupler {
 
     /// Advance over coupling step `n` as `2^level` windows of `dt / 2^level` each (step
     /// rejection's retry; level 0 is the step itself), every value through the coordinator.
+    /// `retry_left`: a step refused at this level is retried at a finer one, so an implicit
+    /// iteration that cannot converge may give up early.
     pub fn step_windows<B: Link, D: Link>(
         &mut self,
         beam: &mut Client<B>,
@@ -207,6 +209,7 @@ impl Coupler {
         state: &mut InterfaceState,
         n: u64,
         level: u32,
+        retry_left: bool,
     ) -> Result<(), CallError> {
         let windows = 1u64 << level;
         let dt = self.dt / windows as f64;
@@ -215,8 +218,16 @@ impl Coupler {
             let t = self.time(n) + i as f64 * dt;
             match &mut self.implicit {
                 Some((config, memory)) => {
-                    let it =
-                        step_implicit(*config, memory, beam, dem, state, &mut self.scratch, t, dt)?;
+                    let it = step_implicit(
+                        *config,
+                        memory,
+                        beam,
+                        dem,
+                        state,
+                        &mut self.scratch,
+                        (t, dt),
+                        retry_left,
+                    )?;
                     let sum = total.get_or_insert(StepIterations {
                         converged: true,
                         ..StepIterations::default()
@@ -268,7 +279,16 @@ impl Coupler {
     ) -> Result<(), CallError> {
         let (t, dt) = (self.time(n), self.dt);
         if let Some((config, memory)) = &mut self.implicit {
-            let done = step_implicit(*config, memory, beam, dem, state, &mut self.scratch, t, dt)?;
+            let done = step_implicit(
+                *config,
+                memory,
+                beam,
+                dem,
+                state,
+                &mut self.scratch,
+                (t, dt),
+                false,
+            )?;
             self.iterations = Some(done);
             return Ok(());
         }
@@ -514,8 +534,8 @@ fn step_implicit<B: Link, D: Link>(
     dem: &mut Client<D>,
     state: &mut InterfaceState,
     scratch: &mut Scratch,
-    t: f64,
-    dt: f64,
+    (t, dt): (f64, f64),
+    may_give_up: bool,
 ) -> Result<StepIterations, CallError> {
     let kinematics = FieldSet::of(&[Field::Position, Field::Velocity]);
     let force = FieldSet::of(&[Field::Force]);
@@ -563,10 +583,11 @@ fn step_implicit<B: Link, D: Link>(
         iteration.next_guess(&mut guess, &answer);
         done.gain = iteration.gain();
         // Constant relaxation on a map of large gain cannot converge within the iterations
-        // left: stop now, so a rejection retries at shorter windows (a quarter of the gain per
-        // halving) or the guard says so, instead of spending them.
+        // left: when a rejection will retry the step at shorter windows (a quarter of the gain
+        // per halving), stop now instead of spending them. Without a retry left the step
+        // spends them: it may still end within ten times the tolerance, which is accepted.
         done.hopeless = iteration.hopeless(done.residual, config.max_iterations - done.iterations);
-        if done.hopeless.is_some() {
+        if may_give_up && done.hopeless.is_some() {
             break;
         }
     }
