@@ -17,7 +17,7 @@
 //! - the interface energy error, the work the boundary did on the layer plus the work the layer
 //!   did on the beam (zero for an exact exchange), below `energy_tolerance E`;
 //! - the energy created, total energy now less the initial energy, the work of gravity and of
-//!   the external loads, plus everything dissipated, below `energy_tolerance E`;
+//!   the external loads, plus everything dissipated, below `created_tolerance E`;
 //! - the largest disk overlap below `max_overlap_ratio` of the smaller radius.
 
 use serde::Deserialize;
@@ -33,13 +33,20 @@ use crate::scheme::InterfaceState;
 pub struct GuardConfig {
     /// Whether the guard runs (it costs a few comparisons per step).
     pub enabled: bool,
-    /// Largest interface energy error and largest energy created, as a fraction of the energy
-    /// scale: 0.5, half of all the energy the system was given or holds at rest. The default
-    /// scene stays below 0.007 (interface) and 0.004 (created), the paper-scene tests below
-    /// 0.14; the added-mass instability of a layer 50 times the beam's mass passes 0.5 within
-    /// 10 ms and grows on. At 1, an undamped beam with the DEM first ended its run at 0.96
+    /// Largest interface energy error, as a fraction of the energy scale: 0.5, half of all the
+    /// energy the system was given or holds at rest. The default scene stays below 0.007, the
+    /// paper-scene tests below 0.14, the forced vibration's 172 000 steps of drive at 0.39;
+    /// the added-mass instability of a layer 50 times the beam's mass passes 0.5 within 10 ms
+    /// and grows on. At 1, an undamped beam with the DEM first ended its run at 0.96
     /// (docs/stability.md has the suite).
     pub energy_tolerance: f64,
+    /// Largest energy created (more energy than anything gave the system), as a fraction of
+    /// the energy scale: 0.25. Stricter than the interface error's, which may be energy lost:
+    /// the default scene creates 0.004 and the forced vibration none, while the two staggered
+    /// runs of the suite that created 0.44 and 0.49 were the ones whose error falls steeply
+    /// with the step (to 0.002 and 0.05 at a fifth of it), one of them 30 % off the converged
+    /// midspan history (docs/stability.md).
+    pub created_tolerance: f64,
     /// Coupling steps at the start (of the run or of a restart) in which the energy checks only
     /// watch: a layer placed on the beam hands over its weight in the first few steps while the
     /// mean force it carries, and so the scale, is still building up (measured against the
@@ -56,6 +63,7 @@ impl Default for GuardConfig {
         GuardConfig {
             enabled: true,
             energy_tolerance: 0.5,
+            created_tolerance: 0.25,
             grace_steps: 10,
             max_overlap_ratio: 0.2,
         }
@@ -67,6 +75,7 @@ impl GuardConfig {
     pub fn validate(&self) -> Result<(), interface::FieldError> {
         for (key, v) in [
             ("guard.energy_tolerance", self.energy_tolerance),
+            ("guard.created_tolerance", self.created_tolerance),
             ("guard.max_overlap_ratio", self.max_overlap_ratio),
         ] {
             if !(v.is_finite() && v > 0.0) {
@@ -382,11 +391,8 @@ impl Guard {
         self.checked += 1;
         // In the grace steps nothing exceeds an infinite limit, and nothing is recorded.
         let graced = self.checked <= self.config.grace_steps;
-        let limit = if graced {
-            f64::INFINITY
-        } else {
-            self.config.energy_tolerance
-        };
+        let limit_of = |tolerance: f64| if graced { f64::INFINITY } else { tolerance };
+        let limit = limit_of(self.config.energy_tolerance);
         if let (Some(wb), Some(wd)) = (get(beam, c.beam_interface), get(dem, c.dem_boundary)) {
             let error = wb + wd;
             let r = ratio(error.abs());
@@ -416,11 +422,12 @@ impl Guard {
             if !graced {
                 self.worst.energy_created = self.worst.energy_created.max(r);
             }
+            let limit = limit_of(self.config.created_tolerance);
             if r > limit {
                 let diagnosis = format!(
                     "the system holds {created:.3e} J more energy than gravity, the loads and the \
                      initial state gave it, net of dissipation: {r:.2} times its energy scale \
-                     {:.3e} J (guard.energy_tolerance = {limit}). {}",
+                     {:.3e} J (guard.created_tolerance = {limit}). {}",
                     self.scale,
                     self.mechanism(interface, t)
                 );
@@ -520,14 +527,14 @@ impl Guard {
         if self.violation.is_some() {
             return None;
         }
-        let (w, limit) = (&self.worst, self.config.energy_tolerance);
-        let near = |x: f64| x > 0.5 * limit;
-        (near(w.interface_energy) || near(w.energy_created)).then(|| {
+        let w = &self.worst;
+        let (interface, created) = (self.config.energy_tolerance, self.config.created_tolerance);
+        (w.interface_energy > 0.5 * interface || w.energy_created > 0.5 * created).then(|| {
             format!(
                 "the run stayed within the stability guard's limits but came close: interface \
-                 energy error {:.2} and energy created {:.2} of the energy scale {:.3e} J \
-                 (guard.energy_tolerance = {limit}); check the energy columns of \
-                 timeseries.csv before trusting its figures",
+                 energy error {:.2} (guard.energy_tolerance = {interface}) and energy created \
+                 {:.2} (guard.created_tolerance = {created}) of the energy scale {:.3e} J; \
+                 check the energy columns of timeseries.csv before trusting its figures",
                 w.interface_energy, w.energy_created, w.energy_scale
             )
         })
@@ -556,6 +563,7 @@ impl Guard {
             },
             "thresholds": {
                 "energy_tolerance": self.config.energy_tolerance,
+                "created_tolerance": self.config.created_tolerance,
                 "grace_steps": self.config.grace_steps,
                 "max_overlap_ratio": self.config.max_overlap_ratio,
             },

@@ -81,7 +81,10 @@ fn the_modal_beams_bare_resonance_is_the_damped_beams_closed_form() {
     let bare = fig["bare_beam_frequency_hz"].as_f64().unwrap();
     let (l, ei, mu): (f64, f64, f64) = (0.2, 70e9 * 0.01 * 1e-9 / 12.0, 2700.0 * 0.01 * 0.001);
     let exact = 4.730_040_745_f64.powi(2) / (std::f64::consts::TAU * l * l) * (ei / mu).sqrt();
-    assert!((bare / exact - 1.0).abs() < 1e-6, "{bare} Hz against {exact} Hz");
+    assert!(
+        (bare / exact - 1.0).abs() < 1e-6,
+        "{bare} Hz against {exact} Hz"
+    );
     assert!(fig["mass_loaded_frequency_hz"].as_f64().unwrap() < bare);
 }
 

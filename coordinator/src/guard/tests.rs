@@ -125,6 +125,43 @@ fn energy_growing_with_no_input_is_stopped() {
     assert_eq!(v.metric, "energy-created");
 }
 
+/// Energy created is held to `created_tolerance` (0.25), stricter than the interface error's
+/// `energy_tolerance` (0.5): at about 0.4 of the scale the first is stopped, naming its key,
+/// and the second passes.
+#[test]
+fn energy_created_has_its_own_stricter_limit() {
+    let beam = [0.0, 1e-4, 1e-4, 0.0, 0.0];
+    let dem = [1e-3, 0.0, 0.0, 1e-3, -1e-4, 0.01];
+    let mut g = guard(1.0);
+    assert!(g.check(1, 1e-4, &beam, &dem, &carrying(0.1, 1e-4)).is_ok());
+    let created = [4.4e-4, 1e-4, 1e-4, 0.0, 0.0];
+    let v = g
+        .check(2, 2e-4, &created, &dem, &carrying(0.1, 2e-4))
+        .unwrap_err();
+    assert_eq!(v.metric, "energy-created");
+    assert!(v.value > 0.25 && v.value < 0.5, "{}", v.value);
+    assert!(v.diagnosis.contains("guard.created_tolerance = 0.25"), "{}", v.diagnosis);
+    let mut lenient = Guard::new(
+        GuardConfig {
+            created_tolerance: 0.5,
+            ..strict()
+        },
+        context(1.0),
+        &names(&BEAM),
+        &names(&DEM),
+    );
+    assert!(lenient.check(1, 1e-4, &beam, &dem, &carrying(0.1, 1e-4)).is_ok());
+    assert!(lenient.check(2, 2e-4, &created, &dem, &carrying(0.1, 2e-4)).is_ok());
+    // The same 4.4e-4 J as an interface error (the beam took more work than the layer gave).
+    let mut g = guard(1.0);
+    assert!(g.check(1, 1e-4, &beam, &dem, &carrying(0.1, 1e-4)).is_ok());
+    let mismatch = [0.0, 1e-4, 1e-4 + 4.4e-4, 0.0, 0.0];
+    assert!(g.check(2, 2e-4, &mismatch, &dem, &carrying(0.1, 2e-4)).is_ok());
+    let worst = &g.summary()["worst"];
+    let r = worst["interface_energy_error_over_scale"].as_f64().unwrap();
+    assert!(r > 0.25 && r < 0.5, "{r}");
+}
+
 /// Off, the guard stops nothing but still reports the worst values; without the energy
 /// observables it says which checks it could run.
 #[test]

@@ -301,7 +301,7 @@ pub(super) fn stability_section(s: &serde_json::Value) -> String {
         num("interface_energy_error_over_scale"),
         t["energy_tolerance"],
         num("energy_created_over_scale"),
-        t["energy_tolerance"],
+        t.get("created_tolerance").unwrap_or(&t["energy_tolerance"]),
         num("max_overlap_ratio"),
         t["max_overlap_ratio"],
         num("energy_scale_j"),
