@@ -70,8 +70,15 @@ pub fn find_executable(name: &str) -> Result<PathBuf, String> {
 /// The program and leading arguments that run `solver` as a participant: a registered solver
 /// as its entry says, anything else as the executable it names.
 fn participant_command(solver: &str) -> Result<(PathBuf, Vec<String>), String> {
-    match crate::registry::find(solver).map(|e| e.launch) {
-        Some(Launch::Own(exe)) => Ok((find_executable(exe)?, vec!["participant".into()])),
+    let entry = crate::registry::find(solver);
+    match entry.map(|e| e.launch) {
+        Some(Launch::Own(exe)) => {
+            let path = find_executable(exe)?;
+            if let Some(usable) = entry.and_then(|e| e.usable) {
+                usable(&path)?;
+            }
+            Ok((path, vec!["participant".into()]))
+        }
         Some(Launch::Coordinator) => Ok((
             find_executable("coordinator")?,
             vec!["participant".into(), "--kind".into(), solver.into()],

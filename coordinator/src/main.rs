@@ -642,6 +642,11 @@ fn main() -> ExitCode {
         Command::Solvers => {
             for e in registry::ENTRIES {
                 println!("{:<14} {:<5} {}", e.name, e.role.name(), e.about);
+                // A solver whose build may lack its engine: what the one beside this program is.
+                if let (Some(usable), Launch::Own(exe)) = (e.usable, e.launch) {
+                    let state = launch::find_executable(exe).and_then(|p| usable(&p));
+                    println!("{:<20} {}", "", state.unwrap_or_else(|e| e));
+                }
             }
             println!(
                 "(or the path of an executable that speaks the participant protocol, \

@@ -16,6 +16,8 @@ pub type Tag = c_int;
 /// `FixExternalFnPtr` of a `LAMMPS_SMALLBIG` build: `(ptr, timestep, nlocal, ids, x, fexternal)`.
 pub type Callback = extern "C" fn(*mut c_void, i64, c_int, *mut Tag, *mut *mut f64, *mut *mut f64);
 
+// Debian's `liblammps-dev` puts `liblammps.so` on the default library path.
+#[link(name = "lammps")]
 unsafe extern "C" {
     fn lammps_open_no_mpi(
         argc: c_int,

@@ -4,6 +4,7 @@
 //! lammps-dem participant --scene FILE --domain PREFIX --name NAME [--out DIR] ...
 //! lammps-dem script SCENE.toml     # the LAMMPS commands the scene becomes (no LAMMPS needed)
 //! lammps-dem check SCENE.toml      # the layer's mass, disks and largest substep (JSON)
+//! lammps-dem --version             # and whether it was built with LAMMPS (`coordinator solvers`)
 //! ```
 
 use std::process::ExitCode;
@@ -11,7 +12,7 @@ use std::process::ExitCode;
 fn usage() -> ExitCode {
     eprintln!(
         "usage: lammps-dem participant --scene FILE --domain PREFIX --name NAME [--out DIR] \
-         | lammps-dem script SCENE.toml | lammps-dem check SCENE.toml"
+         | lammps-dem script SCENE.toml | lammps-dem check SCENE.toml | lammps-dem --version"
     );
     ExitCode::from(2)
 }
@@ -26,6 +27,19 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     match (args.first().map(String::as_str), args.get(1)) {
         (Some("participant"), _) => participant(&args[1..]),
+        (Some("--version"), None) => {
+            // `coordinator solvers` reads the last words to tell a usable binary.
+            println!(
+                "lammps-dem {}, built {} LAMMPS",
+                env!("CARGO_PKG_VERSION"),
+                if cfg!(feature = "lammps") {
+                    "with"
+                } else {
+                    "without"
+                }
+            );
+            ExitCode::SUCCESS
+        }
         (Some(cmd @ ("script" | "check")), Some(path)) if args.len() == 2 => match load(path) {
             Ok(plan) => {
                 if cmd == "script" {

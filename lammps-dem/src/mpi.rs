@@ -6,6 +6,8 @@
 
 use std::ffi::{c_int, c_void};
 
+// The MPI LAMMPS is built with (Debian: Open MPI).
+#[link(name = "mpi")]
 unsafe extern "C" {
     fn MPI_Initialized(flag: *mut c_int) -> c_int;
     fn MPI_Init(argc: *mut c_int, argv: *mut *mut *mut std::ffi::c_char) -> c_int;

@@ -292,17 +292,9 @@ impl LammpsParticipant {
         &self.plan
     }
 
-    /// The largest substep accepted: `SAFETY x 2 / omega_max` of the stiffest contact of the
-    /// lightest pair, as dem-solver (`omega_max^2 = max(kn, 3 kt) / m_eff`, `m_eff = m / 2`).
+    /// The largest substep accepted ([`Plan::max_substep`]).
     pub fn max_substep(&self) -> f64 {
-        let m = self
-            .plan
-            .disks
-            .iter()
-            .map(|d| self.plan.mass(d))
-            .fold(f64::INFINITY, f64::min);
-        let k = self.plan.law.kn.max(3.0 * self.plan.law.kt);
-        dem_solver::integrator::SAFETY * 2.0 / (k / (0.5 * m)).sqrt()
+        self.plan.max_substep()
     }
 
     fn fingerprint(&self) -> u64 {
@@ -631,15 +623,46 @@ impl LammpsParticipant {
         Ok(s)
     }
 
-    fn observable_names(&self) -> Vec<String> {
-        let mut v: Vec<String> = ["kinetic_energy", "gravity_work", "boundary_work"]
+    /// The energy in the normal springs and the largest overlap at the present state (the
+    /// disks gathered from every rank: all call it together).
+    fn springs(&self) -> crate::springs::Springs {
+        let disks: Vec<[f64; 3]> = self
+            .disks()
             .iter()
-            .map(|s| s.to_string())
+            .zip(&self.plan.disks)
+            .map(|(s, d)| [s[0], s[1], d.radius])
             .collect();
+        // The boundary particles sit where the last window ended (none before the first).
+        let (boundary, radius) = match &self.engine {
+            Some(eng) => (chain(&eng.shared, 1.0), eng.shared.radius),
+            None => (Vec::new(), 0.0),
+        };
+        crate::springs::normal_springs(
+            &disks,
+            &boundary,
+            radius,
+            &self.plan.walls,
+            self.plan.law.kn,
+        )
+    }
+
+    /// dem-solver's names (`dem_solver::participant::OBSERVABLES`) for what lammps-dem has: no
+    /// `dissipated_energy` and no `contacts`.
+    fn observable_names(&self) -> Vec<String> {
+        let mut v: Vec<String> = [
+            "kinetic_energy",
+            "stored_energy",
+            "gravity_work",
+            "boundary_work",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
         for k in 0..self.plan.walls.len() {
             v.push(format!("wall{k}_fx"));
             v.push(format!("wall{k}_fy"));
         }
+        v.push("max_overlap_ratio".into());
         v
     }
 }
@@ -647,6 +670,10 @@ impl LammpsParticipant {
 impl Participant for LammpsParticipant {
     fn name(&self) -> &str {
         "dem"
+    }
+
+    fn source_id(&self) -> u64 {
+        crate::SOURCE_ID
     }
 
     fn declare(&self) -> Declaration {
@@ -749,10 +776,12 @@ impl Participant for LammpsParticipant {
 
     fn observe(&self, out: &mut [f64]) {
         let (ke, wg) = self.energies();
-        let mut v = vec![ke, wg, self.boundary_work];
+        let springs = self.springs();
+        let mut v = vec![ke, springs.stored, wg, self.boundary_work];
         for f in &self.wall_forces {
             v.extend(f);
         }
+        v.push(springs.max_overlap_ratio);
         for (o, x) in out.iter_mut().zip(v) {
             *o = x;
         }
@@ -806,6 +835,7 @@ impl Participant for LammpsParticipant {
     fn terminate(&mut self) -> Result<(), ParticipantError> {
         // Summed on every rank, before anything returns.
         let (ke, wg) = self.energies();
+        let springs = self.springs();
         let Some(dir) = self.out_dir.clone() else {
             self.engine = None;
             return Ok(());
@@ -819,7 +849,13 @@ impl Participant for LammpsParticipant {
             "time": self.time,
             "windows": self.windows.len(),
             "boundary_radius_factor": BOUNDARY_RADIUS_FACTOR,
-            "energy": {"kinetic": ke, "gravity_work": wg, "boundary_work": self.boundary_work},
+            "energy": {
+                "kinetic": ke,
+                "stored_normal": springs.stored,
+                "gravity_work": wg,
+                "boundary_work": self.boundary_work,
+            },
+            "max_overlap_ratio": springs.max_overlap_ratio,
             "walls": self.wall_forces.iter().map(|f| serde_json::json!({"fx": f[0], "fy": f[1]})).collect::<Vec<_>>(),
         });
         self.engine = None;

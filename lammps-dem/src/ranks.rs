@@ -60,6 +60,9 @@ impl Participant for Leader {
     fn name(&self) -> &str {
         self.inner.name()
     }
+    fn source_id(&self) -> u64 {
+        self.inner.source_id()
+    }
     fn declare(&self) -> Declaration {
         self.inner.declare()
     }

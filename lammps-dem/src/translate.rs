@@ -283,6 +283,18 @@ impl Plan {
         self.disks.iter().map(|d| self.mass(d)).sum()
     }
 
+    /// The largest substep accepted: `SAFETY x 2 / omega_max` of the stiffest contact of the
+    /// lightest pair, as dem-solver (`omega_max^2 = max(kn, 3 kt) / m_eff`, `m_eff = m / 2`).
+    pub fn max_substep(&self) -> f64 {
+        let m = self
+            .disks
+            .iter()
+            .map(|d| self.mass(d))
+            .fold(f64::INFINITY, f64::min);
+        let k = self.law.kn.max(3.0 * self.law.kt);
+        dem_solver::integrator::SAFETY * 2.0 / (k / (0.5 * m)).sqrt()
+    }
+
     /// The `pair_coeff` / `fix wall/gran` model arguments: `hooke kn DAMP tangential
     /// linear_history kt 0 mu damping MODEL`.
     pub fn model_args(&self) -> String {

@@ -19,8 +19,9 @@ fn coordinator_exe() -> PathBuf {
     c
 }
 
-/// Run the suite on `exe` in a fresh folder `tag`; returns its stdout after checking it passed.
-fn conform(tag: &str, exe: &std::path::Path) -> String {
+/// Run the suite on `dem` (the registered name, or an executable's path, which needs the layer's
+/// mass given) in a fresh folder `tag`; returns its stdout after checking it passed.
+fn conform(tag: &str, dem: &std::path::Path) -> String {
     let dir = std::env::temp_dir().join(format!("lammps-dem-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let text =
@@ -28,22 +29,25 @@ fn conform(tag: &str, exe: &std::path::Path) -> String {
     let scene = dir.join("conformance.toml");
     std::fs::write(&scene, &text).unwrap();
     let plan = lammps_dem::translate::plan("conformance.toml", &text.parse().unwrap()).unwrap();
-    let out = Command::new(coordinator_exe())
-        .arg("conform")
+    let mut cmd = Command::new(coordinator_exe());
+    cmd.arg("conform")
         .arg("--dem")
-        .arg(exe)
+        .arg(dem)
         .arg("--scene")
-        .arg(&scene)
-        .arg("--layer-mass")
-        .arg(plan.total_mass().to_string())
-        .arg("--out")
-        .arg(dir.join("out"))
-        .output()
-        .unwrap();
+        .arg(&scene);
+    if dem.is_file() {
+        cmd.arg("--layer-mass").arg(plan.total_mass().to_string());
+    }
+    let out = cmd.arg("--out").arg(dir.join("out")).output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     println!("{stdout}{}", String::from_utf8_lossy(&out.stderr));
     assert!(out.status.success(), "conform failed: {stdout}");
     assert!(stdout.contains(" 0 failed"), "{stdout}");
+    // The registry or --layer-mass told the suite the layer's mass.
+    assert!(
+        stdout.contains(&format!("layer mass {:.6e} kg", plan.total_mass())),
+        "{stdout}"
+    );
     assert!(!stdout.contains("FAIL"), "{stdout}");
     std::fs::remove_dir_all(&dir).ok();
     stdout.into_owned()
@@ -56,12 +60,10 @@ fn figure(out: &str, check: &str, marker: &str) -> f64 {
     rest.split_whitespace().next().unwrap().parse().unwrap()
 }
 
+/// By name, as the registry starts it (the executable beside the coordinator, this test's).
 #[test]
 fn lammps_dem_passes_the_granular_conformance_suite() {
-    conform(
-        "conform",
-        std::path::Path::new(env!("CARGO_BIN_EXE_lammps-dem")),
-    );
+    conform("conform", std::path::Path::new("lammps-dem"));
 }
 
 /// On two MPI ranks (`mpirun -np 2`, started through a two-line script as a scene would name it)

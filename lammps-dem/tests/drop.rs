@@ -211,3 +211,54 @@ fn disk_thrown_at_a_wall_rebounds_and_the_wall_force_is_its_momentum() {
     assert!((wall_impulse[0] - m * (V - theirs)).abs() < 1e-12 * m * V);
     assert!(wall_impulse[1].abs() < 1e-12 * m * V);
 }
+
+/// A disk resting on the boundary under gravity: the normal spring holds its weight, so it
+/// stores `(m g)^2 / (2 kn)` and overlaps by `m g / kn`, on both DEMs. The disk starts at that
+/// equilibrium (on the vertex at x = 0, where LAMMPS's boundary particle's top is the vertex), so
+/// only round-off moves it.
+#[test]
+fn a_resting_disk_stores_its_weight_in_the_normal_spring_on_both_dems() {
+    let m = DENSITY * std::f64::consts::PI * R * R * DEPTH;
+    let g = 9.81;
+    let delta = m * g / KN;
+    let mut t = scene(0.3, -g, 0.0);
+    t["dem"]["particles"][0]["y"] = toml::Value::Float(R - delta);
+    t["dem"]["particles"][0]["vy"] = toml::Value::Float(0.0);
+    let b = boundary();
+    let dt = 1e-5;
+    let mut l = lammps_dem::from_scene_table("rest.toml", &t, None).unwrap();
+    let mut d = dem_solver::coupled_scene::from_scene_table("rest.toml", &t, None).unwrap();
+    let read = |p: &mut dyn Participant| {
+        let names = p.declare().observables;
+        let mut obs = vec![0.0; names.len()];
+        p.observe(&mut obs);
+        let at = |n: &str| obs[names.iter().position(|x| x == n).unwrap()];
+        (at("stored_energy"), at("max_overlap_ratio"))
+    };
+    for p in [&mut l as &mut dyn Participant, &mut d] {
+        p.initialize(b.len()).unwrap();
+        for k in 0..50 {
+            p.read(Field::WindowStart, &b).unwrap();
+            p.read(Field::WindowEnd, &b).unwrap();
+            assert_eq!(p.do_step(k as f64 * dt, dt).unwrap(), StepOutcome::Ok);
+        }
+    }
+    let (stored_l, overlap_l) = read(&mut l);
+    let (stored_d, overlap_d) = read(&mut d);
+    let stored = (m * g).powi(2) / (2.0 * KN);
+    println!(
+        "at rest: stored LAMMPS {stored_l:.9e} dem-solver {stored_d:.9e} closed form \
+         {stored:.9e} J; overlap / r LAMMPS {overlap_l:.9e} dem-solver {overlap_d:.9e} closed \
+         form {:.9e}",
+        delta / R
+    );
+    // The overlap is 4e-8 m of a 1e-3 m radius: placing the disk at R - delta rounds delta to
+    // 1e-19 m (2e-12 of it), and round-off in the forces moves it by as little.
+    for (s, o) in [(stored_l, overlap_l), (stored_d, overlap_d)] {
+        assert!(
+            (s - stored).abs() < 1e-9 * stored,
+            "stored {s:e} vs {stored:e}"
+        );
+        assert!((o - delta / R).abs() < 1e-9 * delta / R, "overlap {o:e}");
+    }
+}

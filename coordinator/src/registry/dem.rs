@@ -28,9 +28,10 @@ pub const ENTRY: Entry = Entry {
     facts,
     describe,
     mass_loaded_hz: None,
+    usable: None,
 };
 
-fn facts(scene: &Scene) -> Facts {
+pub(super) fn facts(scene: &Scene) -> Facts {
     let Ok((config, substeps)) =
         dem_solver::coupled_scene::validate_scene_table(&scene.source, &scene.table)
     else {

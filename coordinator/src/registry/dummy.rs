@@ -167,6 +167,7 @@ pub const BEAM: Entry = Entry {
     },
     describe: |scene| describe(scene, Role::Beam),
     mass_loaded_hz: None,
+    usable: None,
 };
 
 /// `dummy-layer`: the lumped layer.
@@ -185,6 +186,7 @@ pub const LAYER: Entry = Entry {
     },
     describe: |scene| describe(scene, Role::Dem),
     mass_loaded_hz: None,
+    usable: None,
 };
 
 fn build_beam(scene: &Scene, _out: Option<PathBuf>) -> Result<Box<dyn Participant>, SceneError> {

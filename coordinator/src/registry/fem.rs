@@ -26,6 +26,7 @@ pub const ENTRY: Entry = Entry {
             .map_err(|e| e.to_string())?;
         first_frequency(&beam, kg_per_m)
     }),
+    usable: None,
 };
 
 fn build(scene: &Scene, out: Option<PathBuf>) -> Result<Box<dyn Participant>, SceneError> {

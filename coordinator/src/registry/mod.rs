@@ -11,6 +11,7 @@
 mod dem;
 mod dummy;
 mod fem;
+mod lammps;
 mod modal;
 
 use std::path::{Path, PathBuf};
@@ -91,6 +92,10 @@ pub type Builder = fn(&Scene, Option<PathBuf>) -> Result<Box<dyn Participant>, S
 /// A beam's first bending frequency with `kg_per_m` of mass spread along it, Hz.
 pub type MassLoaded = fn(&Scene, f64) -> Result<f64, String>;
 
+/// Whether the executable found for an entry can serve it: `Ok` says what it was built with,
+/// `Err` why it cannot serve and how to build one that can.
+pub type Usable = fn(&Path) -> Result<String, String>;
+
 /// One in-tree solver.
 pub struct Entry {
     /// The name a scene chooses it by.
@@ -115,6 +120,10 @@ pub struct Entry {
     /// A beam's first bending frequency with `kg_per_m` of non-structural mass spread along it,
     /// Hz (the mass-loaded prediction of the free-vibration study), if its model can say.
     pub mass_loaded_hz: Option<MassLoaded>,
+    /// Whether its executable can serve, when a build of it may not (lammps-dem without
+    /// LAMMPS): asked by `coordinator solvers` and before the coupled mode starts it. `None`:
+    /// any build can.
+    pub usable: Option<Usable>,
 }
 
 /// Every registered solver.
@@ -122,6 +131,7 @@ pub const ENTRIES: &[Entry] = &[
     fem::ENTRY,
     modal::ENTRY,
     dem::ENTRY,
+    lammps::ENTRY,
     dummy::BEAM,
     dummy::LAYER,
 ];

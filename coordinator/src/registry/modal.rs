@@ -41,6 +41,7 @@ pub const ENTRY: Entry = Entry {
             .copied()
             .ok_or_else(|| "no elastic mode".to_string())
     }),
+    usable: None,
 };
 
 fn build(scene: &Scene, out: Option<PathBuf>) -> Result<Box<dyn Participant>, SceneError> {
