@@ -80,8 +80,6 @@ struct Shared {
     /// Trapezoidal sums over the window (in units of substeps: divide by `substeps`).
     sum_boundary: Vec<[f64; 2]>,
     sum_wall: Vec<[f64; 2]>,
-    /// A setup (`run 0`): record the forces, move nothing.
-    setup: bool,
     /// Callbacks so far (a check that LAMMPS calls back at all).
     calls: u64,
 }
@@ -187,12 +185,22 @@ extern "C" fn callback(
         sh.probe[stage] = s;
         return;
     }
-    // The boundary: forces at this evaluation.
-    let j = step - sh.step0;
-    let weight = if sh.setup || j as usize == sh.substeps {
-        0.5
-    } else {
-        1.0
+    // The boundary: forces at this evaluation, step `j` of the window. Step 0 is a setup (the
+    // first `run 0`, or a run after a change of step, which evaluates the forces again): the
+    // forces the first half kick uses, the trapezoid's first term.
+    let j = (step - sh.step0) as usize;
+    let last = j == sh.substeps;
+    let account = |sum: &mut [f64; 2], latest: &mut [f64; 2], f: [f64; 2]| {
+        if j == 0 {
+            *sum = [0.5 * f[0], 0.5 * f[1]];
+        } else {
+            let weight = if last { 0.5 } else { 1.0 };
+            sum[0] += weight * f[0];
+            sum[1] += weight * f[1];
+        }
+        if j == 0 || last {
+            *latest = f;
+        }
     };
     let mut forces = vec![0.0; 2 * sh.vertices];
     for (k, i) in locals.iter().enumerate() {
@@ -203,13 +211,7 @@ extern "C" fn callback(
     }
     for k in 0..sh.vertices {
         let fk = [forces[2 * k], forces[2 * k + 1]];
-        if !sh.setup {
-            sh.sum_boundary[k][0] += weight * fk[0];
-            sh.sum_boundary[k][1] += weight * fk[1];
-        }
-        if sh.setup || j as usize == sh.substeps {
-            sh.last_boundary[k] = fk;
-        }
+        account(&mut sh.sum_boundary[k], &mut sh.last_boundary[k], fk);
     }
     for w in 0..sh.walls {
         // What the disks exert on the wall: minus the wall's force on them.
@@ -217,15 +219,9 @@ extern "C" fn callback(
             -(sh.probe[w + 1][0] - sh.probe[w][0]),
             -(sh.probe[w + 1][1] - sh.probe[w][1]),
         ];
-        if !sh.setup {
-            sh.sum_wall[w][0] += weight * fw[0];
-            sh.sum_wall[w][1] += weight * fw[1];
-        }
-        if sh.setup || j as usize == sh.substeps {
-            sh.last_wall[w] = fw;
-        }
+        account(&mut sh.sum_wall[w], &mut sh.last_wall[w], fw);
     }
-    if !sh.setup && (j as usize) < sh.substeps {
+    if j < sh.substeps {
         place(sh, Rows(x), &locals, (j + 1) as f64 / sh.substeps as f64);
     }
 }
@@ -334,7 +330,6 @@ impl LammpsParticipant {
             last_wall: vec![[0.0; 2]; plan.walls.len()],
             sum_boundary: vec![[0.0; 2]; nv],
             sum_wall: vec![[0.0; 2]; plan.walls.len()],
-            setup: true,
             calls: 0,
         });
         let centres = chain(&shared, 0.0);
@@ -451,7 +446,6 @@ impl LammpsParticipant {
         if shared.calls == 0 {
             return Err(perr("LAMMPS did not call the boundary back at the setup"));
         }
-        shared.setup = false;
         let initial = plan.disks.iter().map(|d| [d.x, d.y]).collect();
         Ok(Engine {
             lmp,
@@ -477,11 +471,15 @@ impl LammpsParticipant {
             self.engine = Some(e);
         }
         let eng = self.engine.as_mut().expect("started above");
-        if eng.substep != sub {
-            return Err(perr(format!(
-                "substep {sub:e} s after {:e} s: lammps-dem keeps its first step",
-                eng.substep
-            )));
+        // A window of another length (step rejection): LAMMPS 2022's fix nve/sphere and fix
+        // wall/gran read the step at their init, which a continued run (`pre no`) skips, so
+        // the run after `timestep` is set up again (`pre yes`: the fixes re-initialised, the
+        // forces evaluated again at the window's start; pair granular and wall/gran do not
+        // advance the contact history at a setup). Windows of one length never take this path.
+        let restart = eng.substep != sub;
+        if restart {
+            eng.lmp.command(&format!("timestep {sub:e}"));
+            eng.substep = sub;
         }
         {
             let sh = &mut *eng.shared;
@@ -508,9 +506,12 @@ impl LammpsParticipant {
                     om.set(i, 2, (a1[k] - a0[k]) / dt);
                 }
             }
-            place(sh, x, &locals, 1.0 / n as f64);
+            // After a change of step the setup evaluates the forces with the chain at the
+            // window's start and places it for the first substep; otherwise it is placed here.
+            place(sh, x, &locals, if restart { 0.0 } else { 1.0 / n as f64 });
         }
-        eng.lmp.command(&format!("run {n} pre no post no"));
+        let pre = if restart { "yes" } else { "no" };
+        eng.lmp.command(&format!("run {n} pre {pre} post no"));
         let sh = &*eng.shared;
         let inv = 1.0 / n as f64;
         // Each rank summed its own atoms' share over the window (the trapezoidal sums are
@@ -736,16 +737,6 @@ impl Participant for LammpsParticipant {
                  limit {max:e} s; use at least {} substeps or a shorter step",
                 self.plan.substeps,
                 (dt / max).ceil()
-            )));
-        }
-        if let Some(eng) = &self.engine
-            && eng.substep != sub
-        {
-            return Ok(StepOutcome::Discard(format!(
-                "lammps-dem keeps the step of its first window ({:e} s per substep; LAMMPS's \
-                 fix nve/sphere takes the step at its init, which a continued run does not \
-                 repeat), asked for {sub:e} s",
-                eng.substep
             )));
         }
         self.advance(&start, &end, dt)?;

@@ -262,3 +262,74 @@ fn a_resting_disk_stores_its_weight_in_the_normal_spring_on_both_dems() {
         assert!((o - delta / R).abs() < 1e-9 * delta / R, "overlap {o:e}");
     }
 }
+
+/// Windows of three lengths in turn (as step rejection hands them over: the window halved and
+/// halved again) through the whole bounce, against dem-solver on the same windows. Had LAMMPS
+/// kept the first step in its integrator, the disk would move by the old step per substep while
+/// the window ends by the new one (it did: 0.27 mm off after 650 windows).
+///
+/// Without a dashpot (e = 1) the two DEMs agree as on windows of one length. With one they
+/// differ by what the setup after each change of step does: it evaluates the forces again at
+/// the window's start with the full-step velocity, where a continued run (and dem-solver) kicks
+/// with the force of the last step, whose dashpot saw the half-step velocity. Measured with a
+/// change at every window through the contact: rebound 0.499588716 against 0.499577869 (2e-5),
+/// bounded at 1e-4; step rejection changes the step only at a rejection and when it tries the
+/// whole window again.
+#[test]
+fn windows_of_other_lengths_bounce_as_on_dem_solver() {
+    let m = DENSITY * std::f64::consts::PI * R * R * DEPTH;
+    for (e, tolerance) in [(1.0, 1e-9), (0.5, 1e-4)] {
+        let t = scene(e, 0.0, 0.0);
+        let b = boundary();
+        let lengths = [1e-5, 0.5e-5, 0.25e-5];
+        let mut l = lammps_dem::from_scene_table("lengths.toml", &t, None).unwrap();
+        let mut d = dem_solver::coupled_scene::from_scene_table("lengths.toml", &t, None).unwrap();
+        let mut impulse = [0.0; 2];
+        let mut out = vec![[0.0; 2]; b.len()];
+        for p in [&mut l as &mut dyn Participant, &mut d] {
+            p.initialize(b.len()).unwrap();
+        }
+        // 2.5 ms of flight, the contact, and 1 ms up: 3.8 ms in windows of 1.75e-5 s per three.
+        let mut time = 0.0;
+        for k in 0..650 {
+            let dt = lengths[k % 3];
+            for p in [&mut l as &mut dyn Participant, &mut d] {
+                p.read(Field::WindowStart, &b).unwrap();
+                p.read(Field::WindowEnd, &b).unwrap();
+                assert_eq!(p.do_step(time, dt).unwrap(), StepOutcome::Ok);
+            }
+            l.write(Field::Force, &mut out).unwrap();
+            for f in &out {
+                impulse[0] += f[0] * dt;
+                impulse[1] += f[1] * dt;
+            }
+            time += dt;
+        }
+        let theirs = l.disks()[0];
+        let ours = &d.simulation().disks.packed[0];
+        println!(
+            "windows of three lengths, e = {e}: rebound LAMMPS {:.12} dem-solver {:.12}; y {:e} \
+             vs {:e} m; momentum mismatch {:.2e} N s",
+            theirs[3] / V,
+            ours.vy / V,
+            theirs[1],
+            ours.y,
+            (impulse[1] + m * (theirs[3] + V)).abs()
+        );
+        assert!(
+            theirs[3] > 0.5 * e * V,
+            "the disk did not bounce: {theirs:?}"
+        );
+        assert!(
+            (theirs[3] - ours.vy).abs() < tolerance * V,
+            "e = {e}: {theirs:?} vs {}",
+            ours.vy
+        );
+        assert!(
+            (theirs[1] - ours.y).abs() < tolerance * R,
+            "e = {e}: {theirs:?}"
+        );
+        // Momentum handed over exactly: the trapezoid's first term is the setup's force.
+        assert!((impulse[1] + m * (theirs[3] + V)).abs() < 1e-12 * m * V);
+    }
+}
