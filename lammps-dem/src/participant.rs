@@ -186,8 +186,9 @@ extern "C" fn callback(
         return;
     }
     // The boundary: forces at this evaluation, step `j` of the window. Step 0 is a setup (the
-    // first `run 0`, or a run after a change of step, which evaluates the forces again): the
-    // forces the first half kick uses, the trapezoid's first term.
+    // first `run 0`, or a run after a change of step or a jump of the boundary, which
+    // evaluates the forces again): the forces the first half kick uses, the trapezoid's first
+    // term.
     let j = (step - sh.step0) as usize;
     let last = j == sh.substeps;
     let account = |sum: &mut [f64; 2], latest: &mut [f64; 2], f: [f64; 2]| {
@@ -475,12 +476,19 @@ impl LammpsParticipant {
         // wall/gran read the step at their init, which a continued run (`pre no`) skips, so
         // the run after `timestep` is set up again (`pre yes`: the fixes re-initialised, the
         // forces evaluated again at the window's start; pair granular and wall/gran do not
-        // advance the contact history at a setup). Windows of one length never take this path.
-        let restart = eng.substep != sub;
-        if restart {
+        // advance the contact history at a setup).
+        let new_step = eng.substep != sub;
+        if new_step {
             eng.lmp.command(&format!("timestep {sub:e}"));
             eng.substep = sub;
         }
+        // A window that does not start where the last one ended (a scheme that predicts the
+        // beam's motion, DEM first or parallel, then corrects it): the chain jumps to the new
+        // start, and the forces are evaluated again there, as dem-solver does after a jump.
+        // Serial beam-first and implicit windows follow on from each other and take neither
+        // path: one continuous run.
+        let jump = eng.shared.end != start;
+        let restart = new_step || jump;
         {
             let sh = &mut *eng.shared;
             sh.start = start.to_vec();
@@ -506,8 +514,9 @@ impl LammpsParticipant {
                     om.set(i, 2, (a1[k] - a0[k]) / dt);
                 }
             }
-            // After a change of step the setup evaluates the forces with the chain at the
-            // window's start and places it for the first substep; otherwise it is placed here.
+            // After a change of step or a jump the setup evaluates the forces with the chain
+            // at the window's start and places it for the first substep; otherwise it is
+            // placed here.
             place(sh, x, &locals, if restart { 0.0 } else { 1.0 / n as f64 });
         }
         let pre = if restart { "yes" } else { "no" };

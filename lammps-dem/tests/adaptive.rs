@@ -1,0 +1,170 @@
+//! Step rejection end to end on lammps-dem: a coupled run with `coupling.adaptive = true` whose
+//! steps are really rejected, rolled back and retried as two windows of half the step, against
+//! the same run on dem-solver. Needs the `lammps` feature and the coordinator executable beside
+//! this test (`cargo build -p coordinator`).
+#![cfg(feature = "lammps")]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// A disk (r = 1 mm, 0.2 m/s down, e = 0.5, gravity) dropped on the solver dummies' rigid plate
+/// (1 g on 100 N/m, 17 vertices 1.25 mm apart, the disk over the middle one), 200 steps of
+/// 1e-4 s with the DEM first. From t = 1 ms the plate discards every step longer than 6e-5 s
+/// (the dummy's planted fault, as a solver with its own step limit would): so the rejections
+/// are set by time and window length alone, the same on either DEM, and with the DEM first
+/// each one rolls back a window lammps-dem has taken (a replay of its window log). The
+/// retries at 5e-5 s change the LAMMPS step, and after four calm steps the whole step is
+/// tried again: the windows alternate in length through the flight, the bounces on the
+/// moving plate and the rest.
+const SCENE: &str = r#"
+duration = 0.02
+depth = 0.01
+gravity = [0.0, -9.81]
+
+[dem]
+substeps = 20
+
+[dem.contact]
+law = "linear"
+normal_stiffness = 2.0e4
+restitution = 0.5
+friction = 0.5
+
+[[dem.particles]]
+x = 0.01
+y = 0.0015
+radius = 0.001
+density = 2650.0
+vy = -0.2
+
+[beam]
+solver = "dummy-beam"
+
+[dummy]
+plate_mass = 1.0e-3
+plate_stiffness = 100.0
+width = 0.02
+vertices = 17
+layer_mass = 1.0          # unused: no dummy layer runs
+contact_stiffness = 1.0   # unused
+fault = { in = "beam", at = 1.0e-3, outcome = "discard", longer_than = 6.0e-5 }
+
+[coupling]
+dt = 1.0e-4
+scheme = "serial-dem-first"
+adaptive = true
+
+[output]
+interval = 1.0e-4
+"#;
+
+fn coordinator_exe() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let dir = exe.parent().and_then(|d| d.parent()).unwrap();
+    let c = dir.join("coordinator");
+    assert!(
+        c.is_file(),
+        "{} is missing: build it first (cargo build -p coordinator)",
+        c.display()
+    );
+    // The lammps-dem beside it is this test's (built with LAMMPS).
+    assert_eq!(
+        dir.join("lammps-dem"),
+        PathBuf::from(env!("CARGO_BIN_EXE_lammps-dem"))
+    );
+    c
+}
+
+/// Run the scene on `dem` into `out` (`mode`: dem-solver runs monolithic, in the coordinator's
+/// process, which is bit-identical to coupled; lammps-dem runs coupled only); the summary.
+fn run(scene: &Path, dem: &str, mode: &str, out: &Path) -> serde_json::Value {
+    let o = Command::new(coordinator_exe())
+        .arg("run")
+        .arg(scene)
+        .args(["--quiet", "--mode", mode, "--out"])
+        .arg(out)
+        .args(["--set", &format!("dem.solver=\"{dem}\"")])
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "{dem}: {}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
+/// The columns of `timeseries.csv` in `out`, by name.
+fn series(out: &Path) -> Vec<(String, Vec<f64>)> {
+    let text = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let mut cols = vec![Vec::new(); head.len()];
+    for l in lines {
+        for (c, v) in cols.iter_mut().zip(l.split(',')) {
+            c.push(v.parse().unwrap());
+        }
+    }
+    head.into_iter().zip(cols).collect()
+}
+
+/// Measured (22 Dec 2026): 48 rejections (all discarded by the plate), 190 steps taken as two
+/// windows, on both DEMs; every compared series within 1e-12 of its largest value (the plate's
+/// midspan deflection 6.5e-14, the impulse handed over 9.0e-13, the disk's kinetic energy
+/// 5.0e-13). Bounded at 1e-9: both DEMs integrate the same disk against the same straight
+/// boundary with the same arithmetic but sum the forces in another order (LAMMPS's), as the
+/// drop tests, which agree to 12 digits. What the bound catches: a rollback that is not exact,
+/// a retried window taken at the wrong step (2.7e-4 m off within 650 windows, drop.rs), or a
+/// window that starts where the last one did not end (with the DEM first every window does:
+/// the plate's motion is predicted, then corrected) taken without the forces evaluated again
+/// at its start, as lammps-dem did before: the impulse 6.4e-2 off, the kinetic energy 1.9e-2.
+#[test]
+fn rejected_steps_are_retried_at_half_windows_as_on_dem_solver() {
+    let dir = std::env::temp_dir().join(format!("lammps-dem-adaptive-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("plate-drop.toml");
+    std::fs::write(&scene, SCENE).unwrap();
+    let (theirs, ours) = (dir.join("lammps"), dir.join("dem"));
+    let summary = run(&scene, "lammps-dem", "coupled", &theirs);
+    let reference = run(&scene, "dem-solver", "monolithic", &ours);
+    let adaptive = &summary["adaptive"];
+    println!("lammps-dem: adaptive {adaptive}");
+    assert_eq!(summary["steps_done"], 200, "{summary:#}");
+    assert_eq!(summary["stability"]["verdict"], "stable", "{summary:#}");
+    assert!(adaptive["rejections"].as_u64().unwrap() > 10, "{adaptive}");
+    assert_eq!(adaptive["smallest_dt_s"], 5e-5, "{adaptive}");
+    assert_eq!(*adaptive, reference["adaptive"]);
+
+    let (a, b) = (series(&theirs), series(&ours));
+    let windows = &a.iter().find(|(n, _)| n == "coupling.windows").unwrap().1;
+    assert_eq!(windows[5], 1.0, "before the fault");
+    assert!(windows[20..].iter().all(|&w| w <= 2.0) && windows[20..].contains(&2.0));
+    for name in [
+        "beam.w_mid",
+        "beam.interface_work",
+        "dem.kinetic_energy",
+        "dem.gravity_work",
+        "dem.boundary_work",
+        "impulse_from_dem_y",
+    ] {
+        let col = |s: &[(String, Vec<f64>)]| s.iter().find(|(n, _)| n == name).unwrap().1.clone();
+        let (x, y) = (col(&a), col(&b));
+        assert_eq!(x.len(), y.len(), "{name}");
+        let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let worst = x
+            .iter()
+            .zip(&y)
+            .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+        println!(
+            "{name}: largest difference {:.2e} of {scale:.3e}",
+            worst / scale
+        );
+        assert!(
+            scale > 0.0 && worst <= 1e-9 * scale,
+            "{name}: {worst:e} of {scale:e}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
