@@ -53,3 +53,67 @@ fn restored_layer_continues_bit_identically() {
     let other = interface::snapshot::encode(&(1u32, 2u32));
     assert!(p.restore_state(&other).is_err());
 }
+
+/// What a restore costs as the run grows, on the default free-vibration layer (`gleb-base`: 492
+/// disks between the side walls, 161 vertices 1.25 mm apart, windows of 1.5e-4 s with 50
+/// substeps), resting on a flat rigid surface at y = 0 where the beam's top is at rest (the
+/// beam's sub-millimetre motion does not change what a window costs). After 100, 1000 and 5000
+/// windows it saves (what a mark costs: the window log encoded), restores (the replay) and
+/// checks that the restored disks and forces are the same bits. It prints the times and asserts
+/// none; a minute or more, so ignored:
+/// `cargo test -p lammps-dem --features lammps --test restore -- --ignored --nocapture`.
+///
+/// Measured (22 Dec 2026, the 2-CPU machine shared with other builds, 62 s): a window 5.1-5.8
+/// ms; after 100, 1000, 5000 windows a save 2.3, 24.9, 118.9 ms (0.5, 5.2, 25.9 MB) and a restore
+/// 0.51, 4.93, 25.17 s, 5.0 ms per window replayed: a restore costs the run so far, a save
+/// about 24 us per window taken.
+#[test]
+#[ignore = "a measurement of several minutes; run it with --ignored --nocapture"]
+fn restore_cost_grows_with_the_windows_taken() {
+    use std::time::Instant;
+    let table: toml::Table = include_str!("../../coordinator/scenes/gleb-base.toml")
+        .parse()
+        .unwrap();
+    let mut p = lammps_dem::from_scene_table("gleb-base.toml", &table, None).unwrap();
+    let surface: Vec<[f64; 2]> = (0..161).map(|k| [1.25e-3 * k as f64, 0.0]).collect();
+    p.initialize(surface.len()).unwrap();
+    let dt = 1.5e-4;
+    let state = |p: &LammpsParticipant| -> Vec<u64> {
+        let mut f = vec![[0.0; 2]; surface.len()];
+        p.write(Field::Force, &mut f).unwrap();
+        p.disks()
+            .iter()
+            .flatten()
+            .chain(f.iter().flatten())
+            .map(|v| v.to_bits())
+            .collect()
+    };
+    let mut taken = 0;
+    for n in [100, 1000, 5000] {
+        let t0 = Instant::now();
+        for k in taken..n {
+            p.read(Field::WindowStart, &surface).unwrap();
+            p.read(Field::WindowEnd, &surface).unwrap();
+            assert_eq!(p.do_step(k as f64 * dt, dt).unwrap(), StepOutcome::Ok);
+        }
+        let per_window = t0.elapsed().as_secs_f64() / (n - taken) as f64;
+        taken = n;
+        let before = state(&p);
+        let t0 = Instant::now();
+        let snapshot = p.save_state();
+        let save = t0.elapsed().as_secs_f64();
+        let t0 = Instant::now();
+        p.restore_state(&snapshot).unwrap();
+        let restore = t0.elapsed().as_secs_f64();
+        assert_eq!(before, state(&p), "restore after {n} windows");
+        println!(
+            "after {n} windows: a window {:.2} ms, save {:.2} ms ({:.1} MB), restore {:.2} s \
+             ({:.2} ms per window replayed)",
+            1e3 * per_window,
+            1e3 * save,
+            snapshot.len() as f64 / 1e6,
+            restore,
+            1e3 * restore / n as f64
+        );
+    }
+}
