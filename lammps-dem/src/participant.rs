@@ -44,6 +44,21 @@ struct WindowRecord {
     dt: f64,
 }
 
+impl WindowRecord {
+    /// The same window to the bit (`==` would take -0.0 for 0.0, which a replay need not).
+    fn same_bits(&self, other: &WindowRecord) -> bool {
+        fn bits(w: &WindowRecord) -> impl Iterator<Item = u64> + '_ {
+            w.start
+                .iter()
+                .chain(&w.end)
+                .flatten()
+                .chain([&w.dt])
+                .map(|v| v.to_bits())
+        }
+        self.start.len() == other.start.len() && bits(self).eq(bits(other))
+    }
+}
+
 /// What a snapshot holds.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub(crate) struct Snapshot {
@@ -263,6 +278,8 @@ pub struct LammpsParticipant {
     wall_forces: Vec<[f64; 2]>,
     boundary_work: f64,
     time: f64,
+    /// Windows replayed by restores so far (what rollbacks have cost, in windows).
+    replayed: u64,
 }
 
 impl LammpsParticipant {
@@ -281,6 +298,7 @@ impl LammpsParticipant {
             wall_forces: vec![[0.0; 2]; walls],
             boundary_work: 0.0,
             time: 0.0,
+            replayed: 0,
         }
     }
 
@@ -617,6 +635,12 @@ impl LammpsParticipant {
         out
     }
 
+    /// Windows replayed by restores so far: a restore to the state the instance already holds
+    /// replays none.
+    pub fn windows_replayed(&self) -> u64 {
+        self.replayed
+    }
+
     /// The window-averaged force on each wall, N.
     pub fn wall_forces(&self) -> &[[f64; 2]] {
         &self.wall_forces
@@ -798,7 +822,21 @@ impl Participant for LammpsParticipant {
 
     fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ParticipantError> {
         let s = self.check_snapshot(bytes)?;
+        // Nothing taken since the snapshot (a step the partner discarded before this side took
+        // it, as the beam does first in serial beam-first, or this side's own discard): the
+        // instance holds the state a replay would build again, to the bit, so only the pending
+        // window is set.
+        if s.windows.len() == self.windows.len()
+            && s.windows
+                .iter()
+                .zip(&self.windows)
+                .all(|(a, b)| a.same_bits(b))
+        {
+            self.pending = s.pending;
+            return Ok(());
+        }
         // Replay: a fresh instance and the same windows give the same bits.
+        self.replayed += s.windows.len() as u64;
         self.engine = None;
         self.windows.clear();
         self.forces = vec![[0.0; 2]; self.vertices.unwrap_or(0)];
@@ -848,6 +886,7 @@ impl Participant for LammpsParticipant {
             "max_substep": self.max_substep(),
             "time": self.time,
             "windows": self.windows.len(),
+            "windows_replayed": self.replayed,
             "boundary_radius_factor": BOUNDARY_RADIUS_FACTOR,
             "energy": {
                 "kinetic": ke,

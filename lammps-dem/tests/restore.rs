@@ -54,6 +54,26 @@ fn restored_layer_continues_bit_identically() {
     assert!(p.restore_state(&other).is_err());
 }
 
+/// A restore to the state the instance already holds (nothing taken since the snapshot, as
+/// after a step the beam discarded before the DEM took it) replays nothing, and the run goes on
+/// to the same bits as after a restore that replays the run.
+#[test]
+fn a_restore_to_the_present_replays_nothing() {
+    let mut p = lammps_dem::from_scene_table("conformance.toml", &scene(), None).unwrap();
+    p.initialize(41).unwrap();
+    for k in 0..30 {
+        window(&mut p, k, 0.0);
+    }
+    let mark = p.save_state();
+    p.restore_state(&mark).unwrap();
+    assert_eq!(p.windows_replayed(), 0);
+    let on: Vec<Vec<u64>> = (30..40).map(|k| window(&mut p, k, 1e-7)).collect();
+    p.restore_state(&mark).unwrap();
+    assert_eq!(p.windows_replayed(), 30);
+    let replayed: Vec<Vec<u64>> = (30..40).map(|k| window(&mut p, k, 1e-7)).collect();
+    assert_eq!(on, replayed);
+}
+
 /// What a restore costs as the run grows, on the default free-vibration layer (`gleb-base`: 492
 /// disks between the side walls, 161 vertices 1.25 mm apart, windows of 1.5e-4 s with 50
 /// substeps), resting on a flat rigid surface at y = 0 where the beam's top is at rest (the
@@ -68,7 +88,7 @@ fn restored_layer_continues_bit_identically() {
 /// 0.51, 4.93, 25.17 s, 5.0 ms per window replayed: a restore costs the run so far, a save
 /// about 24 us per window taken.
 #[test]
-#[ignore = "a measurement of several minutes; run it with --ignored --nocapture"]
+#[ignore = "a measurement of a minute or more; run it with --ignored --nocapture"]
 fn restore_cost_grows_with_the_windows_taken() {
     use std::time::Instant;
     let table: toml::Table = include_str!("../../coordinator/scenes/gleb-base.toml")
