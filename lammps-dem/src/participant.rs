@@ -95,6 +95,10 @@ struct Shared {
     /// Trapezoidal sums over the window (in units of substeps: divide by `substeps`).
     sum_boundary: Vec<[f64; 2]>,
     sum_wall: Vec<[f64; 2]>,
+    /// This window's setup (a change of step) keeps the last step's forces and torques on the
+    /// disks, `kept[id - 1]` (fx, fy, fz, tx, ty, tz), instead of those it evaluated.
+    keep: bool,
+    kept: Vec<[f64; 6]>,
     /// Callbacks so far (a check that LAMMPS calls back at all).
     calls: u64,
 }
@@ -205,6 +209,24 @@ extern "C" fn callback(
     // evaluates the forces again): the forces the first half kick uses, the trapezoid's first
     // term.
     let j = (step - sh.step0) as usize;
+    if j == 0 && sh.keep {
+        // A change of step without a jump: the disks start the window with the forces of the
+        // last step, as a continued run would (the freeze and enforce2d after this fix leave
+        // them as they were), and the trapezoid's first term stays the last step's.
+        let torque = Rows(lammps_extract_torque(handle));
+        for i in 0..nlocal {
+            let id = lammps::id_at(ids, i) as usize;
+            if (1..=sh.disks).contains(&id) {
+                let k = sh.kept[id - 1];
+                for c in 0..3 {
+                    f.set(i, c, k[c]);
+                    torque.set(i, c, k[3 + c]);
+                }
+            }
+        }
+        place(sh, Rows(x), &locals, 1.0 / sh.substeps as f64);
+        return;
+    }
     let last = j == sh.substeps;
     let account = |sum: &mut [f64; 2], latest: &mut [f64; 2], f: [f64; 2]| {
         if j == 0 {
@@ -244,6 +266,10 @@ extern "C" fn callback(
 
 fn lammps_extract_f(handle: *mut c_void) -> *mut *mut f64 {
     Lammps::borrowed(handle).vec3("f").0
+}
+
+fn lammps_extract_torque(handle: *mut c_void) -> *mut *mut f64 {
+    Lammps::borrowed(handle).vec3("torque").0
 }
 
 fn lammps_types(handle: *mut c_void) -> *mut Tag {
@@ -349,6 +375,8 @@ impl LammpsParticipant {
             last_wall: vec![[0.0; 2]; plan.walls.len()],
             sum_boundary: vec![[0.0; 2]; nv],
             sum_wall: vec![[0.0; 2]; plan.walls.len()],
+            keep: false,
+            kept: Vec::new(),
             calls: 0,
         });
         let centres = chain(&shared, 0.0);
@@ -494,7 +522,9 @@ impl LammpsParticipant {
         // wall/gran read the step at their init, which a continued run (`pre no`) skips, so
         // the run after `timestep` is set up again (`pre yes`: the fixes re-initialised, the
         // forces evaluated again at the window's start; pair granular and wall/gran do not
-        // advance the contact history at a setup).
+        // advance the contact history at a setup). The setup's forces would see the disks'
+        // full-step velocity where the last step's dashpots saw the half-step one, so they
+        // are replaced by the last step's (`Shared::keep`), as dem-solver keeps its own.
         let new_step = eng.substep != sub;
         if new_step {
             eng.lmp.command(&format!("timestep {sub:e}"));
@@ -507,6 +537,26 @@ impl LammpsParticipant {
         // path: one continuous run.
         let jump = eng.shared.end != start;
         let restart = new_step || jump;
+        let keep = new_step && !jump;
+        if keep {
+            // The last step's forces and torques, by id: the setup may move atoms between
+            // ranks, so each rank hands its own and every rank gets all.
+            let (f, t, ids) = (eng.lmp.vec3("f"), eng.lmp.vec3("torque"), eng.lmp.ids());
+            let disks = self.plan.disks.len();
+            let mut kept = vec![[0.0; 6]; disks];
+            for i in 0..eng.lmp.nlocal() {
+                let id = lammps::id_at(ids, i) as usize;
+                if (1..=disks).contains(&id) {
+                    for c in 0..3 {
+                        kept[id - 1][c] = f.get(i, c);
+                        kept[id - 1][3 + c] = t.get(i, c);
+                    }
+                }
+            }
+            crate::mpi::sum(kept.as_flattened_mut());
+            eng.shared.kept = kept;
+        }
+        eng.shared.keep = keep;
         {
             let sh = &mut *eng.shared;
             sh.start = start.to_vec();
@@ -532,9 +582,9 @@ impl LammpsParticipant {
                     om.set(i, 2, (a1[k] - a0[k]) / dt);
                 }
             }
-            // After a change of step or a jump the setup evaluates the forces with the chain
-            // at the window's start and places it for the first substep; otherwise it is
-            // placed here.
+            // After a change of step or a jump the setup's callback places the chain for the
+            // first substep (after a jump, with the forces evaluated at the window's start);
+            // otherwise it is placed here.
             place(sh, x, &locals, if restart { 0.0 } else { 1.0 / n as f64 });
         }
         let pre = if restart { "yes" } else { "no" };

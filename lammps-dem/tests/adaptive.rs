@@ -75,17 +75,20 @@ fn coordinator_exe() -> PathBuf {
     c
 }
 
-/// Run the scene on `dem` into `out` (`mode`: dem-solver runs monolithic, in the coordinator's
-/// process, which is bit-identical to coupled; lammps-dem runs coupled only); the summary.
-fn run(scene: &Path, dem: &str, mode: &str, out: &Path) -> serde_json::Value {
-    let o = Command::new(coordinator_exe())
-        .arg("run")
+/// Run the scene with `sets` on `dem` into `out` (`mode`: dem-solver runs monolithic, in the
+/// coordinator's process, which is bit-identical to coupled; lammps-dem runs coupled only); the
+/// summary.
+fn run(scene: &Path, dem: &str, mode: &str, out: &Path, sets: &[&str]) -> serde_json::Value {
+    let mut cmd = Command::new(coordinator_exe());
+    cmd.arg("run")
         .arg(scene)
         .args(["--quiet", "--mode", mode, "--out"])
         .arg(out)
-        .args(["--set", &format!("dem.solver=\"{dem}\"")])
-        .output()
-        .unwrap();
+        .args(["--set", &format!("dem.solver=\"{dem}\"")]);
+    for s in sets {
+        cmd.args(["--set", s]);
+    }
+    let o = cmd.output().unwrap();
     assert!(
         o.status.success(),
         "{dem}: {}{}",
@@ -109,16 +112,63 @@ fn series(out: &Path) -> Vec<(String, Vec<f64>)> {
     head.into_iter().zip(cols).collect()
 }
 
-/// Measured (22 Dec 2026): 48 rejections (all discarded by the plate), 190 steps taken as two
-/// windows, on both DEMs; every compared series within 1e-12 of its largest value (the plate's
-/// midspan deflection 6.5e-14, the impulse handed over 9.0e-13, the disk's kinetic energy
-/// 5.0e-13). Bounded at 1e-9: both DEMs integrate the same disk against the same straight
-/// boundary with the same arithmetic but sum the forces in another order (LAMMPS's), as the
-/// drop tests, which agree to 12 digits. What the bound catches: a rollback that is not exact,
-/// a retried window taken at the wrong step (2.7e-4 m off within 650 windows, drop.rs), or a
-/// window that starts where the last one did not end (with the DEM first every window does:
-/// the plate's motion is predicted, then corrected) taken without the forces evaluated again
-/// at its start, as lammps-dem did before: the impulse 6.4e-2 off, the kinetic energy 1.9e-2.
+/// The largest difference between the two runs' series `names`, over the largest value of each.
+fn worst(a: &Path, b: &Path, names: &[&str]) -> Vec<(String, f64)> {
+    let (a, b) = (series(a), series(b));
+    let col =
+        |s: &[(String, Vec<f64>)], name: &str| s.iter().find(|(n, _)| n == name).unwrap().1.clone();
+    names
+        .iter()
+        .map(|&name| {
+            let (x, y) = (col(&a, name), col(&b, name));
+            assert_eq!(x.len(), y.len(), "{name}");
+            let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!(scale > 0.0, "{name} is zero throughout");
+            let d = x
+                .iter()
+                .zip(&y)
+                .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
+            (name.to_string(), d / scale)
+        })
+        .collect()
+}
+
+const SERIES: [&str; 6] = [
+    "beam.w_mid",
+    "beam.interface_work",
+    "dem.kinetic_energy",
+    "dem.gravity_work",
+    "dem.boundary_work",
+    "impulse_from_dem_y",
+];
+
+/// The windows lammps-dem replayed in the run in `out` (its `dem.json`).
+fn replayed(out: &Path) -> u64 {
+    let text = std::fs::read_to_string(out.join("dem.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["windows_replayed"].as_u64().unwrap()
+}
+
+/// DEM first, measured (22 Dec 2026): 48 rejections (all discarded by the plate), 190 steps
+/// taken as two windows, on both DEMs; every compared series within 1e-12 of its largest value
+/// (the plate's midspan deflection 6.5e-14, the impulse handed over 9.0e-13, the disk's kinetic
+/// energy 5.0e-13); lammps-dem replayed 9504 windows. Bounded at 1e-9: both DEMs integrate the
+/// same disk against the same straight boundary with the same arithmetic but sum the forces in
+/// another order (LAMMPS's), as the drop tests, which agree to 12 digits. What the bound
+/// catches: a rollback that is not exact, a retried window taken at the wrong step (2.7e-4 m
+/// off within 650 windows, drop.rs), or a window that starts where the last one did not end
+/// (with the DEM first every window does: the plate's motion is predicted, then corrected)
+/// taken without the forces evaluated again at its start, as lammps-dem did before: the impulse
+/// 6.4e-2 off, the kinetic energy 1.9e-2.
+///
+/// Beam first, the plate discards each step before the DEM takes it, so lammps-dem's rollbacks
+/// restore the state it holds and replay nothing (measured: 0 windows), and the run is the run
+/// of half windows throughout on lammps-dem (`coupling.dt = 5e-5` without rejection) to the
+/// bit but for the flight before the fault, where whole windows round otherwise (measured:
+/// gravity's work 9.3e-15 of its largest, the rest 0; bounded at 1e-12). Against dem-solver the
+/// beam-first runs differ by 1e-4 (the impulse 9.6e-5, the kinetic energy 1.2e-4), as much with
+/// windows of 5e-5 s without rejection, where the first contact ends: not the rejections'
+/// doing, and not explained yet (docs/lammps-dem.md), so not compared here.
 #[test]
 fn rejected_steps_are_retried_at_half_windows_as_on_dem_solver() {
     let dir = std::env::temp_dir().join(format!("lammps-dem-adaptive-{}", std::process::id()));
@@ -126,45 +176,49 @@ fn rejected_steps_are_retried_at_half_windows_as_on_dem_solver() {
     std::fs::create_dir_all(&dir).unwrap();
     let scene = dir.join("plate-drop.toml");
     std::fs::write(&scene, SCENE).unwrap();
+
     let (theirs, ours) = (dir.join("lammps"), dir.join("dem"));
-    let summary = run(&scene, "lammps-dem", "coupled", &theirs);
-    let reference = run(&scene, "dem-solver", "monolithic", &ours);
+    let summary = run(&scene, "lammps-dem", "coupled", &theirs, &[]);
+    let reference = run(&scene, "dem-solver", "monolithic", &ours, &[]);
     let adaptive = &summary["adaptive"];
-    println!("lammps-dem: adaptive {adaptive}");
+    println!("lammps-dem, DEM first: adaptive {adaptive}");
     assert_eq!(summary["steps_done"], 200, "{summary:#}");
     assert_eq!(summary["stability"]["verdict"], "stable", "{summary:#}");
     assert!(adaptive["rejections"].as_u64().unwrap() > 10, "{adaptive}");
     assert_eq!(adaptive["smallest_dt_s"], 5e-5, "{adaptive}");
     assert_eq!(*adaptive, reference["adaptive"]);
-
-    let (a, b) = (series(&theirs), series(&ours));
-    let windows = &a.iter().find(|(n, _)| n == "coupling.windows").unwrap().1;
+    let windows = &series(&theirs)
+        .into_iter()
+        .find(|(n, _)| n == "coupling.windows")
+        .unwrap()
+        .1;
     assert_eq!(windows[5], 1.0, "before the fault");
     assert!(windows[20..].iter().all(|&w| w <= 2.0) && windows[20..].contains(&2.0));
-    for name in [
-        "beam.w_mid",
-        "beam.interface_work",
-        "dem.kinetic_energy",
-        "dem.gravity_work",
-        "dem.boundary_work",
-        "impulse_from_dem_y",
-    ] {
-        let col = |s: &[(String, Vec<f64>)]| s.iter().find(|(n, _)| n == name).unwrap().1.clone();
-        let (x, y) = (col(&a), col(&b));
-        assert_eq!(x.len(), y.len(), "{name}");
-        let scale = y.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let worst = x
-            .iter()
-            .zip(&y)
-            .fold(0.0f64, |m, (p, q)| m.max((p - q).abs()));
-        println!(
-            "{name}: largest difference {:.2e} of {scale:.3e}",
-            worst / scale
-        );
-        assert!(
-            scale > 0.0 && worst <= 1e-9 * scale,
-            "{name}: {worst:e} of {scale:e}"
-        );
+    assert!(replayed(&theirs) > 0, "DEM first: the rollbacks replay");
+    for (name, d) in worst(&theirs, &ours, &SERIES) {
+        println!("DEM first, {name}: largest difference {d:.2e} of its largest value");
+        assert!(d <= 1e-9, "{name}: {d:e}");
+    }
+
+    let beam_first = "coupling.scheme=\"serial-beam-first\"";
+    let (theirs, halves) = (dir.join("lammps-bf"), dir.join("lammps-halves"));
+    let summary = run(&scene, "lammps-dem", "coupled", &theirs, &[beam_first]);
+    let reference = run(&scene, "dem-solver", "monolithic", &ours, &[beam_first]);
+    println!("lammps-dem, beam first: adaptive {}", summary["adaptive"]);
+    assert_eq!(summary["steps_done"], 200, "{summary:#}");
+    assert_eq!(summary["adaptive"], reference["adaptive"]);
+    assert_eq!(replayed(&theirs), 0, "beam first: nothing to replay");
+    let no_fault = "dummy.fault={in=\"beam\",at=1.0,outcome=\"discard\"}";
+    let fixed = [
+        beam_first,
+        "coupling.adaptive=false",
+        "coupling.dt=5e-5",
+        no_fault,
+    ];
+    run(&scene, "lammps-dem", "coupled", &halves, &fixed);
+    for (name, d) in worst(&theirs, &halves, &SERIES) {
+        println!("beam first against half windows throughout, {name}: {d:.2e}");
+        assert!(d <= 1e-12, "{name}: {d:e}");
     }
     std::fs::remove_dir_all(&dir).ok();
 }

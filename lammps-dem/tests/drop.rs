@@ -268,17 +268,15 @@ fn a_resting_disk_stores_its_weight_in_the_normal_spring_on_both_dems() {
 /// kept the first step in its integrator, the disk would move by the old step per substep while
 /// the window ends by the new one (it did: 0.27 mm off after 650 windows).
 ///
-/// Without a dashpot (e = 1) the two DEMs agree as on windows of one length. With one they
-/// differ by what the setup after each change of step does: it evaluates the forces again at
-/// the window's start with the full-step velocity, where a continued run (and dem-solver) kicks
-/// with the force of the last step, whose dashpot saw the half-step velocity. Measured with a
-/// change at every window through the contact: rebound 0.499588716 against 0.499577869 (2e-5),
-/// bounded at 1e-4; step rejection changes the step only at a rejection and when it tries the
-/// whole window again.
+/// With and without a dashpot the two DEMs agree as on windows of one length (measured: rebound
+/// 1.000007095728 and 0.499577869318 on both, the height to 1.3e-18 and 1.1e-18 m), bounded at
+/// 1e-9 as the other drops: the setup after each change of step keeps the last step's forces,
+/// as a continued run and dem-solver do. With the forces the setup evaluates (the dashpot at the
+/// full-step velocity, not the half-step one) the rebound at e = 0.5 was 0.499588716, 2e-5 off.
 #[test]
 fn windows_of_other_lengths_bounce_as_on_dem_solver() {
     let m = DENSITY * std::f64::consts::PI * R * R * DEPTH;
-    for (e, tolerance) in [(1.0, 1e-9), (0.5, 1e-4)] {
+    for e in [1.0, 0.5] {
         let t = scene(e, 0.0, 0.0);
         let b = boundary();
         let lengths = [1e-5, 0.5e-5, 0.25e-5];
@@ -321,15 +319,13 @@ fn windows_of_other_lengths_bounce_as_on_dem_solver() {
             "the disk did not bounce: {theirs:?}"
         );
         assert!(
-            (theirs[3] - ours.vy).abs() < tolerance * V,
+            (theirs[3] - ours.vy).abs() < 1e-9 * V,
             "e = {e}: {theirs:?} vs {}",
             ours.vy
         );
-        assert!(
-            (theirs[1] - ours.y).abs() < tolerance * R,
-            "e = {e}: {theirs:?}"
-        );
-        // Momentum handed over exactly: the trapezoid's first term is the setup's force.
+        assert!((theirs[1] - ours.y).abs() < 1e-9 * R, "e = {e}: {theirs:?}");
+        // Momentum handed over exactly: the trapezoid's first term is the force the first half
+        // kick used.
         assert!((impulse[1] + m * (theirs[3] + V)).abs() < 1e-12 * m * V);
     }
 }
