@@ -222,3 +222,60 @@ fn rejected_steps_are_retried_at_half_windows_as_on_dem_solver() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The same run on two MPI ranks (`mpirun -np 2` through a two-line script, as a scene would
+/// name it; skipped, saying so, without `mpirun`), DEM first and beam first: the rollbacks
+/// replay on both ranks, the kept forces of a change of step are gathered by atom id over the
+/// ranks, and the disk falls where the ranks meet (LAMMPS cuts the box across its longer side,
+/// x, in the middle: x = 0.01 m, the disk's centre). Measured
+/// (22 Dec 2026): every series the same bits as on one rank, both schemes (one disk: each sum
+/// over the ranks has one term that is not zero). Bounded at 1e-12 of each series' largest
+/// value, the ranks' sums being free to add in another order.
+#[test]
+fn two_ranks_take_the_rejections_as_one() {
+    let Some(mpirun) = std::env::var_os("PATH").and_then(|p| {
+        std::env::split_paths(&p)
+            .map(|d| d.join("mpirun"))
+            .find(|m| m.is_file())
+    }) else {
+        println!(
+            "two-rank step rejection skipped: no mpirun on PATH (apt-get install openmpi-bin)"
+        );
+        return;
+    };
+    let dir = std::env::temp_dir().join(format!("lammps-dem-adaptive-np2-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("plate-drop.toml");
+    std::fs::write(&scene, SCENE).unwrap();
+    let script = dir.join("lammps-dem-np2");
+    std::fs::write(
+        &script,
+        format!(
+            "#!/bin/sh\nexec {} --allow-run-as-root --oversubscribe --mca mpi_yield_when_idle 1 \
+             -np 2 {} \"$@\"\n",
+            mpirun.display(),
+            env!("CARGO_BIN_EXE_lammps-dem")
+        ),
+    )
+    .unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let two_ranks = script.to_str().unwrap();
+    for scheme in ["serial-dem-first", "serial-beam-first"] {
+        let set = format!("coupling.scheme=\"{scheme}\"");
+        let (one, two) = (
+            dir.join(format!("{scheme}-1")),
+            dir.join(format!("{scheme}-2")),
+        );
+        let a = run(&scene, "lammps-dem", "coupled", &one, &[&set]);
+        let b = run(&scene, two_ranks, "coupled", &two, &[&set]);
+        assert_eq!(a["adaptive"], b["adaptive"], "{scheme}");
+        assert_eq!(replayed(&one), replayed(&two), "{scheme}");
+        for (name, d) in worst(&two, &one, &SERIES) {
+            println!("{scheme}, 2 ranks against 1, {name}: {d:.2e}");
+            assert!(d <= 1e-12, "{scheme}, {name}: {d:e}");
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
