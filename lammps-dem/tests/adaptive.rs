@@ -167,8 +167,10 @@ fn replayed(out: &Path) -> u64 {
 /// bit but for the flight before the fault, where whole windows round otherwise (measured:
 /// gravity's work 9.3e-15 of its largest, the rest 0; bounded at 1e-12). Against dem-solver the
 /// beam-first runs differ by 1e-4 (the impulse 9.6e-5, the kinetic energy 1.2e-4), as much with
-/// windows of 5e-5 s without rejection, where the first contact ends: not the rejections'
-/// doing, and not explained yet (docs/lammps-dem.md), so not compared here.
+/// windows of 5e-5 s without rejection, from the window where the first contact ends: not the
+/// rejections' doing. Fed the same plate the two DEMs agree in that window to 6e-14; each with
+/// its own, the plates differ by 1e-19 m there (the forces' round-off), and a contact's end is
+/// discontinuous in the positions (docs/lammps-dem.md, Limits), so not compared here.
 #[test]
 fn rejected_steps_are_retried_at_half_windows_as_on_dem_solver() {
     let dir = std::env::temp_dir().join(format!("lammps-dem-adaptive-{}", std::process::id()));
