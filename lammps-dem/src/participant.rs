@@ -36,31 +36,39 @@ fn perr(e: impl std::fmt::Display) -> ParticipantError {
     ParticipantError::new(e.to_string())
 }
 
-/// One window as the coordinator gave it: what a replay needs.
+/// One window as the coordinator gave it: what a replay needs. `start` is `None` for a window
+/// that starts where the last one ended (all but the first and those after a jump), which
+/// halves the log a mark encodes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct WindowRecord {
-    start: Vec<[f64; 2]>,
+    start: Option<Vec<[f64; 2]>>,
     end: Vec<[f64; 2]>,
     dt: f64,
 }
 
+/// The same positions to the bit (`==` would take -0.0 for 0.0, which a replay need not).
+fn same_bits(a: &[[f64; 2]], b: &[[f64; 2]]) -> bool {
+    a.len() == b.len()
+        && a.iter()
+            .flatten()
+            .zip(b.iter().flatten())
+            .all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
 impl WindowRecord {
-    /// The same window to the bit (`==` would take -0.0 for 0.0, which a replay need not).
+    /// The same window to the bit.
     fn same_bits(&self, other: &WindowRecord) -> bool {
-        fn bits(w: &WindowRecord) -> impl Iterator<Item = u64> + '_ {
-            w.start
-                .iter()
-                .chain(&w.end)
-                .flatten()
-                .chain([&w.dt])
-                .map(|v| v.to_bits())
-        }
-        self.start.len() == other.start.len() && bits(self).eq(bits(other))
+        let starts = match (&self.start, &other.start) {
+            (None, None) => true,
+            (Some(a), Some(b)) => same_bits(a, b),
+            _ => false,
+        };
+        starts && same_bits(&self.end, &other.end) && self.dt.to_bits() == other.dt.to_bits()
     }
 }
 
 /// What a snapshot holds.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
 pub(crate) struct Snapshot {
     tag: String,
     fingerprint: u64,
@@ -68,7 +76,18 @@ pub(crate) struct Snapshot {
     pending: Pending,
 }
 
-const TAG: &str = "lammps-dem window log 1";
+/// A [`Snapshot`] borrowed from the participant, so a mark encodes the log without copying it
+/// first (the same bytes: serde writes a slice as it writes a `Vec`).
+#[derive(Serialize)]
+struct SnapshotOf<'a> {
+    tag: &'a str,
+    fingerprint: u64,
+    windows: &'a [WindowRecord],
+    pending: &'a Pending,
+}
+
+/// 2: a window's start only where it is not the last one's end.
+const TAG: &str = "lammps-dem window log 2";
 
 /// The window's start and end positions as read, before the step.
 type Pending = (Option<Vec<[f64; 2]>>, Option<Vec<[f64; 2]>>);
@@ -823,7 +842,15 @@ impl Participant for LammpsParticipant {
             )));
         }
         self.advance(&start, &end, dt)?;
-        self.windows.push(WindowRecord { start, end, dt });
+        let follows = self
+            .windows
+            .last()
+            .is_some_and(|w| same_bits(&w.end, &start));
+        self.windows.push(WindowRecord {
+            start: (!follows).then_some(start),
+            end,
+            dt,
+        });
         if self.disks().iter().flatten().any(|v| !v.is_finite()) {
             return Err(perr(format!(
                 "the LAMMPS state became non-finite at t = {:e} s; use more substeps",
@@ -862,11 +889,11 @@ impl Participant for LammpsParticipant {
     }
 
     fn save_state(&self) -> Vec<u8> {
-        snapshot::encode(&Snapshot {
-            tag: TAG.into(),
+        snapshot::encode(&SnapshotOf {
+            tag: TAG,
             fingerprint: self.fingerprint(),
-            windows: self.windows.clone(),
-            pending: self.pending.clone(),
+            windows: &self.windows,
+            pending: &self.pending,
         })
     }
 
@@ -893,8 +920,15 @@ impl Participant for LammpsParticipant {
         self.wall_forces = vec![[0.0; 2]; self.plan.walls.len()];
         self.boundary_work = 0.0;
         self.time = 0.0;
+        let mut last_end: Option<&[[f64; 2]]> = None;
         for w in &s.windows {
-            self.advance(&w.start, &w.end, w.dt)?;
+            let start = w
+                .start
+                .as_deref()
+                .or(last_end)
+                .ok_or_else(|| perr("the window log's first window has no start"))?;
+            self.advance(start, &w.end, w.dt)?;
+            last_end = Some(&w.end);
         }
         self.windows = s.windows;
         self.pending = s.pending;
