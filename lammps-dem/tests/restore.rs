@@ -78,15 +78,17 @@ fn a_restore_to_the_present_replays_nothing() {
 /// disks between the side walls, 161 vertices 1.25 mm apart, windows of 1.5e-4 s with 50
 /// substeps), resting on a flat rigid surface at y = 0 where the beam's top is at rest (the
 /// beam's sub-millimetre motion does not change what a window costs). After 100, 1000 and 5000
-/// windows it saves (what a mark costs: the window log encoded), restores (the replay) and
-/// checks that the restored disks and forces are the same bits. It prints the times and asserts
+/// windows it saves (what a mark costs: the window log encoded), takes one window more and
+/// restores (the replay of the run, as a rollback), and checks that the restored disks and
+/// forces are the same bits as before that window. It prints the times and asserts
 /// none; a minute or more, so ignored:
 /// `cargo test -p lammps-dem --features lammps --test restore -- --ignored --nocapture`.
 ///
-/// Measured (22 Dec 2026, the 2-CPU machine shared with other builds, 62 s): a window 5.1-5.8
-/// ms; after 100, 1000, 5000 windows a save 2.3, 24.9, 118.9 ms (0.5, 5.2, 25.9 MB) and a restore
-/// 0.51, 4.93, 25.17 s, 5.0 ms per window replayed: a restore costs the run so far, a save
-/// about 24 us per window taken.
+/// Measured (22 Dec 2026, the 2-CPU machine shared with other builds, 56 s): a window 5.0-5.5
+/// ms (9 ms over the first 100); after 100, 1000, 5000 windows a save 1.2, 7.8, 42.5 ms (0.3,
+/// 2.6, 13.0 MB) and a restore 0.49, 4.87, 25.52 s, 4.9-5.1 ms per window replayed: a restore
+/// costs the run so far, a save about 8.5 us per window taken (24 us, 25.9 MB at 5000, while the
+/// log kept every window's start and a save copied it before encoding).
 #[test]
 #[ignore = "a measurement of a minute or more; run it with --ignored --nocapture"]
 fn restore_cost_grows_with_the_windows_taken() {
@@ -108,13 +110,16 @@ fn restore_cost_grows_with_the_windows_taken() {
             .map(|v| v.to_bits())
             .collect()
     };
+    let step = |p: &mut LammpsParticipant, k: usize| {
+        p.read(Field::WindowStart, &surface).unwrap();
+        p.read(Field::WindowEnd, &surface).unwrap();
+        assert_eq!(p.do_step(k as f64 * dt, dt).unwrap(), StepOutcome::Ok);
+    };
     let mut taken = 0;
     for n in [100, 1000, 5000] {
         let t0 = Instant::now();
         for k in taken..n {
-            p.read(Field::WindowStart, &surface).unwrap();
-            p.read(Field::WindowEnd, &surface).unwrap();
-            assert_eq!(p.do_step(k as f64 * dt, dt).unwrap(), StepOutcome::Ok);
+            step(&mut p, k);
         }
         let per_window = t0.elapsed().as_secs_f64() / (n - taken) as f64;
         taken = n;
@@ -122,9 +127,14 @@ fn restore_cost_grows_with_the_windows_taken() {
         let t0 = Instant::now();
         let snapshot = p.save_state();
         let save = t0.elapsed().as_secs_f64();
+        // One window on and back, as the implicit scheme's iterations and a rejected step go:
+        // the restore replays the n windows.
+        step(&mut p, n);
+        let replayed = p.windows_replayed();
         let t0 = Instant::now();
         p.restore_state(&snapshot).unwrap();
         let restore = t0.elapsed().as_secs_f64();
+        assert_eq!(p.windows_replayed() - replayed, n as u64);
         assert_eq!(before, state(&p), "restore after {n} windows");
         println!(
             "after {n} windows: a window {:.2} ms, save {:.2} ms ({:.1} MB), restore {:.2} s \
