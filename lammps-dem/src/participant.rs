@@ -17,7 +17,14 @@
 //! State: LAMMPS cannot hand back its contact history (it lives in `fix NEIGH_HISTORY`), so a
 //! snapshot is the list of windows taken since the start, and a restore builds the layer again
 //! and replays them. LAMMPS on a given number of ranks is deterministic, so the restored state
-//! is the same to the bit; the price is a restore that costs the run so far.
+//! is the same to the bit; the price is a restore that costs the run so far (none when nothing
+//! was taken since the snapshot).
+//!
+//! Windows of another length (step rejection) and windows that do not start where the last one
+//! ended (a jump: the DEM-first and parallel schemes) are run with a setup (`pre yes`): after a
+//! `timestep` for the first, since LAMMPS's integrator reads the step at its init; a change of
+//! step keeps the last step's forces on the disks, a jump takes those evaluated at its start,
+//! as dem-solver does.
 
 // The fix external callback dereferences the state it was registered with.
 #![allow(unsafe_code)]
