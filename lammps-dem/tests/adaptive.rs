@@ -161,6 +161,12 @@ fn replayed(out: &Path) -> u64 {
 /// taken without the forces evaluated again at its start, as lammps-dem did before: the impulse
 /// 6.4e-2 off, the kinetic energy 1.9e-2.
 ///
+/// Implicit (the beam steps under a guessed force, both are rolled back while the guess is not
+/// converged, and the rejections on top), measured: 408 iterations for the 200 steps and the
+/// same 48 rejections on both DEMs, every series within 2.2e-12 (the boundary work), lammps-dem
+/// replaying 3278 windows in all (a rollback of a step the beam discarded first replays none);
+/// the same bound and reasons.
+///
 /// Beam first, the plate discards each step before the DEM takes it, so lammps-dem's rollbacks
 /// restore the state it holds and replay nothing (measured: 0 windows), and the run is the run
 /// of half windows throughout on lammps-dem (`coupling.dt = 5e-5` without rejection) to the
@@ -179,27 +185,36 @@ fn rejected_steps_are_retried_at_half_windows_as_on_dem_solver() {
     let scene = dir.join("plate-drop.toml");
     std::fs::write(&scene, SCENE).unwrap();
 
-    let (theirs, ours) = (dir.join("lammps"), dir.join("dem"));
-    let summary = run(&scene, "lammps-dem", "coupled", &theirs, &[]);
-    let reference = run(&scene, "dem-solver", "monolithic", &ours, &[]);
-    let adaptive = &summary["adaptive"];
-    println!("lammps-dem, DEM first: adaptive {adaptive}");
-    assert_eq!(summary["steps_done"], 200, "{summary:#}");
-    assert_eq!(summary["stability"]["verdict"], "stable", "{summary:#}");
-    assert!(adaptive["rejections"].as_u64().unwrap() > 10, "{adaptive}");
-    assert_eq!(adaptive["smallest_dt_s"], 5e-5, "{adaptive}");
-    assert_eq!(*adaptive, reference["adaptive"]);
-    let windows = &series(&theirs)
-        .into_iter()
-        .find(|(n, _)| n == "coupling.windows")
-        .unwrap()
-        .1;
-    assert_eq!(windows[5], 1.0, "before the fault");
-    assert!(windows[20..].iter().all(|&w| w <= 2.0) && windows[20..].contains(&2.0));
-    assert!(replayed(&theirs) > 0, "DEM first: the rollbacks replay");
-    for (name, d) in worst(&theirs, &ours, &SERIES) {
-        println!("DEM first, {name}: largest difference {d:.2e} of its largest value");
-        assert!(d <= 1e-9, "{name}: {d:e}");
+    let ours = dir.join("dem");
+    for scheme in ["serial-dem-first", "implicit"] {
+        let set = format!("coupling.scheme=\"{scheme}\"");
+        let theirs = dir.join(format!("lammps-{scheme}"));
+        let summary = run(&scene, "lammps-dem", "coupled", &theirs, &[&set]);
+        let reference = run(&scene, "dem-solver", "monolithic", &ours, &[&set]);
+        let adaptive = &summary["adaptive"];
+        println!("lammps-dem, {scheme}: adaptive {adaptive}");
+        assert_eq!(summary["steps_done"], 200, "{summary:#}");
+        assert_eq!(summary["stability"]["verdict"], "stable", "{summary:#}");
+        assert!(adaptive["rejections"].as_u64().unwrap() > 10, "{adaptive}");
+        assert_eq!(adaptive["smallest_dt_s"], 5e-5, "{adaptive}");
+        assert_eq!(*adaptive, reference["adaptive"], "{scheme}");
+        // The iterations alike (their worst residual is round-off: 2.3e-12 against 1.5e-12).
+        assert_eq!(
+            summary["implicit"]["iterations"], reference["implicit"]["iterations"],
+            "{scheme}"
+        );
+        let windows = &series(&theirs)
+            .into_iter()
+            .find(|(n, _)| n == "coupling.windows")
+            .unwrap()
+            .1;
+        assert_eq!(windows[5], 1.0, "before the fault");
+        assert!(windows[20..].iter().all(|&w| w <= 2.0) && windows[20..].contains(&2.0));
+        assert!(replayed(&theirs) > 0, "{scheme}: the rollbacks replay");
+        for (name, d) in worst(&theirs, &ours, &SERIES) {
+            println!("{scheme}, {name}: largest difference {d:.2e} of its largest value");
+            assert!(d <= 1e-9, "{scheme}, {name}: {d:e}");
+        }
     }
 
     let beam_first = "coupling.scheme=\"serial-beam-first\"";
