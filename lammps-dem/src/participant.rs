@@ -558,10 +558,11 @@ impl LammpsParticipant {
         }
         // A window that does not start where the last one ended (a scheme that predicts the
         // beam's motion, DEM first or parallel, then corrects it): the chain jumps to the new
-        // start, and the forces are evaluated again there, as dem-solver does after a jump.
-        // Serial beam-first and implicit windows follow on from each other and take neither
-        // path: one continuous run.
-        let jump = eng.shared.end != start;
+        // start, and the forces are evaluated again there, as dem-solver does after a jump;
+        // where a setup would change the walls (`Plan::walls_survive_a_setup`) the run goes on
+        // with the forces of the last step instead. Serial beam-first and implicit windows
+        // follow on from each other and take neither path: one continuous run.
+        let jump = eng.shared.end != start && self.plan.walls_survive_a_setup();
         let restart = new_step || jump;
         let keep = new_step && !jump;
         if keep {
@@ -839,6 +840,19 @@ impl Participant for LammpsParticipant {
             )));
         }
         let sub = dt / self.plan.substeps as f64;
+        if let Some(eng) = &self.engine
+            && eng.substep != sub
+            && !self.plan.walls_survive_a_setup()
+        {
+            return Ok(StepOutcome::Discard(format!(
+                "lammps-dem cannot change its step ({:e} s per substep, asked for {sub:e} s) \
+                 in a scene with walls and dem.contact.restitution: LAMMPS 2022's fix \
+                 wall/gran turns the Tsuji coefficient again at the setup a new step needs, \
+                 and the walls would damp as another restitution; give \
+                 dem.contact.normal_damping_rate instead, or run without step rejection",
+                eng.substep
+            )));
+        }
         let max = self.max_substep();
         if sub > max {
             return Ok(StepOutcome::Discard(format!(

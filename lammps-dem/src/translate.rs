@@ -295,6 +295,17 @@ impl Plan {
         dem_solver::integrator::SAFETY * 2.0 / (k / (0.5 * m)).sqrt()
     }
 
+    /// Whether a setup (`run N pre yes`, which initialises every fix again) leaves the walls
+    /// as they were. LAMMPS 2022's `fix wall/gran` turns its Tsuji coefficient of restitution
+    /// into the damping coefficient in its `init`, in place, so a second init turns the damping
+    /// coefficient once more and the walls damp as another restitution (measured: a disk thrown
+    /// at a wall with e = 0.5 and a setup at every window rebounds at 0.45, with e = 0.9 at
+    /// 0.43). `pair granular` does it once, in `pair_coeff`; `damping mass_velocity` has nothing
+    /// to turn.
+    pub fn walls_survive_a_setup(&self) -> bool {
+        self.walls.is_empty() || !matches!(self.law.damping, Damping::Tsuji { .. })
+    }
+
     /// The `pair_coeff` / `fix wall/gran` model arguments: `hooke kn DAMP tangential
     /// linear_history kt 0 mu damping MODEL`.
     pub fn model_args(&self) -> String {

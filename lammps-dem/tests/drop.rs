@@ -329,3 +329,84 @@ fn windows_of_other_lengths_bounce_as_on_dem_solver() {
         assert!((impulse[1] + m * (theirs[3] + V)).abs() < 1e-12 * m * V);
     }
 }
+
+/// A disk thrown at a side wall at an angle (0.2 m/s at the wall, 0.1 m/s along it: it slides
+/// and spins), through windows of three lengths in turn, against dem-solver: `fix wall/gran`'s
+/// tangential history and damping survive the setups a change of step needs when the damping is
+/// `normal_damping_rate` (measured: vx -0.163194809262, vy 0.036522592603, omega -126.954814794
+/// on both; bounded at 1e-9 as the other drops). With `restitution` and walls, LAMMPS 2022's
+/// wall would turn its Tsuji coefficient again at every setup (it rebounded at 0.45 for e =
+/// 0.5, 0.43 for e = 0.9), so lammps-dem discards the first window of another length, naming the
+/// fields, and goes on at its step.
+#[test]
+fn windows_of_other_lengths_at_a_wall_as_on_dem_solver() {
+    let text = |damping: &str| -> toml::Table {
+        format!(
+            "depth = {DEPTH}\ngravity = [0.0, 0.0]\n[dem]\nsubsteps = 20\n[dem.contact]\n\
+             law = \"linear\"\nnormal_stiffness = {KN}\n{damping}\nfriction = 0.5\n\
+             tangential_stiffness_ratio = 0.2857\n[[dem.particles]]\nx = 0.01\ny = 0.02\n\
+             radius = {R}\ndensity = {DENSITY}\nvx = {V}\nvy = 0.1\n[[dem.walls]]\n\
+             from = [{wall}, -0.01]\nto = [{wall}, 0.05]\n",
+            wall = 0.01 + R + GAP
+        )
+        .parse()
+        .unwrap()
+    };
+    let b = boundary();
+    let lengths = [1e-5, 0.5e-5, 0.25e-5];
+    let t = text("normal_damping_rate = 2000.0");
+    let mut l = lammps_dem::from_scene_table("wall.toml", &t, None).unwrap();
+    let mut d = dem_solver::coupled_scene::from_scene_table("wall.toml", &t, None).unwrap();
+    for p in [&mut l as &mut dyn Participant, &mut d] {
+        p.initialize(b.len()).unwrap();
+    }
+    // 2.5 ms to the wall, the contact, and back: 500 windows of 1.75e-5 s per three.
+    let mut time = 0.0;
+    for k in 0..500 {
+        let dt = lengths[k % 3];
+        for p in [&mut l as &mut dyn Participant, &mut d] {
+            p.read(Field::WindowStart, &b).unwrap();
+            p.read(Field::WindowEnd, &b).unwrap();
+            assert_eq!(p.do_step(time, dt).unwrap(), StepOutcome::Ok);
+        }
+        time += dt;
+    }
+    let theirs = l.disks()[0];
+    let ours = &d.simulation().disks.packed[0];
+    println!(
+        "at a wall, windows of three lengths: vx {:.12} {:.12}, vy {:.12} {:.12}, omega {:.9} \
+         {:.9}",
+        theirs[2], ours.vx, theirs[3], ours.vy, theirs[4], ours.omega
+    );
+    assert!(theirs[2] < -0.5 * V, "the disk did not rebound: {theirs:?}");
+    assert!(
+        ours.omega.abs() > 10.0,
+        "the disk does not spin: {}",
+        ours.omega
+    );
+    for (a, b, scale) in [
+        (theirs[2], ours.vx, V),
+        (theirs[3], ours.vy, V),
+        (theirs[4], ours.omega, V / R),
+    ] {
+        assert!((a - b).abs() < 1e-9 * scale, "{theirs:?} vs {ours:?}");
+    }
+    drop(l);
+
+    let t = text("restitution = 0.5");
+    let mut l = lammps_dem::from_scene_table("wall.toml", &t, None).unwrap();
+    l.initialize(b.len()).unwrap();
+    for (k, dt) in [1e-5, 0.5e-5, 1e-5].into_iter().enumerate() {
+        l.read(Field::WindowStart, &b).unwrap();
+        l.read(Field::WindowEnd, &b).unwrap();
+        match l.do_step(k as f64 * 1e-5, dt).unwrap() {
+            StepOutcome::Discard(why) => {
+                assert_eq!(k, 1, "{why}");
+                for part in ["walls", "dem.contact.restitution", "normal_damping_rate"] {
+                    assert!(why.contains(part), "{part}: {why}");
+                }
+            }
+            StepOutcome::Ok => assert_ne!(k, 1, "a window of another length was taken"),
+        }
+    }
+}
