@@ -300,8 +300,8 @@ impl Plan {
     /// into the damping coefficient in its `init`, in place, so a second init turns the damping
     /// coefficient once more and the walls damp as another restitution (measured: a disk thrown
     /// at a wall with e = 0.5 and a setup at every window rebounds at 0.45, with e = 0.9 at
-    /// 0.43). `pair granular` does it once, in `pair_coeff`; `damping mass_velocity` has nothing
-    /// to turn.
+    /// 0.43; `FixWallGran::init` ends with `normal_coeffs[1] = poly(normal_coeffs[1])`). `pair
+    /// granular` does it once, in `pair_coeff`; `damping mass_velocity` has nothing to turn.
     pub fn walls_survive_a_setup(&self) -> bool {
         self.walls.is_empty() || !matches!(self.law.damping, Damping::Tsuji { .. })
     }
