@@ -514,4 +514,18 @@ mod tests {
             "{e}"
         );
     }
+
+    /// Walls with `restitution` (Tsuji) would change at a setup; with `normal_damping_rate` or
+    /// restitution 1 (`mass_velocity`), or without walls, they would not.
+    #[test]
+    fn only_walls_with_tsuji_damping_refuse_a_setup() {
+        let law = "law = \"linear\"\nnormal_stiffness = 2.0e4\nfriction = 0.5\n";
+        let with = |damping: &str| plan("s.toml", &scene(&format!("{law}{damping}"))).unwrap();
+        assert!(!with("restitution = 0.5").walls_survive_a_setup());
+        assert!(with("restitution = 1.0").walls_survive_a_setup());
+        assert!(with("normal_damping_rate = 100.0").walls_survive_a_setup());
+        let mut t = scene(&format!("{law}restitution = 0.5"));
+        t["dem"].as_table_mut().unwrap().remove("walls");
+        assert!(plan("s.toml", &t).unwrap().walls_survive_a_setup());
+    }
 }
