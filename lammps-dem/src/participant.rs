@@ -17,7 +17,14 @@
 //! State: LAMMPS cannot hand back its contact history (it lives in `fix NEIGH_HISTORY`), so a
 //! snapshot is the list of windows taken since the start, and a restore builds the layer again
 //! and replays them. LAMMPS on a given number of ranks is deterministic, so the restored state
-//! is the same to the bit; the price is a restore that costs the run so far.
+//! is the same to the bit; the price is a restore that costs the run so far (none when nothing
+//! was taken since the snapshot).
+//!
+//! Windows of another length (step rejection) and windows that do not start where the last one
+//! ended (a jump: the DEM-first and parallel schemes) are run with a setup (`pre yes`): after a
+//! `timestep` for the first, since LAMMPS's integrator reads the step at its init; a change of
+//! step keeps the last step's forces on the disks, a jump takes those evaluated at its start,
+//! as dem-solver does.
 
 // The fix external callback dereferences the state it was registered with.
 #![allow(unsafe_code)]
@@ -36,16 +43,39 @@ fn perr(e: impl std::fmt::Display) -> ParticipantError {
     ParticipantError::new(e.to_string())
 }
 
-/// One window as the coordinator gave it: what a replay needs.
+/// One window as the coordinator gave it: what a replay needs. `start` is `None` for a window
+/// that starts where the last one ended (all but the first and those after a jump), which
+/// halves the log a mark encodes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct WindowRecord {
-    start: Vec<[f64; 2]>,
+    start: Option<Vec<[f64; 2]>>,
     end: Vec<[f64; 2]>,
     dt: f64,
 }
 
+/// The same positions to the bit (`==` would take -0.0 for 0.0, which a replay need not).
+fn same_bits(a: &[[f64; 2]], b: &[[f64; 2]]) -> bool {
+    a.len() == b.len()
+        && a.iter()
+            .flatten()
+            .zip(b.iter().flatten())
+            .all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
+impl WindowRecord {
+    /// The same window to the bit.
+    fn same_bits(&self, other: &WindowRecord) -> bool {
+        let starts = match (&self.start, &other.start) {
+            (None, None) => true,
+            (Some(a), Some(b)) => same_bits(a, b),
+            _ => false,
+        };
+        starts && same_bits(&self.end, &other.end) && self.dt.to_bits() == other.dt.to_bits()
+    }
+}
+
 /// What a snapshot holds.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
 pub(crate) struct Snapshot {
     tag: String,
     fingerprint: u64,
@@ -53,7 +83,18 @@ pub(crate) struct Snapshot {
     pending: Pending,
 }
 
-const TAG: &str = "lammps-dem window log 1";
+/// A [`Snapshot`] borrowed from the participant, so a mark encodes the log without copying it
+/// first (the same bytes: serde writes a slice as it writes a `Vec`).
+#[derive(Serialize)]
+struct SnapshotOf<'a> {
+    tag: &'a str,
+    fingerprint: u64,
+    windows: &'a [WindowRecord],
+    pending: &'a Pending,
+}
+
+/// 2: a window's start only where it is not the last one's end.
+const TAG: &str = "lammps-dem window log 2";
 
 /// The window's start and end positions as read, before the step.
 type Pending = (Option<Vec<[f64; 2]>>, Option<Vec<[f64; 2]>>);
@@ -80,8 +121,10 @@ struct Shared {
     /// Trapezoidal sums over the window (in units of substeps: divide by `substeps`).
     sum_boundary: Vec<[f64; 2]>,
     sum_wall: Vec<[f64; 2]>,
-    /// A setup (`run 0`): record the forces, move nothing.
-    setup: bool,
+    /// This window's setup (a change of step) keeps the last step's forces and torques on the
+    /// disks, `kept[id - 1]` (fx, fy, fz, tx, ty, tz), instead of those it evaluated.
+    keep: bool,
+    kept: Vec<[f64; 6]>,
     /// Callbacks so far (a check that LAMMPS calls back at all).
     calls: u64,
 }
@@ -187,12 +230,41 @@ extern "C" fn callback(
         sh.probe[stage] = s;
         return;
     }
-    // The boundary: forces at this evaluation.
-    let j = step - sh.step0;
-    let weight = if sh.setup || j as usize == sh.substeps {
-        0.5
-    } else {
-        1.0
+    // The boundary: forces at this evaluation, step `j` of the window. Step 0 is a setup (the
+    // first `run 0`, or a run after a change of step or a jump of the boundary, which
+    // evaluates the forces again): the forces the first half kick uses, the trapezoid's first
+    // term.
+    let j = (step - sh.step0) as usize;
+    if j == 0 && sh.keep {
+        // A change of step without a jump: the disks start the window with the forces of the
+        // last step, as a continued run would (the freeze and enforce2d after this fix leave
+        // them as they were), and the trapezoid's first term stays the last step's.
+        let torque = Rows(lammps_extract_torque(handle));
+        for i in 0..nlocal {
+            let id = lammps::id_at(ids, i) as usize;
+            if (1..=sh.disks).contains(&id) {
+                let k = sh.kept[id - 1];
+                for c in 0..3 {
+                    f.set(i, c, k[c]);
+                    torque.set(i, c, k[3 + c]);
+                }
+            }
+        }
+        place(sh, Rows(x), &locals, 1.0 / sh.substeps as f64);
+        return;
+    }
+    let last = j == sh.substeps;
+    let account = |sum: &mut [f64; 2], latest: &mut [f64; 2], f: [f64; 2]| {
+        if j == 0 {
+            *sum = [0.5 * f[0], 0.5 * f[1]];
+        } else {
+            let weight = if last { 0.5 } else { 1.0 };
+            sum[0] += weight * f[0];
+            sum[1] += weight * f[1];
+        }
+        if j == 0 || last {
+            *latest = f;
+        }
     };
     let mut forces = vec![0.0; 2 * sh.vertices];
     for (k, i) in locals.iter().enumerate() {
@@ -203,13 +275,7 @@ extern "C" fn callback(
     }
     for k in 0..sh.vertices {
         let fk = [forces[2 * k], forces[2 * k + 1]];
-        if !sh.setup {
-            sh.sum_boundary[k][0] += weight * fk[0];
-            sh.sum_boundary[k][1] += weight * fk[1];
-        }
-        if sh.setup || j as usize == sh.substeps {
-            sh.last_boundary[k] = fk;
-        }
+        account(&mut sh.sum_boundary[k], &mut sh.last_boundary[k], fk);
     }
     for w in 0..sh.walls {
         // What the disks exert on the wall: minus the wall's force on them.
@@ -217,21 +283,19 @@ extern "C" fn callback(
             -(sh.probe[w + 1][0] - sh.probe[w][0]),
             -(sh.probe[w + 1][1] - sh.probe[w][1]),
         ];
-        if !sh.setup {
-            sh.sum_wall[w][0] += weight * fw[0];
-            sh.sum_wall[w][1] += weight * fw[1];
-        }
-        if sh.setup || j as usize == sh.substeps {
-            sh.last_wall[w] = fw;
-        }
+        account(&mut sh.sum_wall[w], &mut sh.last_wall[w], fw);
     }
-    if !sh.setup && (j as usize) < sh.substeps {
+    if j < sh.substeps {
         place(sh, Rows(x), &locals, (j + 1) as f64 / sh.substeps as f64);
     }
 }
 
 fn lammps_extract_f(handle: *mut c_void) -> *mut *mut f64 {
     Lammps::borrowed(handle).vec3("f").0
+}
+
+fn lammps_extract_torque(handle: *mut c_void) -> *mut *mut f64 {
+    Lammps::borrowed(handle).vec3("torque").0
 }
 
 fn lammps_types(handle: *mut c_void) -> *mut Tag {
@@ -266,6 +330,8 @@ pub struct LammpsParticipant {
     wall_forces: Vec<[f64; 2]>,
     boundary_work: f64,
     time: f64,
+    /// Windows replayed by restores so far (what rollbacks have cost, in windows).
+    replayed: u64,
 }
 
 impl LammpsParticipant {
@@ -284,6 +350,7 @@ impl LammpsParticipant {
             wall_forces: vec![[0.0; 2]; walls],
             boundary_work: 0.0,
             time: 0.0,
+            replayed: 0,
         }
     }
 
@@ -292,17 +359,9 @@ impl LammpsParticipant {
         &self.plan
     }
 
-    /// The largest substep accepted: `SAFETY x 2 / omega_max` of the stiffest contact of the
-    /// lightest pair, as dem-solver (`omega_max^2 = max(kn, 3 kt) / m_eff`, `m_eff = m / 2`).
+    /// The largest substep accepted ([`Plan::max_substep`]).
     pub fn max_substep(&self) -> f64 {
-        let m = self
-            .plan
-            .disks
-            .iter()
-            .map(|d| self.plan.mass(d))
-            .fold(f64::INFINITY, f64::min);
-        let k = self.plan.law.kn.max(3.0 * self.plan.law.kt);
-        dem_solver::integrator::SAFETY * 2.0 / (k / (0.5 * m)).sqrt()
+        self.plan.max_substep()
     }
 
     fn fingerprint(&self) -> u64 {
@@ -342,7 +401,8 @@ impl LammpsParticipant {
             last_wall: vec![[0.0; 2]; plan.walls.len()],
             sum_boundary: vec![[0.0; 2]; nv],
             sum_wall: vec![[0.0; 2]; plan.walls.len()],
-            setup: true,
+            keep: false,
+            kept: Vec::new(),
             calls: 0,
         });
         let centres = chain(&shared, 0.0);
@@ -459,7 +519,6 @@ impl LammpsParticipant {
         if shared.calls == 0 {
             return Err(perr("LAMMPS did not call the boundary back at the setup"));
         }
-        shared.setup = false;
         let initial = plan.disks.iter().map(|d| [d.x, d.y]).collect();
         Ok(Engine {
             lmp,
@@ -485,12 +544,46 @@ impl LammpsParticipant {
             self.engine = Some(e);
         }
         let eng = self.engine.as_mut().expect("started above");
-        if eng.substep != sub {
-            return Err(perr(format!(
-                "substep {sub:e} s after {:e} s: lammps-dem keeps its first step",
-                eng.substep
-            )));
+        // A window of another length (step rejection): LAMMPS 2022's fix nve/sphere and fix
+        // wall/gran read the step at their init, which a continued run (`pre no`) skips, so
+        // the run after `timestep` is set up again (`pre yes`: the fixes re-initialised, the
+        // forces evaluated again at the window's start; pair granular and wall/gran do not
+        // advance the contact history at a setup). The setup's forces would see the disks'
+        // full-step velocity where the last step's dashpots saw the half-step one, so they
+        // are replaced by the last step's (`Shared::keep`), as dem-solver keeps its own.
+        let new_step = eng.substep != sub;
+        if new_step {
+            eng.lmp.command(&format!("timestep {sub:e}"));
+            eng.substep = sub;
         }
+        // A window that does not start where the last one ended (a scheme that predicts the
+        // beam's motion, DEM first or parallel, then corrects it): the chain jumps to the new
+        // start, and the forces are evaluated again there, as dem-solver does after a jump;
+        // where a setup would change the walls (`Plan::walls_survive_a_setup`) the run goes on
+        // with the forces of the last step instead. Serial beam-first and implicit windows
+        // follow on from each other and take neither path: one continuous run.
+        let jump = eng.shared.end != start && self.plan.walls_survive_a_setup();
+        let restart = new_step || jump;
+        let keep = new_step && !jump;
+        if keep {
+            // The last step's forces and torques, by id: the setup may move atoms between
+            // ranks, so each rank hands its own and every rank gets all.
+            let (f, t, ids) = (eng.lmp.vec3("f"), eng.lmp.vec3("torque"), eng.lmp.ids());
+            let disks = self.plan.disks.len();
+            let mut kept = vec![[0.0; 6]; disks];
+            for i in 0..eng.lmp.nlocal() {
+                let id = lammps::id_at(ids, i) as usize;
+                if (1..=disks).contains(&id) {
+                    for c in 0..3 {
+                        kept[id - 1][c] = f.get(i, c);
+                        kept[id - 1][3 + c] = t.get(i, c);
+                    }
+                }
+            }
+            crate::mpi::sum(kept.as_flattened_mut());
+            eng.shared.kept = kept;
+        }
+        eng.shared.keep = keep;
         {
             let sh = &mut *eng.shared;
             sh.start = start.to_vec();
@@ -516,9 +609,13 @@ impl LammpsParticipant {
                     om.set(i, 2, (a1[k] - a0[k]) / dt);
                 }
             }
-            place(sh, x, &locals, 1.0 / n as f64);
+            // After a change of step or a jump the setup's callback places the chain for the
+            // first substep (after a jump, with the forces evaluated at the window's start);
+            // otherwise it is placed here.
+            place(sh, x, &locals, if restart { 0.0 } else { 1.0 / n as f64 });
         }
-        eng.lmp.command(&format!("run {n} pre no post no"));
+        let pre = if restart { "yes" } else { "no" };
+        eng.lmp.command(&format!("run {n} pre {pre} post no"));
         let sh = &*eng.shared;
         let inv = 1.0 / n as f64;
         // Each rank summed its own atoms' share over the window (the trapezoidal sums are
@@ -615,6 +712,12 @@ impl LammpsParticipant {
         out
     }
 
+    /// Windows replayed by restores so far: a restore to the state the instance already holds
+    /// replays none.
+    pub fn windows_replayed(&self) -> u64 {
+        self.replayed
+    }
+
     /// The window-averaged force on each wall, N.
     pub fn wall_forces(&self) -> &[[f64; 2]] {
         &self.wall_forces
@@ -631,15 +734,46 @@ impl LammpsParticipant {
         Ok(s)
     }
 
-    fn observable_names(&self) -> Vec<String> {
-        let mut v: Vec<String> = ["kinetic_energy", "gravity_work", "boundary_work"]
+    /// The energy in the normal springs and the largest overlap at the present state (the
+    /// disks gathered from every rank: all call it together).
+    fn springs(&self) -> crate::springs::Springs {
+        let disks: Vec<[f64; 3]> = self
+            .disks()
             .iter()
-            .map(|s| s.to_string())
+            .zip(&self.plan.disks)
+            .map(|(s, d)| [s[0], s[1], d.radius])
             .collect();
+        // The boundary particles sit where the last window ended (none before the first).
+        let (boundary, radius) = match &self.engine {
+            Some(eng) => (chain(&eng.shared, 1.0), eng.shared.radius),
+            None => (Vec::new(), 0.0),
+        };
+        crate::springs::normal_springs(
+            &disks,
+            &boundary,
+            radius,
+            &self.plan.walls,
+            self.plan.law.kn,
+        )
+    }
+
+    /// dem-solver's names (`dem_solver::participant::OBSERVABLES`) for what lammps-dem has: no
+    /// `dissipated_energy` and no `contacts`.
+    fn observable_names(&self) -> Vec<String> {
+        let mut v: Vec<String> = [
+            "kinetic_energy",
+            "stored_energy",
+            "gravity_work",
+            "boundary_work",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
         for k in 0..self.plan.walls.len() {
             v.push(format!("wall{k}_fx"));
             v.push(format!("wall{k}_fy"));
         }
+        v.push("max_overlap_ratio".into());
         v
     }
 }
@@ -647,6 +781,10 @@ impl LammpsParticipant {
 impl Participant for LammpsParticipant {
     fn name(&self) -> &str {
         "dem"
+    }
+
+    fn source_id(&self) -> u64 {
+        crate::SOURCE_ID
     }
 
     fn declare(&self) -> Declaration {
@@ -702,6 +840,19 @@ impl Participant for LammpsParticipant {
             )));
         }
         let sub = dt / self.plan.substeps as f64;
+        if let Some(eng) = &self.engine
+            && eng.substep != sub
+            && !self.plan.walls_survive_a_setup()
+        {
+            return Ok(StepOutcome::Discard(format!(
+                "lammps-dem cannot change its step ({:e} s per substep, asked for {sub:e} s) \
+                 in a scene with walls and dem.contact.restitution: LAMMPS 2022's fix \
+                 wall/gran turns the Tsuji coefficient again at the setup a new step needs, \
+                 and the walls would damp as another restitution; give \
+                 dem.contact.normal_damping_rate instead, or run without step rejection",
+                eng.substep
+            )));
+        }
         let max = self.max_substep();
         if sub > max {
             return Ok(StepOutcome::Discard(format!(
@@ -711,18 +862,16 @@ impl Participant for LammpsParticipant {
                 (dt / max).ceil()
             )));
         }
-        if let Some(eng) = &self.engine
-            && eng.substep != sub
-        {
-            return Ok(StepOutcome::Discard(format!(
-                "lammps-dem keeps the step of its first window ({:e} s per substep; LAMMPS's \
-                 fix nve/sphere takes the step at its init, which a continued run does not \
-                 repeat), asked for {sub:e} s",
-                eng.substep
-            )));
-        }
         self.advance(&start, &end, dt)?;
-        self.windows.push(WindowRecord { start, end, dt });
+        let follows = self
+            .windows
+            .last()
+            .is_some_and(|w| same_bits(&w.end, &start));
+        self.windows.push(WindowRecord {
+            start: (!follows).then_some(start),
+            end,
+            dt,
+        });
         if self.disks().iter().flatten().any(|v| !v.is_finite()) {
             return Err(perr(format!(
                 "the LAMMPS state became non-finite at t = {:e} s; use more substeps",
@@ -749,35 +898,58 @@ impl Participant for LammpsParticipant {
 
     fn observe(&self, out: &mut [f64]) {
         let (ke, wg) = self.energies();
-        let mut v = vec![ke, wg, self.boundary_work];
+        let springs = self.springs();
+        let mut v = vec![ke, springs.stored, wg, self.boundary_work];
         for f in &self.wall_forces {
             v.extend(f);
         }
+        v.push(springs.max_overlap_ratio);
         for (o, x) in out.iter_mut().zip(v) {
             *o = x;
         }
     }
 
     fn save_state(&self) -> Vec<u8> {
-        snapshot::encode(&Snapshot {
-            tag: TAG.into(),
+        snapshot::encode(&SnapshotOf {
+            tag: TAG,
             fingerprint: self.fingerprint(),
-            windows: self.windows.clone(),
-            pending: self.pending.clone(),
+            windows: &self.windows,
+            pending: &self.pending,
         })
     }
 
     fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ParticipantError> {
         let s = self.check_snapshot(bytes)?;
+        // Nothing taken since the snapshot (a step the partner discarded before this side took
+        // it, as the beam does first in serial beam-first, or this side's own discard): the
+        // instance holds the state a replay would build again, to the bit, so only the pending
+        // window is set.
+        if s.windows.len() == self.windows.len()
+            && s.windows
+                .iter()
+                .zip(&self.windows)
+                .all(|(a, b)| a.same_bits(b))
+        {
+            self.pending = s.pending;
+            return Ok(());
+        }
         // Replay: a fresh instance and the same windows give the same bits.
+        self.replayed += s.windows.len() as u64;
         self.engine = None;
         self.windows.clear();
         self.forces = vec![[0.0; 2]; self.vertices.unwrap_or(0)];
         self.wall_forces = vec![[0.0; 2]; self.plan.walls.len()];
         self.boundary_work = 0.0;
         self.time = 0.0;
+        let mut last_end: Option<&[[f64; 2]]> = None;
         for w in &s.windows {
-            self.advance(&w.start, &w.end, w.dt)?;
+            let start = w
+                .start
+                .as_deref()
+                .or(last_end)
+                .ok_or_else(|| perr("the window log's first window has no start"))?;
+            self.advance(start, &w.end, w.dt)?;
+            last_end = Some(&w.end);
         }
         self.windows = s.windows;
         self.pending = s.pending;
@@ -806,6 +978,7 @@ impl Participant for LammpsParticipant {
     fn terminate(&mut self) -> Result<(), ParticipantError> {
         // Summed on every rank, before anything returns.
         let (ke, wg) = self.energies();
+        let springs = self.springs();
         let Some(dir) = self.out_dir.clone() else {
             self.engine = None;
             return Ok(());
@@ -818,8 +991,15 @@ impl Participant for LammpsParticipant {
             "max_substep": self.max_substep(),
             "time": self.time,
             "windows": self.windows.len(),
+            "windows_replayed": self.replayed,
             "boundary_radius_factor": BOUNDARY_RADIUS_FACTOR,
-            "energy": {"kinetic": ke, "gravity_work": wg, "boundary_work": self.boundary_work},
+            "energy": {
+                "kinetic": ke,
+                "stored_normal": springs.stored,
+                "gravity_work": wg,
+                "boundary_work": self.boundary_work,
+            },
+            "max_overlap_ratio": springs.max_overlap_ratio,
             "walls": self.wall_forces.iter().map(|f| serde_json::json!({"fx": f[0], "fy": f[1]})).collect::<Vec<_>>(),
         });
         self.engine = None;

@@ -287,6 +287,29 @@ impl Plan {
         self.disks.iter().map(|d| self.mass(d)).sum()
     }
 
+    /// The largest substep accepted: `SAFETY x 2 / omega_max` of the stiffest contact of the
+    /// lightest pair, as dem-solver (`omega_max^2 = max(kn, 3 kt) / m_eff`, `m_eff = m / 2`).
+    pub fn max_substep(&self) -> f64 {
+        let m = self
+            .disks
+            .iter()
+            .map(|d| self.mass(d))
+            .fold(f64::INFINITY, f64::min);
+        let k = self.law.kn.max(3.0 * self.law.kt);
+        dem_solver::integrator::SAFETY * 2.0 / (k / (0.5 * m)).sqrt()
+    }
+
+    /// Whether a setup (`run N pre yes`, which initialises every fix again) leaves the walls
+    /// as they were. LAMMPS 2022's `fix wall/gran` turns its Tsuji coefficient of restitution
+    /// into the damping coefficient in its `init`, in place, so a second init turns the damping
+    /// coefficient once more and the walls damp as another restitution (measured: a disk thrown
+    /// at a wall with e = 0.5 and a setup at every window rebounds at 0.45, with e = 0.9 at
+    /// 0.43; `FixWallGran::init` ends with `normal_coeffs[1] = poly(normal_coeffs[1])`). `pair
+    /// granular` does it once, in `pair_coeff`; `damping mass_velocity` has nothing to turn.
+    pub fn walls_survive_a_setup(&self) -> bool {
+        self.walls.is_empty() || !matches!(self.law.damping, Damping::Tsuji { .. })
+    }
+
     /// The `pair_coeff` model arguments: `hooke kn DAMP tangential linear_history kt 0 mu
     /// damping MODEL`.
     pub fn model_args(&self) -> String {
@@ -531,5 +554,19 @@ mod tests {
             e.contains("dem.walls[1]") && e.contains("both sides"),
             "{e}"
         );
+    }
+
+    /// Walls with `restitution` (Tsuji) would change at a setup; with `normal_damping_rate` or
+    /// restitution 1 (`mass_velocity`), or without walls, they would not.
+    #[test]
+    fn only_walls_with_tsuji_damping_refuse_a_setup() {
+        let law = "law = \"linear\"\nnormal_stiffness = 2.0e4\nfriction = 0.5\n";
+        let with = |damping: &str| plan("s.toml", &scene(&format!("{law}{damping}"))).unwrap();
+        assert!(!with("restitution = 0.5").walls_survive_a_setup());
+        assert!(with("restitution = 1.0").walls_survive_a_setup());
+        assert!(with("normal_damping_rate = 100.0").walls_survive_a_setup());
+        let mut t = scene(&format!("{law}restitution = 0.5"));
+        t["dem"].as_table_mut().unwrap().remove("walls");
+        assert!(plan("s.toml", &t).unwrap().walls_survive_a_setup());
     }
 }

@@ -211,3 +211,202 @@ fn disk_thrown_at_a_wall_rebounds_and_the_wall_force_is_its_momentum() {
     assert!((wall_impulse[0] - m * (V - theirs)).abs() < 1e-12 * m * V);
     assert!(wall_impulse[1].abs() < 1e-12 * m * V);
 }
+
+/// A disk resting on the boundary under gravity: the normal spring holds its weight, so it
+/// stores `(m g)^2 / (2 kn)` and overlaps by `m g / kn`, on both DEMs. The disk starts at that
+/// equilibrium (on the vertex at x = 0, where LAMMPS's boundary particle's top is the vertex), so
+/// only round-off moves it.
+#[test]
+fn a_resting_disk_stores_its_weight_in_the_normal_spring_on_both_dems() {
+    let m = DENSITY * std::f64::consts::PI * R * R * DEPTH;
+    let g = 9.81;
+    let delta = m * g / KN;
+    let mut t = scene(0.3, -g, 0.0);
+    t["dem"]["particles"][0]["y"] = toml::Value::Float(R - delta);
+    t["dem"]["particles"][0]["vy"] = toml::Value::Float(0.0);
+    let b = boundary();
+    let dt = 1e-5;
+    let mut l = lammps_dem::from_scene_table("rest.toml", &t, None).unwrap();
+    let mut d = dem_solver::coupled_scene::from_scene_table("rest.toml", &t, None).unwrap();
+    let read = |p: &mut dyn Participant| {
+        let names = p.declare().observables;
+        let mut obs = vec![0.0; names.len()];
+        p.observe(&mut obs);
+        let at = |n: &str| obs[names.iter().position(|x| x == n).unwrap()];
+        (at("stored_energy"), at("max_overlap_ratio"))
+    };
+    for p in [&mut l as &mut dyn Participant, &mut d] {
+        p.initialize(b.len()).unwrap();
+        for k in 0..50 {
+            p.read(Field::WindowStart, &b).unwrap();
+            p.read(Field::WindowEnd, &b).unwrap();
+            assert_eq!(p.do_step(k as f64 * dt, dt).unwrap(), StepOutcome::Ok);
+        }
+    }
+    let (stored_l, overlap_l) = read(&mut l);
+    let (stored_d, overlap_d) = read(&mut d);
+    let stored = (m * g).powi(2) / (2.0 * KN);
+    println!(
+        "at rest: stored LAMMPS {stored_l:.9e} dem-solver {stored_d:.9e} closed form \
+         {stored:.9e} J; overlap / r LAMMPS {overlap_l:.9e} dem-solver {overlap_d:.9e} closed \
+         form {:.9e}",
+        delta / R
+    );
+    // The overlap is 4e-8 m of a 1e-3 m radius: placing the disk at R - delta rounds delta to
+    // 1e-19 m (2e-12 of it), and round-off in the forces moves it by as little.
+    for (s, o) in [(stored_l, overlap_l), (stored_d, overlap_d)] {
+        assert!(
+            (s - stored).abs() < 1e-9 * stored,
+            "stored {s:e} vs {stored:e}"
+        );
+        assert!((o - delta / R).abs() < 1e-9 * delta / R, "overlap {o:e}");
+    }
+}
+
+/// Windows of three lengths in turn (as step rejection hands them over: the window halved and
+/// halved again) through the whole bounce, against dem-solver on the same windows. Had LAMMPS
+/// kept the first step in its integrator, the disk would move by the old step per substep while
+/// the window ends by the new one (it did: 0.27 mm off after 650 windows).
+///
+/// With and without a dashpot the two DEMs agree as on windows of one length (measured: rebound
+/// 1.000007095728 and 0.499577869318 on both, the height to 1.3e-18 and 1.1e-18 m), bounded at
+/// 1e-9 as the other drops: the setup after each change of step keeps the last step's forces,
+/// as a continued run and dem-solver do. With the forces the setup evaluates (the dashpot at the
+/// full-step velocity, not the half-step one) the rebound at e = 0.5 was 0.499588716, 2e-5 off.
+#[test]
+fn windows_of_other_lengths_bounce_as_on_dem_solver() {
+    let m = DENSITY * std::f64::consts::PI * R * R * DEPTH;
+    for e in [1.0, 0.5] {
+        let t = scene(e, 0.0, 0.0);
+        let b = boundary();
+        let lengths = [1e-5, 0.5e-5, 0.25e-5];
+        let mut l = lammps_dem::from_scene_table("lengths.toml", &t, None).unwrap();
+        let mut d = dem_solver::coupled_scene::from_scene_table("lengths.toml", &t, None).unwrap();
+        let mut impulse = [0.0; 2];
+        let mut out = vec![[0.0; 2]; b.len()];
+        for p in [&mut l as &mut dyn Participant, &mut d] {
+            p.initialize(b.len()).unwrap();
+        }
+        // 2.5 ms of flight, the contact, and 1 ms up: 3.8 ms in windows of 1.75e-5 s per three.
+        let mut time = 0.0;
+        for k in 0..650 {
+            let dt = lengths[k % 3];
+            for p in [&mut l as &mut dyn Participant, &mut d] {
+                p.read(Field::WindowStart, &b).unwrap();
+                p.read(Field::WindowEnd, &b).unwrap();
+                assert_eq!(p.do_step(time, dt).unwrap(), StepOutcome::Ok);
+            }
+            l.write(Field::Force, &mut out).unwrap();
+            for f in &out {
+                impulse[0] += f[0] * dt;
+                impulse[1] += f[1] * dt;
+            }
+            time += dt;
+        }
+        let theirs = l.disks()[0];
+        let ours = &d.simulation().disks.packed[0];
+        println!(
+            "windows of three lengths, e = {e}: rebound LAMMPS {:.12} dem-solver {:.12}; y {:e} \
+             vs {:e} m; momentum mismatch {:.2e} N s",
+            theirs[3] / V,
+            ours.vy / V,
+            theirs[1],
+            ours.y,
+            (impulse[1] + m * (theirs[3] + V)).abs()
+        );
+        assert!(
+            theirs[3] > 0.5 * e * V,
+            "the disk did not bounce: {theirs:?}"
+        );
+        assert!(
+            (theirs[3] - ours.vy).abs() < 1e-9 * V,
+            "e = {e}: {theirs:?} vs {}",
+            ours.vy
+        );
+        assert!((theirs[1] - ours.y).abs() < 1e-9 * R, "e = {e}: {theirs:?}");
+        // Momentum handed over exactly: the trapezoid's first term is the force the first half
+        // kick used.
+        assert!((impulse[1] + m * (theirs[3] + V)).abs() < 1e-12 * m * V);
+    }
+}
+
+/// A disk thrown at a side wall at an angle (0.2 m/s at the wall, 0.1 m/s along it: it slides
+/// and spins), through windows of three lengths in turn, against dem-solver: `fix wall/gran`'s
+/// tangential history and damping survive the setups a change of step needs when the damping is
+/// `normal_damping_rate` (measured: vx -0.163194809262, vy 0.036522592603, omega -126.954814794
+/// on both; bounded at 1e-9 as the other drops). With `restitution` and walls, LAMMPS 2022's
+/// wall would turn its Tsuji coefficient again at every setup (it rebounded at 0.45 for e =
+/// 0.5, 0.43 for e = 0.9), so lammps-dem discards the first window of another length, naming the
+/// fields, and goes on at its step.
+#[test]
+fn windows_of_other_lengths_at_a_wall_as_on_dem_solver() {
+    let text = |damping: &str| -> toml::Table {
+        format!(
+            "depth = {DEPTH}\ngravity = [0.0, 0.0]\n[dem]\nsubsteps = 20\n[dem.contact]\n\
+             law = \"linear\"\nnormal_stiffness = {KN}\n{damping}\nfriction = 0.5\n\
+             tangential_stiffness_ratio = 0.2857\n[[dem.particles]]\nx = 0.01\ny = 0.02\n\
+             radius = {R}\ndensity = {DENSITY}\nvx = {V}\nvy = 0.1\n[[dem.walls]]\n\
+             from = [{wall}, -0.01]\nto = [{wall}, 0.05]\n",
+            wall = 0.01 + R + GAP
+        )
+        .parse()
+        .unwrap()
+    };
+    let b = boundary();
+    let lengths = [1e-5, 0.5e-5, 0.25e-5];
+    let t = text("normal_damping_rate = 2000.0");
+    let mut l = lammps_dem::from_scene_table("wall.toml", &t, None).unwrap();
+    let mut d = dem_solver::coupled_scene::from_scene_table("wall.toml", &t, None).unwrap();
+    for p in [&mut l as &mut dyn Participant, &mut d] {
+        p.initialize(b.len()).unwrap();
+    }
+    // 2.5 ms to the wall, the contact, and back: 500 windows of 1.75e-5 s per three.
+    let mut time = 0.0;
+    for k in 0..500 {
+        let dt = lengths[k % 3];
+        for p in [&mut l as &mut dyn Participant, &mut d] {
+            p.read(Field::WindowStart, &b).unwrap();
+            p.read(Field::WindowEnd, &b).unwrap();
+            assert_eq!(p.do_step(time, dt).unwrap(), StepOutcome::Ok);
+        }
+        time += dt;
+    }
+    let theirs = l.disks()[0];
+    let ours = &d.simulation().disks.packed[0];
+    println!(
+        "at a wall, windows of three lengths: vx {:.12} {:.12}, vy {:.12} {:.12}, omega {:.9} \
+         {:.9}",
+        theirs[2], ours.vx, theirs[3], ours.vy, theirs[4], ours.omega
+    );
+    assert!(theirs[2] < -0.5 * V, "the disk did not rebound: {theirs:?}");
+    assert!(
+        ours.omega.abs() > 10.0,
+        "the disk does not spin: {}",
+        ours.omega
+    );
+    for (a, b, scale) in [
+        (theirs[2], ours.vx, V),
+        (theirs[3], ours.vy, V),
+        (theirs[4], ours.omega, V / R),
+    ] {
+        assert!((a - b).abs() < 1e-9 * scale, "{theirs:?} vs {ours:?}");
+    }
+    drop(l);
+
+    let t = text("restitution = 0.5");
+    let mut l = lammps_dem::from_scene_table("wall.toml", &t, None).unwrap();
+    l.initialize(b.len()).unwrap();
+    for (k, dt) in [1e-5, 0.5e-5, 1e-5].into_iter().enumerate() {
+        l.read(Field::WindowStart, &b).unwrap();
+        l.read(Field::WindowEnd, &b).unwrap();
+        match l.do_step(k as f64 * 1e-5, dt).unwrap() {
+            StepOutcome::Discard(why) => {
+                assert_eq!(k, 1, "{why}");
+                for part in ["walls", "dem.contact.restitution", "normal_damping_rate"] {
+                    assert!(why.contains(part), "{part}: {why}");
+                }
+            }
+            StepOutcome::Ok => assert_ne!(k, 1, "a window of another length was taken"),
+        }
+    }
+}
