@@ -157,6 +157,7 @@ mod tests {
             axis: 'x',
             at: -0.01,
             side: Side::Lo,
+            mu: 0.5,
         };
         let w = normal_springs(&[[-0.01 + 0.998e-3, 0.5, 1e-3]], &[], 1.0, &[wall], kn);
         assert!(
