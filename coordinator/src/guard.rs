@@ -111,6 +111,11 @@ pub struct Context {
     /// Whether the built-in beam integrates without numerical dissipation (Newmark, or
     /// generalized-alpha with rho_inf = 1); `None` for another beam.
     pub beam_undamped: Option<bool>,
+    /// The gain of the layer's bottom contacts over one coupling step, `(kc / d) dt^2 / mu`
+    /// (contact stiffness per length of beam, the beam's mass per length): the growth of the
+    /// staggered exchange's force delay goes with it (docs/stability.md). `None` when either
+    /// side cannot say (Hertz contacts, another solver).
+    pub contact_gain: Option<f64>,
 }
 
 /// The first violation: when, which check, by how much, and why.
@@ -481,12 +486,13 @@ impl Guard {
                 "Likely mechanism: the added-mass instability of staggered coupling. The beam \
                  carries about {:.3e} kg of layer, {r:.1} times its own mass, and every \
                  sequentially staggered scheme ({staggered} here) becomes unstable above a mass \
-                 ratio of order one; a shorter coupling step does not cure it. Change: a lighter \
-                 layer or a heavier or stiffer beam, or coupling.scheme = \"serial-beam-first\" \
-                 with beam.scheme = \"generalized-alpha\" and beam.rho_inf = 0 (more \
-                 robust, not unconditionally stable), or coupling.scheme = \"implicit\", which \
-                 iterates each step to convergence and removes it",
-                carried.unwrap_or(0.0)
+                 ratio of order one{}. Change: coupling.scheme = \"implicit\", which iterates \
+                 each step to convergence and removes it, or coupling.scheme = \
+                 \"serial-beam-first\" with beam.scheme = \"generalized-alpha\" and \
+                 beam.rho_inf = 0 (more robust, not unconditionally stable), or a lighter layer \
+                 or a heavier or stiffer beam",
+                carried.unwrap_or(0.0),
+                self.step_dependence()
             ),
             _ => String::from(
                 "Likely mechanism: a staggered exchange that creates energy at the interface",
@@ -519,6 +525,25 @@ impl Guard {
             ));
         }
         s
+    }
+
+    /// What a shorter coupling step does to a staggered exchange that creates energy: nothing in
+    /// the rigid-contact limit; with contacts of known stiffness the force delay is a negative
+    /// damping `kc dt`, whose growth goes with the gain `kc dt^2 / mu`, so the step for a gain of
+    /// one is the numbers a user can act on.
+    fn step_dependence(&self) -> String {
+        let cx = &self.context;
+        match cx.contact_gain {
+            Some(g) if g.is_finite() && g > 0.0 => format!(
+                "; the layer's bottom contacts have a gain kc dt^2 / mu = {g:.3} over the coupling \
+                 step, and the delayed force's growth per step goes with it: a shorter \
+                 coupling.dt lowers it as dt^2 (coupling.dt = {:.3e} s for a gain of one, now \
+                 {:.3e} s), a cure where the gain is what drives it (docs/stability.md)",
+                cx.dt / g.sqrt(),
+                cx.dt
+            ),
+            _ => "; in the rigid-contact picture a shorter coupling step does not cure it".into(),
+        }
     }
 
     /// A warning for a run that stayed within the limits but came within a factor of two of

@@ -899,6 +899,10 @@ fn guard_context(scene: &Scene, beam: &registry::Facts, dem: &registry::Facts) -
         beam_mass: beam.mass,
         beam_frequency_hz: beam.first_frequency_hz,
         gravity: registry::gravity(scene).or(dem.gravity),
+        contact_gain: dem
+            .contact_stiffness_per_length
+            .zip(beam.mass.zip(beam.length))
+            .map(|(k, (m, l))| k * scene.coupling.dt.powi(2) / (m / l)),
     }
 }
 

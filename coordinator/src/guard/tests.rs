@@ -30,6 +30,7 @@ fn context(beam_mass: f64) -> Context {
         gravity: Some(9.81),
         beam_undamped: Some(false),
         layer_height: None,
+        contact_gain: None,
     }
 }
 
@@ -76,6 +77,39 @@ fn energy_created_at_the_interface_is_stopped_with_the_mechanism() {
     let s = g.summary();
     assert_eq!(s["verdict"], "unstable");
     assert_eq!(s["first_violation"]["step"], 2);
+}
+
+/// With the contacts' gain known, the added-mass diagnosis says what a shorter step does: the
+/// delayed force's growth goes with `kc dt^2 / mu`, and the step for a gain of one is
+/// `dt / sqrt(gain)`; without it, the rigid-contact picture (a shorter step does not cure it).
+#[test]
+fn the_added_mass_diagnosis_gives_the_contacts_gain_and_the_step_for_a_gain_of_one() {
+    let bad = [1e-3, 2e-3, 3e-3, 0.0, 0.0];
+    let dem = [1e-3, 0.0, 0.0, 1e-3, -1e-4, 0.01];
+    let diagnose = |gain: Option<f64>| {
+        let cx = Context {
+            contact_gain: gain,
+            ..context(0.004)
+        };
+        let mut g = Guard::new(strict(), cx, &names(&BEAM), &names(&DEM));
+        g.check(1, 1e-4, &bad, &dem, &carrying(0.2, 1e-4))
+            .unwrap_err()
+            .diagnosis
+    };
+    let known = diagnose(Some(100.0));
+    assert!(known.contains("added-mass"), "{known}");
+    assert!(known.contains("kc dt^2 / mu = 100.000"), "{known}");
+    // dt = 1e-4 s over sqrt(100).
+    assert!(
+        known.contains("coupling.dt = 1.000e-5 s for a gain of one"),
+        "{known}"
+    );
+    assert!(!known.contains("does not cure"), "{known}");
+    let rigid = diagnose(None);
+    assert!(
+        rigid.contains("a shorter coupling step does not cure it"),
+        "{rigid}"
+    );
 }
 
 /// A light layer gets no added-mass diagnosis: the advice is the coupling step.
@@ -140,7 +174,11 @@ fn energy_created_has_its_own_stricter_limit() {
         .unwrap_err();
     assert_eq!(v.metric, "energy-created");
     assert!(v.value > 0.25 && v.value < 0.5, "{}", v.value);
-    assert!(v.diagnosis.contains("guard.created_tolerance = 0.25"), "{}", v.diagnosis);
+    assert!(
+        v.diagnosis.contains("guard.created_tolerance = 0.25"),
+        "{}",
+        v.diagnosis
+    );
     let mut lenient = Guard::new(
         GuardConfig {
             created_tolerance: 0.5,
@@ -150,13 +188,24 @@ fn energy_created_has_its_own_stricter_limit() {
         &names(&BEAM),
         &names(&DEM),
     );
-    assert!(lenient.check(1, 1e-4, &beam, &dem, &carrying(0.1, 1e-4)).is_ok());
-    assert!(lenient.check(2, 2e-4, &created, &dem, &carrying(0.1, 2e-4)).is_ok());
+    assert!(
+        lenient
+            .check(1, 1e-4, &beam, &dem, &carrying(0.1, 1e-4))
+            .is_ok()
+    );
+    assert!(
+        lenient
+            .check(2, 2e-4, &created, &dem, &carrying(0.1, 2e-4))
+            .is_ok()
+    );
     // The same 4.4e-4 J as an interface error (the beam took more work than the layer gave).
     let mut g = guard(1.0);
     assert!(g.check(1, 1e-4, &beam, &dem, &carrying(0.1, 1e-4)).is_ok());
     let mismatch = [0.0, 1e-4, 1e-4 + 4.4e-4, 0.0, 0.0];
-    assert!(g.check(2, 2e-4, &mismatch, &dem, &carrying(0.1, 2e-4)).is_ok());
+    assert!(
+        g.check(2, 2e-4, &mismatch, &dem, &carrying(0.1, 2e-4))
+            .is_ok()
+    );
     let worst = &g.summary()["worst"];
     let r = worst["interface_energy_error_over_scale"].as_f64().unwrap();
     assert!(r > 0.25 && r < 0.5, "{r}");

@@ -222,7 +222,16 @@ fn cell(v: &Value) -> String {
         Value::Number(n) => match (n.as_u64(), n.as_f64()) {
             (Some(u), _) => u.to_string(),
             (None, Some(x)) if x != 0.0 && (x.abs() < 1e-3 || x.abs() >= 1e4) => format!("{x:.3e}"),
-            (None, Some(x)) => format!("{x:.4}"),
+            // Four significant digits: a violation at 1.65 ms must not read 0.0016.
+            (None, Some(x)) => {
+                let magnitude = if x == 0.0 {
+                    -1
+                } else {
+                    x.abs().log10().floor() as i32
+                };
+                let decimals = (3 - magnitude).max(0) as usize;
+                format!("{x:.decimals$}")
+            }
             _ => n.to_string(),
         },
         other => other.to_string(),
@@ -307,5 +316,19 @@ mod tests {
         for s in SCHEMES {
             assert!(scheme_sets(s).is_ok(), "{s}");
         }
+    }
+
+    #[test]
+    fn table_cells_keep_four_significant_digits() {
+        let c = |x: f64| cell(&json!(x));
+        assert_eq!(c(0.00165), "0.001650");
+        assert_eq!(c(0.2528), "0.2528");
+        assert_eq!(c(3.14159), "3.142");
+        assert_eq!(c(412.7), "412.7");
+        assert_eq!(c(4127.0), "4127");
+        assert_eq!(c(0.0), "0.0000");
+        assert_eq!(c(2.5e-6), "2.500e-6");
+        assert_eq!(c(7.0), "7.000");
+        assert_eq!(cell(&json!(7)), "7");
     }
 }

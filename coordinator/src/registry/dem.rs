@@ -42,19 +42,32 @@ pub(super) fn facts(scene: &Scene) -> Facts {
         Some(_) => "dem.packing.layers",
         None => "dem.particles",
     };
+    let mean_radius = config
+        .packing
+        .as_ref()
+        .and_then(|p| match (p.radius, p.radius_range) {
+            (Some(r), _) => Some(r),
+            (None, Some([lo, hi])) => Some(0.5 * (lo + hi)),
+            _ => None,
+        });
     // A packing in rows of disks: the layer's height is the rows times the mean diameter.
-    let layer_height = config.packing.as_ref().and_then(|p| {
-        let rows = p.layers? as f64;
-        let mean_radius = match (p.radius, p.radius_range) {
-            (Some(r), _) => r,
-            (None, Some([lo, hi])) => 0.5 * (lo + hi),
-            _ => return None,
-        };
-        Some(rows * 2.0 * mean_radius)
-    });
+    let layer_height = config
+        .packing
+        .as_ref()
+        .and_then(|p| p.layers)
+        .zip(mean_radius)
+        .map(|(rows, r)| rows as f64 * 2.0 * r);
+    // Hertz has no one stiffness: its contacts stiffen with the overlap.
+    let contact_stiffness_per_length = match config.contact.law {
+        dem_solver::config::LawKind::Linear => config.contact.normal_stiffness,
+        dem_solver::config::LawKind::Hertz => None,
+    }
+    .zip(mean_radius)
+    .map(|(k, r)| k / (2.0 * r));
     Facts {
         substeps: Some(substeps),
         layer_height,
+        contact_stiffness_per_length,
         disks: Some((config.estimated_disks(), field)),
         ..Facts::default()
     }

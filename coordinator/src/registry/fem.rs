@@ -56,6 +56,7 @@ fn facts(scene: &Scene) -> Facts {
         mass: Some(
             (beam.density * beam.width * beam.thickness + beam.added_mass_per_length) * beam.length,
         ),
+        length: Some(beam.length),
         first_frequency_hz: first_frequency(&beam, 0.0).ok(),
         // Newmark has no numerical dissipation, nor has generalized-alpha at rho_inf = 1.
         undamped: Some(match coupling.scheme {

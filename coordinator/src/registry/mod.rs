@@ -68,6 +68,11 @@ pub struct Facts {
     pub lines: Vec<String>,
     /// Its mass, kg: the beam's own, or the layer's.
     pub mass: Option<f64>,
+    /// The beam's length, m: with its mass, the mass per length the layer's contacts act on.
+    pub length: Option<f64>,
+    /// The layer's normal contact stiffness per length of the surface under it, N/m per m: the
+    /// linear law's stiffness over the mean grain diameter (one bottom-row contact per grain).
+    pub contact_stiffness_per_length: Option<f64>,
     /// The beam's first bending frequency, Hz.
     pub first_frequency_hz: Option<f64>,
     /// Whether the beam integrates without numerical dissipation.

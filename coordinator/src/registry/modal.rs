@@ -64,6 +64,7 @@ fn facts(scene: &Scene) -> Facts {
         .map_or(Some(Vec::new()), |l| l.clone().try_into().ok());
     Facts {
         mass: Some(beam.total_mass()),
+        length: Some(beam.config().length),
         first_frequency_hz: beam.natural_frequencies_hz(1).first().copied(),
         undamped: Some(match beam.config().integration {
             modal_beam::config::Integration::Exact => true,
