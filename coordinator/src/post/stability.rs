@@ -323,7 +323,7 @@ mod tests {
         let c = |x: f64| cell(&json!(x));
         assert_eq!(c(0.00165), "0.001650");
         assert_eq!(c(0.2528), "0.2528");
-        assert_eq!(c(3.14159), "3.142");
+        assert_eq!(c(3.14659), "3.147");
         assert_eq!(c(412.7), "412.7");
         assert_eq!(c(4127.0), "4127");
         assert_eq!(c(0.0), "0.0000");

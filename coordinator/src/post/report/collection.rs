@@ -240,9 +240,12 @@ struct Layer {
     push: Option<f64>,
 }
 
+/// How a layer reads one knob.
+type ReadKnob = fn(&Layer) -> Option<f64>;
+
 /// The knobs, in the table's and the grid's order: a label with its unit, how a layer reads
 /// it, and the scale the figure shows it at.
-const KNOBS: [(&str, fn(&Layer) -> Option<f64>, f64); 7] = [
+const KNOBS: [(&str, ReadKnob, f64); 7] = [
     ("rows", |l| l.rows, 1.0),
     ("grain d (mm)", |l| l.diameter, 1e3),
     ("rolling", |l| l.rolling, 1.0),
