@@ -4,7 +4,9 @@
 //! this test (`cargo build -p coordinator`).
 #![cfg(feature = "lammps")]
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 use std::process::Command;
 
 /// A disk (r = 1 mm, 0.2 m/s down, e = 0.5, gravity) dropped on the solver dummies' rigid plate
@@ -58,28 +60,11 @@ adaptive = true
 interval = 1.0e-4
 "#;
 
-fn coordinator_exe() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let dir = exe.parent().and_then(|d| d.parent()).unwrap();
-    let c = dir.join("coordinator");
-    assert!(
-        c.is_file(),
-        "{} is missing: build it first (cargo build -p coordinator)",
-        c.display()
-    );
-    // The lammps-dem beside it is this test's (built with LAMMPS).
-    assert_eq!(
-        dir.join("lammps-dem"),
-        PathBuf::from(env!("CARGO_BIN_EXE_lammps-dem"))
-    );
-    c
-}
-
 /// Run the scene with `sets` on `dem` into `out` (`mode`: dem-solver runs monolithic, in the
 /// coordinator's process, which is bit-identical to coupled; lammps-dem runs coupled only); the
 /// summary.
 fn run(scene: &Path, dem: &str, mode: &str, out: &Path, sets: &[&str]) -> serde_json::Value {
-    let mut cmd = Command::new(coordinator_exe());
+    let mut cmd = Command::new(common::coordinator_exe());
     cmd.arg("run")
         .arg(scene)
         .args(["--quiet", "--mode", mode, "--out"])
@@ -250,11 +235,7 @@ fn rejected_steps_are_retried_at_half_windows_as_on_dem_solver() {
 /// value, the ranks' sums being free to add in another order.
 #[test]
 fn two_ranks_take_the_rejections_as_one() {
-    let Some(mpirun) = std::env::var_os("PATH").and_then(|p| {
-        std::env::split_paths(&p)
-            .map(|d| d.join("mpirun"))
-            .find(|m| m.is_file())
-    }) else {
+    let Some(mpirun) = common::mpirun() else {
         println!(
             "two-rank step rejection skipped: no mpirun on PATH (apt-get install openmpi-bin)"
         );
@@ -265,19 +246,7 @@ fn two_ranks_take_the_rejections_as_one() {
     std::fs::create_dir_all(&dir).unwrap();
     let scene = dir.join("plate-drop.toml");
     std::fs::write(&scene, SCENE).unwrap();
-    let script = dir.join("lammps-dem-np2");
-    std::fs::write(
-        &script,
-        format!(
-            "#!/bin/sh\nexec {} --allow-run-as-root --oversubscribe --mca mpi_yield_when_idle 1 \
-             -np 2 {} \"$@\"\n",
-            mpirun.display(),
-            env!("CARGO_BIN_EXE_lammps-dem")
-        ),
-    )
-    .unwrap();
-    use std::os::unix::fs::PermissionsExt;
-    std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let script = common::two_rank_script(&dir, &mpirun);
     let two_ranks = script.to_str().unwrap();
     for scheme in ["serial-dem-first", "serial-beam-first"] {
         let set = format!("coupling.scheme=\"{scheme}\"");

@@ -4,20 +4,9 @@
 //! coordinator`).
 #![cfg(feature = "lammps")]
 
-use std::path::PathBuf;
-use std::process::Command;
+mod common;
 
-fn coordinator_exe() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let dir = exe.parent().and_then(|d| d.parent()).unwrap();
-    let c = dir.join("coordinator");
-    assert!(
-        c.is_file(),
-        "{} is missing: build it first (cargo build -p coordinator)",
-        c.display()
-    );
-    c
-}
+use std::process::Command;
 
 /// Run the suite on `dem` (the registered name, or an executable's path, which needs the layer's
 /// mass given) in a fresh folder `tag`; returns its stdout after checking it passed.
@@ -29,7 +18,7 @@ fn conform(tag: &str, dem: &std::path::Path) -> String {
     let scene = dir.join("conformance.toml");
     std::fs::write(&scene, &text).unwrap();
     let plan = lammps_dem::translate::plan("conformance.toml", &text.parse().unwrap()).unwrap();
-    let mut cmd = Command::new(coordinator_exe());
+    let mut cmd = Command::new(common::coordinator_exe());
     cmd.arg("conform")
         .arg("--dem")
         .arg(dem)
@@ -72,29 +61,13 @@ fn lammps_dem_passes_the_granular_conformance_suite() {
 /// (measured: 0.3 % on the weight's offset, 6 % on the landing impulse's; bounds 5 % and 20 %).
 #[test]
 fn two_ranks_pass_and_agree_with_one() {
-    let Some(mpirun) = std::env::var_os("PATH").and_then(|p| {
-        std::env::split_paths(&p)
-            .map(|d| d.join("mpirun"))
-            .find(|m| m.is_file())
-    }) else {
+    let Some(mpirun) = common::mpirun() else {
         println!("two-rank conformance skipped: no mpirun on PATH (apt-get install openmpi-bin)");
         return;
     };
     let dir = std::env::temp_dir().join(format!("lammps-dem-np2-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let script = dir.join("lammps-dem-np2");
-    std::fs::write(
-        &script,
-        format!(
-            "#!/bin/sh\nexec {} --allow-run-as-root --oversubscribe --mca mpi_yield_when_idle 1 \
-             -np 2 {} \"$@\"\n",
-            mpirun.display(),
-            env!("CARGO_BIN_EXE_lammps-dem")
-        ),
-    )
-    .unwrap();
-    use std::os::unix::fs::PermissionsExt;
-    std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let script = common::two_rank_script(&dir, &mpirun);
     let two = conform("conform-np2", &script);
     let one = conform(
         "conform-np1",

@@ -5,7 +5,8 @@
 //! beside this test (`cargo build -p coordinator`).
 #![cfg(feature = "lammps")]
 
-use std::path::PathBuf;
+mod common;
+
 use std::process::{Command, Output};
 
 const SCENE: &str = concat!(
@@ -14,20 +15,10 @@ const SCENE: &str = concat!(
 );
 
 fn coordinator(args: &[&str]) -> Output {
-    let exe = std::env::current_exe().unwrap();
-    let dir = exe.parent().and_then(|d| d.parent()).unwrap();
-    let c = dir.join("coordinator");
-    assert!(
-        c.is_file(),
-        "{} is missing: build it first (cargo build -p coordinator)",
-        c.display()
-    );
-    // The lammps-dem beside it is this test's (built with LAMMPS).
-    assert_eq!(
-        dir.join("lammps-dem"),
-        PathBuf::from(env!("CARGO_BIN_EXE_lammps-dem"))
-    );
-    Command::new(c).args(args).output().unwrap()
+    Command::new(common::coordinator_exe())
+        .args(args)
+        .output()
+        .unwrap()
 }
 
 fn text(o: &Output) -> String {
