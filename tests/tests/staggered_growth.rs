@@ -36,6 +36,9 @@ struct System {
     zeta: f64,
     /// The plate's generalized-alpha `rho_inf`; `None` for the trapezoidal rule.
     rho_inf: Option<f64>,
+    /// Start in the lower (global) mode, the layer riding on the plate, instead of the contact
+    /// mode.
+    global: bool,
 }
 
 impl System {
@@ -45,6 +48,7 @@ impl System {
             kc,
             zeta: 0.0,
             rho_inf: None,
+            global: false,
         }
     }
 
@@ -53,13 +57,19 @@ impl System {
         self.kc * DT * DT / PLATE_MASS
     }
 
-    /// The layer/plate amplitude ratio of the upper (contact) mode of
-    /// `(K + kc - M w^2)(kc - m w^2) = kc^2`.
-    fn contact_mode(&self) -> f64 {
+    /// The squared frequency and the layer/plate amplitude ratio of the mode the run starts in,
+    /// a root of `(K + kc - M w^2)(kc - m w^2) = kc^2`: the upper (contact) one, or the lower
+    /// (global) one when `global`.
+    fn mode(&self) -> (f64, f64) {
         let (big_m, k, m, kc) = (PLATE_MASS, SUPPORT, self.m, self.kc);
         let (a, b, c) = (big_m * m, -(big_m * kc + m * (k + kc)), k * kc);
-        let w2 = (-b + (b * b - 4.0 * a * c).sqrt()) / (2.0 * a);
-        (k + kc - big_m * w2) / kc
+        let root = if self.global { -1.0 } else { 1.0 } * (b * b - 4.0 * a * c).sqrt();
+        let w2 = (-b + root) / (2.0 * a);
+        (w2, (k + kc - big_m * w2) / kc)
+    }
+
+    fn contact_mode(&self) -> f64 {
+        self.mode().1
     }
 
     /// The first-order growth per step of the force delay (module docs).
@@ -95,8 +105,8 @@ impl System {
     /// energy (kinetic and elastic, both sides) over the second half of `steps` steps.
     fn measured_growth(&self, scheme: &str, steps: usize) -> f64 {
         let out = temp_dir(&format!(
-            "growth-{scheme}-{}-{}-{}-{:?}",
-            self.m, self.kc, self.zeta, self.rho_inf
+            "growth-{scheme}-{}-{}-{}-{:?}-{}",
+            self.m, self.kc, self.zeta, self.rho_inf, self.global
         ));
         run_scene(
             "dummy-oscillator",
@@ -170,6 +180,48 @@ fn the_force_delay_grows_the_contact_mode_as_the_closed_form_says() {
                 100.0 * error
             );
         }
+    }
+}
+
+/// The same delay damps the global mode, the layer riding on the plate: there `1 - u = -m w^2 /
+/// (kc - m w^2)`, and the delay's growth per step is `-m w^2 dt^2 / (2 (M + m))` to first order,
+/// a damping ratio `(m / (M + m)) w dt / 2` (the forced-vibration study's
+/// `coupling_damping_ratio`, docs/report.md): a resonance peak read through a staggered coupling
+/// is damped by it. The contact's dashpot (damping ratio 0.215) holds the contact mode, which the
+/// staggered start seeds at the order of `kc dt^2 / M` and the delay would grow; it damps the
+/// global mode too, by `c (1 - u)^2 dt / (2 (M + m u^2))` per step (`c = 2 zeta sqrt(kc m)`, the
+/// dummies' dashpot), which the prediction adds.
+#[test]
+fn the_force_delay_damps_the_global_mode_as_the_forced_study_says() {
+    // Tolerance 3 %: the neglected terms are of relative order kc dt^2 / M = 1e-2 and
+    // (w dt)^2; measured: within 0.7 % (m/M = 0.3, 1, 4), the rigid limit within 2 %.
+    for m in [0.3, 1.0, 4.0] {
+        let system = System {
+            zeta: 0.215,
+            global: true,
+            ..System::elastic(m, 1e6)
+        };
+        let (w2, u) = system.mode();
+        let w = w2.sqrt();
+        let delay = system.delay_growth();
+        let c = 2.0 * system.zeta * (system.kc * m).sqrt();
+        let dashpot = -c * (1.0 - u).powi(2) * DT / (2.0 * (PLATE_MASS + m * u * u));
+        let measured = system.measured_growth("serial-beam-first", 2000);
+        let error = (measured / (delay + dashpot) - 1.0).abs();
+        assert!(
+            error < 0.03,
+            "m = {m}: growth per step {measured:.4e}, closed form {:.4e} (delay {delay:.4e}, \
+             dashpot {dashpot:.4e}; {:.1} % off)",
+            delay + dashpot,
+            100.0 * error
+        );
+        // The forced study's damping ratio is the delay's in the rigid-contact limit.
+        let zeta = m / (PLATE_MASS + m) * w * DT / 2.0;
+        assert!(
+            (delay / (-zeta * w * DT) - 1.0).abs() < 0.03,
+            "m = {m}: the delay's {delay:.4e} per step against the rigid limit's {:.4e}",
+            -zeta * w * DT
+        );
     }
 }
 

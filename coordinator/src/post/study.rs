@@ -338,6 +338,12 @@ pub fn figures(
             }
             let (_, loaded) = mass_loaded(own.as_ref(), &beam, layer_mass / length, &mut out)?;
             resonance::figures(&beam.loads, dir, *window, loaded, g, &mut out)?;
+            let beam_mass =
+                (beam.density * beam.width * beam.thickness + beam.added_mass_per_length) * length;
+            let (zeta, why) =
+                coupling_damping(table, layer_mass / (layer_mass + beam_mass), loaded);
+            out.insert("coupling_damping_ratio".into(), json!(zeta));
+            out.insert("coupling_damping_reference".into(), json!(why));
         }
     }
     Ok(Value::Object(out))
@@ -371,6 +377,43 @@ fn mass_loaded(
     out.insert("mass_loaded_frequency_hz".into(), json!(loaded));
     out.insert("mass_loaded_reference".into(), json!(reference));
     Ok((bare, loaded))
+}
+
+/// The damping ratio the coupling scheme itself adds to the mass-loaded mode, a model error of
+/// the staggered exchange from its closed form. Serial beam first and parallel hand the beam the
+/// layer's force of the window before: a layer riding on the beam pushes with `-m a(t - dt) =
+/// -m a + m dt da/dt`, and at frequency `omega` that extra term is a dashpot `m omega^2 dt`, a
+/// damping ratio `(m / (m + M)) omega dt / 2` (`share` = m / (m + M), the layer's share of the
+/// moving mass). It is first order in the step and adds to the layer's own dissipation, so a
+/// resonance peak and a fitted damping ratio read it too (docs/report.md, "Forced vibration").
+/// The implicit scheme converges the exchange within each step: none. DEM first hands over the
+/// force of the same window against a predicted motion: not derived here, `None`.
+fn coupling_damping(table: &toml::Table, share: f64, frequency_hz: f64) -> (Option<f64>, String) {
+    let coupling = table.get("coupling");
+    let scheme = coupling
+        .and_then(|c| c.get("scheme"))
+        .and_then(toml::Value::as_str)
+        .unwrap_or("serial-beam-first");
+    let dt = coupling
+        .and_then(|c| c.get("dt"))
+        .and_then(toml::Value::as_float);
+    match (scheme, dt) {
+        ("implicit", _) => (
+            Some(0.0),
+            "implicit coupling: the exchange converges within each step".into(),
+        ),
+        ("serial-beam-first" | "parallel", Some(dt)) => (
+            Some(share * std::f64::consts::PI * frequency_hz * dt),
+            format!(
+                "{scheme} hands the beam the force of the window before: (m / (m + M)) omega dt \
+                 / 2 at the mass-loaded frequency, m / (m + M) = {share:.3}, dt = {dt:e} s"
+            ),
+        ),
+        _ => (
+            None,
+            format!("not derived for {scheme}: it hands over the force of the same window"),
+        ),
+    }
 }
 
 /// The walls' horizontal thrust per row, N: the mean over walls of `|F_x|` (the time series'
