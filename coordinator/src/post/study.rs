@@ -30,6 +30,7 @@ use crate::output::participant_figures;
 use crate::post::signal;
 use crate::post::{arches, resonance};
 use crate::registry::{applied_point_load, first_frequency};
+use crate::scene::{CouplingConfig, CouplingScheme};
 
 /// `[study]`: which experiment the scene is, and its phases.
 #[derive(Debug, Clone, Deserialize)]
@@ -292,6 +293,7 @@ pub fn figures(
         }
         Study::FreeVibration { release_time, .. } => {
             let (bare, loaded) = mass_loaded(own.as_ref(), &beam, layer_mass / length, &mut out)?;
+            coupling_damping(table, &beam, layer_mass, loaded, &mut out);
             // Skip the first few samples after the release: the load drops within one step.
             let start = release_time + 2.0 * (t.get(1).copied().unwrap_or(0.0) - t[0]).abs();
             let (mut tv, mut wv): (Vec<f64>, Vec<f64>) = t
@@ -338,12 +340,7 @@ pub fn figures(
             }
             let (_, loaded) = mass_loaded(own.as_ref(), &beam, layer_mass / length, &mut out)?;
             resonance::figures(&beam.loads, dir, *window, loaded, g, &mut out)?;
-            let beam_mass =
-                (beam.density * beam.width * beam.thickness + beam.added_mass_per_length) * length;
-            let (zeta, why) =
-                coupling_damping(table, layer_mass / (layer_mass + beam_mass), loaded);
-            out.insert("coupling_damping_ratio".into(), json!(zeta));
-            out.insert("coupling_damping_reference".into(), json!(why));
+            coupling_damping(table, &beam, layer_mass, loaded, &mut out);
         }
     }
     Ok(Value::Object(out))
@@ -388,32 +385,53 @@ fn mass_loaded(
 /// resonance peak and a fitted damping ratio read it too (docs/report.md, "Forced vibration").
 /// The implicit scheme converges the exchange within each step: none. DEM first hands over the
 /// force of the same window against a predicted motion: not derived here, `None`.
-fn coupling_damping(table: &toml::Table, share: f64, frequency_hz: f64) -> (Option<f64>, String) {
-    let coupling = table.get("coupling");
-    let scheme = coupling
-        .and_then(|c| c.get("scheme"))
-        .and_then(toml::Value::as_str)
-        .unwrap_or("serial-beam-first");
-    let dt = coupling
-        .and_then(|c| c.get("dt"))
-        .and_then(toml::Value::as_float);
-    match (scheme, dt) {
-        ("implicit", _) => (
+fn coupling_damping_of(
+    table: &toml::Table,
+    share: f64,
+    frequency_hz: f64,
+) -> (Option<f64>, String) {
+    let coupling = table
+        .get("coupling")
+        .cloned()
+        .and_then(|c| CouplingConfig::deserialize(c).ok());
+    let Some(CouplingConfig { scheme, dt, .. }) = coupling else {
+        return (None, "the scene's [coupling] could not be read".into());
+    };
+    let name = scheme.name();
+    match scheme {
+        CouplingScheme::Implicit => (
             Some(0.0),
             "implicit coupling: the exchange converges within each step".into(),
         ),
-        ("serial-beam-first" | "parallel", Some(dt)) => (
+        CouplingScheme::SerialBeamFirst | CouplingScheme::Parallel => (
             Some(share * std::f64::consts::PI * frequency_hz * dt),
             format!(
-                "{scheme} hands the beam the force of the window before: (m / (m + M)) omega dt \
-                 / 2 at the mass-loaded frequency, m / (m + M) = {share:.3}, dt = {dt:e} s"
+                "{name} hands the beam the force of the window before: (m / (m + M)) omega dt / 2 \
+                 at the mass-loaded frequency, m / (m + M) = {share:.3}, dt = {dt:e} s"
             ),
         ),
-        _ => (
+        CouplingScheme::SerialDemFirst => (
             None,
-            format!("not derived for {scheme}: it hands over the force of the same window"),
+            format!("not derived for {name}: it hands over the force of the same window"),
         ),
     }
+}
+
+/// `coupling_damping_ratio` and `coupling_damping_reference` of the run: what the scheme adds to
+/// the damping of the mode at `frequency_hz` (the mass-loaded beam's), with `layer_mass` on it.
+fn coupling_damping(
+    table: &toml::Table,
+    beam: &BeamConfig,
+    layer_mass: f64,
+    frequency_hz: f64,
+    out: &mut serde_json::Map<String, Value>,
+) {
+    let beam_mass =
+        (beam.density * beam.width * beam.thickness + beam.added_mass_per_length) * beam.length;
+    let share = layer_mass / (layer_mass + beam_mass);
+    let (zeta, why) = coupling_damping_of(table, share, frequency_hz);
+    out.insert("coupling_damping_ratio".into(), json!(zeta));
+    out.insert("coupling_damping_reference".into(), json!(why));
 }
 
 /// The walls' horizontal thrust per row, N: the mean over walls of `|F_x|` (the time series'
