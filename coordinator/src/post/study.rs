@@ -426,8 +426,7 @@ fn coupling_damping(
     frequency_hz: f64,
     out: &mut serde_json::Map<String, Value>,
 ) {
-    let beam_mass =
-        (beam.density * beam.width * beam.thickness + beam.added_mass_per_length) * beam.length;
+    let beam_mass = beam_mass_per_length(beam) * beam.length;
     let share = layer_mass / (layer_mass + beam_mass);
     let (zeta, why) = coupling_damping_of(table, share, frequency_hz);
     out.insert("coupling_damping_ratio".into(), json!(zeta));
