@@ -1,13 +1,18 @@
 //! Disk-disk forces over the Verlet half list, on one thread or several, with the same bits.
 //!
-//! One thread sweeps the rows and scatters each pair's force onto its second disk (Newton's
-//! third law). Several threads cannot scatter without racing, so each writes its pairs' forces
-//! to a buffer and every disk then gathers them over the transpose of the list
-//! ([`PairList::below`]), in the order the sweep would have scattered them: weight, then the
-//! pairs where the disk is second (by increasing first disk), then its own row's sum. Both
-//! paths therefore add the same numbers in the same order. The energy dissipated is summed per
-//! block of [`BLOCK_ROWS`] rows and the blocks in order, and finished contacts are logged in row
-//! order, so nothing depends on the thread count.
+//! The rows are cut into spans of whole blocks ([`span_rows`], fixed by the disk count, never
+//! by the thread count). A disk's force is summed in one order: its weight, then the pairs
+//! from earlier spans where it is the second disk (by increasing first disk), then the span's
+//! own partial, which starts from zero and takes the pairs inside the span (in row order) and
+//! the disk's own row sum. One thread keeps the partial of the current span in a small local
+//! array and scatters the pairs that leave the span straight onto their second disk (Newton's
+//! third law). Several threads own whole spans: they keep the partials in a per-disk buffer and
+//! write only the pairs that leave their span to a per-pair buffer, which every disk then
+//! gathers over the transpose of the list ([`PairList::below`]) before adding its partial.
+//! Both paths therefore add the same numbers in the same order, and the threaded path buffers
+//! only the few pairs that cross a span. The energy dissipated is summed per block of
+//! [`BLOCK_ROWS`] rows and the blocks in order, and finished contacts are logged in row order,
+//! so nothing depends on the thread count.
 
 use crate::body::{DiskSet, Packed, Wrench};
 use crate::broad_phase::BroadPhase;
@@ -19,9 +24,19 @@ use crate::parallel::{Parallel, split_rows};
 use rayon::prelude::*;
 use std::ops::Range;
 
-/// Rows per block of the fixed partition: the unit of the dissipation sums and of the split
-/// between threads.
+/// Rows per block of the fixed partition: the unit of the dissipation sums.
 pub const BLOCK_ROWS: usize = 64;
+
+/// Spans the rows are cut into (fewer for small sets: a span has at least one block). Sixteen
+/// keep two or three threads within a span of equal work, and a span long enough that few of
+/// its pairs (those to the next cell rows, a cell row's disks ahead) leave it.
+const SPANS: usize = 16;
+
+/// Rows per span of `n` disks: whole blocks, the unit of the split between threads and of the
+/// partial sums (the same for every thread count).
+pub fn span_rows(n: usize) -> usize {
+    BLOCK_ROWS * n.div_ceil(BLOCK_ROWS * SPANS).max(1)
+}
 
 /// The geometry of a listed pair and its effective mass.
 #[derive(Clone, Copy)]
@@ -62,62 +77,114 @@ impl Geometry {
 
 /// Where a sweep puts the pair forces it computes.
 trait Sink {
+    /// A span of rows `rows` begins: its partials start from zero.
+    fn begin(&mut self, rows: Range<usize>);
     /// Pair `k` (first disk `i`, second `j`) is in contact: force `(fx, fy)` on `i`, torque
     /// `tj` on `j`.
     fn pair(&mut self, k: usize, j: usize, fx: f64, fy: f64, tj: f64);
-    /// Pair `k` is not in contact.
-    fn idle(&mut self, k: usize);
+    /// Pair `k` (second disk `j`) is not in contact.
+    fn idle(&mut self, k: usize, j: usize);
     /// The sums of row `i` (a row with at least one pair): force and torque on `i`.
     fn row(&mut self, i: usize, sum: [f64; 3]);
+    /// The span ends.
+    fn end(&mut self);
 }
 
-/// One thread: straight onto the disks' forces.
+/// Add a pair's reaction on its second disk to `f`.
+#[inline(always)]
+fn react(f: &mut [f64; 3], fx: f64, fy: f64, tj: f64) {
+    f[0] -= fx;
+    f[1] -= fy;
+    f[2] += tj;
+}
+
+/// Add a row's sums to `f`.
+#[inline(always)]
+fn add(f: &mut [f64; 3], sum: [f64; 3]) {
+    f[0] += sum[0];
+    f[1] += sum[1];
+    f[2] += sum[2];
+}
+
+/// One thread: the span's partials in a local array, the pairs that leave the span straight
+/// onto the disks' forces; the partials are added when the span ends.
 struct Scatter<'a> {
     force: &'a mut [Wrench],
+    partial: &'a mut Vec<[f64; 3]>,
+    rows: Range<usize>,
 }
 
 impl Sink for Scatter<'_> {
     #[inline(always)]
-    fn pair(&mut self, _: usize, j: usize, fx: f64, fy: f64, tj: f64) {
-        let fj = &mut self.force[j].0;
-        fj[0] -= fx;
-        fj[1] -= fy;
-        fj[2] += tj;
+    fn begin(&mut self, rows: Range<usize>) {
+        self.partial.clear();
+        self.partial.resize(rows.len(), [0.0; 3]);
+        self.rows = rows;
     }
     #[inline(always)]
-    fn idle(&mut self, _: usize) {}
+    fn pair(&mut self, _: usize, j: usize, fx: f64, fy: f64, tj: f64) {
+        if j < self.rows.end {
+            react(&mut self.partial[j - self.rows.start], fx, fy, tj);
+        } else {
+            react(&mut self.force[j].0, fx, fy, tj);
+        }
+    }
+    #[inline(always)]
+    fn idle(&mut self, _: usize, _: usize) {}
     #[inline(always)]
     fn row(&mut self, i: usize, sum: [f64; 3]) {
-        let fi = &mut self.force[i].0;
-        fi[0] += sum[0];
-        fi[1] += sum[1];
-        fi[2] += sum[2];
+        add(&mut self.partial[i - self.rows.start], sum);
+    }
+    #[inline(always)]
+    fn end(&mut self) {
+        for (f, p) in self.force[self.rows.clone()]
+            .iter_mut()
+            .zip(self.partial.iter())
+        {
+            add(&mut f.0, *p);
+        }
     }
 }
 
-/// Several threads: into per-pair and per-row buffers (offsets of this thread's share).
+/// Several threads: the partials in this thread's rows of a per-disk buffer, the pairs that
+/// leave the span in a per-pair buffer (offsets of this thread's share).
 struct Buffer<'a> {
     pair: &'a mut [[f64; 3]],
     k0: usize,
-    row: &'a mut [[f64; 3]],
+    partial: &'a mut [[f64; 3]],
     i0: usize,
+    end: usize,
 }
 
 impl Sink for Buffer<'_> {
     #[inline(always)]
-    fn pair(&mut self, k: usize, _: usize, fx: f64, fy: f64, tj: f64) {
-        // The torque is stored negated and subtracted at the gather: `a - (-t)` is `a + t` to
-        // the bit, and an idle pair's `+0.0` then leaves the sum as it is, signed zeros too.
-        self.pair[k - self.k0] = [fx, fy, -tj];
+    fn begin(&mut self, rows: Range<usize>) {
+        self.partial[rows.start - self.i0..rows.end - self.i0].fill([0.0; 3]);
+        self.end = rows.end;
     }
     #[inline(always)]
-    fn idle(&mut self, k: usize) {
-        self.pair[k - self.k0] = [0.0; 3];
+    fn pair(&mut self, k: usize, j: usize, fx: f64, fy: f64, tj: f64) {
+        if j < self.end {
+            react(&mut self.partial[j - self.i0], fx, fy, tj);
+        } else {
+            // The torque is stored negated and subtracted at the gather: `a - (-t)` is `a + t`
+            // to the bit, and an idle pair's `+0.0` then leaves the sum as it is, signed zeros
+            // too.
+            self.pair[k - self.k0] = [fx, fy, -tj];
+        }
+    }
+    #[inline(always)]
+    fn idle(&mut self, k: usize, j: usize) {
+        if j >= self.end {
+            self.pair[k - self.k0] = [0.0; 3];
+        }
     }
     #[inline(always)]
     fn row(&mut self, i: usize, sum: [f64; 3]) {
-        self.row[i - self.i0] = sum;
+        add(&mut self.partial[i - self.i0], sum);
     }
+    #[inline(always)]
+    fn end(&mut self) {}
 }
 
 /// The read-only inputs of a sweep.
@@ -144,9 +211,30 @@ struct Share<'a> {
 }
 
 impl<L: NormalLaw> Sweep<'_, L> {
-    /// Forces of the pairs of `share.rows` (whole blocks) into `sink`.
+    /// Forces of the pairs of `share.rows` (whole spans of `span` rows) into `sink`.
     #[inline(always)]
-    fn run<const ROLL: bool, const EXTRA: bool, S: Sink>(&self, share: &mut Share, sink: &mut S) {
+    fn run<const ROLL: bool, const EXTRA: bool, S: Sink>(
+        &self,
+        share: &mut Share,
+        span: usize,
+        sink: &mut S,
+    ) {
+        for lo in share.rows.clone().step_by(span) {
+            let rows = lo..(lo + span).min(share.rows.end);
+            sink.begin(rows.clone());
+            self.run_span::<ROLL, EXTRA, S>(share, rows, sink);
+            sink.end();
+        }
+    }
+
+    /// Forces of the pairs of `rows` (whole blocks of `share`) into `sink`.
+    #[inline(always)]
+    fn run_span<const ROLL: bool, const EXTRA: bool, S: Sink>(
+        &self,
+        share: &mut Share,
+        rows: Range<usize>,
+        sink: &mut S,
+    ) {
         let (law, c, packed, nj) = (self.law, self.c, self.packed, self.nj);
         let (dt, time) = (self.dt, self.time);
         let extra_on = EXTRA || ROLL;
@@ -154,10 +242,10 @@ impl<L: NormalLaw> Sweep<'_, L> {
         let k0 = share.k0;
         let mut none = Extra::default();
         let first_block = share.rows.start / BLOCK_ROWS;
-        for (b, block) in share.rows.clone().step_by(BLOCK_ROWS).enumerate() {
-            debug_assert_eq!(b + first_block, block / BLOCK_ROWS);
+        for block in rows.clone().step_by(BLOCK_ROWS) {
+            let b = block / BLOCK_ROWS - first_block;
             let mut acc = Dissipation::default();
-            for i in block..(block + BLOCK_ROWS).min(share.rows.end) {
+            for i in block..(block + BLOCK_ROWS).min(rows.end) {
                 let (lo, hi) = (self.start[i] as usize, self.start[i + 1] as usize);
                 if lo == hi {
                     continue;
@@ -190,7 +278,7 @@ impl<L: NormalLaw> Sweep<'_, L> {
                         &mut none
                     };
                     if r2 >= rsum * rsum {
-                        sink.idle(k);
+                        sink.idle(k, j);
                         if st.active() {
                             let inv_r = 1.0 / r2.sqrt();
                             let h = History {
@@ -259,9 +347,11 @@ impl<L: NormalLaw> Sweep<'_, L> {
     }
 }
 
-/// Scratch of the threaded path: per-pair and per-row forces, per-block dissipation.
+/// Scratch of the sweeps: one thread's span partials; the threaded path's per-pair and per-disk
+/// forces; per-block dissipation.
 #[derive(Debug, Clone, Default)]
 pub struct PairScratch {
+    partial: Vec<[f64; 3]>,
     pair: Vec<[f64; 3]>,
     row: Vec<[f64; 3]>,
     dissipation: Vec<Dissipation>,
@@ -270,9 +360,14 @@ pub struct PairScratch {
 impl PairScratch {
     /// Heap bytes.
     pub fn bytes(&self) -> usize {
-        24 * (self.pair.capacity() + self.row.capacity())
+        24 * (self.partial.capacity() + self.pair.capacity() + self.row.capacity())
             + std::mem::size_of::<Dissipation>() * self.dissipation.capacity()
     }
+}
+
+/// Threads the pair sweep of `n` disks uses on `par`: no more than there are spans.
+pub fn threads_for(par: &Parallel, n: usize) -> usize {
+    par.threads_for(n).min(n.div_ceil(span_rows(n)))
 }
 
 /// Disk-disk forces over the half list, added to `disks.force` (which holds the weights);
@@ -317,7 +412,8 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
     let blocks = n.div_ceil(BLOCK_ROWS);
     scratch.dissipation.clear();
     scratch.dissipation.resize(blocks, Dissipation::default());
-    let threads = par.threads_for(n).min(blocks);
+    let span = span_rows(n);
+    let threads = threads_for(par, n);
     if threads <= 1 {
         let mut share = Share {
             rows: 0..n,
@@ -327,14 +423,19 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
             dissipation: &mut scratch.dissipation,
             completed: std::mem::take(completed),
         };
-        sweep.run::<ROLL, EXTRA, _>(&mut share, &mut Scatter { force });
+        let mut sink = Scatter {
+            force,
+            partial: &mut scratch.partial,
+            rows: 0..0,
+        };
+        sweep.run::<ROLL, EXTRA, _>(&mut share, span, &mut sink);
         *completed = share.completed;
     } else {
         let m = nj.len();
         scratch.pair.resize(m, [0.0; 3]);
         scratch.row.resize(n, [0.0; 3]);
-        // Split every array at the same row boundaries (whole blocks, balanced by pairs).
-        let bounds = split_rows(sweep.start, BLOCK_ROWS, threads);
+        // Split every array at the same row boundaries (whole spans, balanced by pairs).
+        let bounds = split_rows(sweep.start, span, threads);
         let mut shares = Vec::with_capacity(threads);
         let extra_on = !extra.is_empty();
         let (mut st, mut ex, mut ds) =
@@ -369,21 +470,23 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
                 Buffer {
                     pair: p,
                     k0,
-                    row: r,
+                    partial: r,
                     i0: r0,
+                    end: r0,
                 },
             ));
         }
         par.run(|| {
             shares
                 .par_iter_mut()
-                .for_each(|(share, sink)| sweep.run::<ROLL, EXTRA, _>(share, sink))
+                .for_each(|(share, sink)| sweep.run::<ROLL, EXTRA, _>(share, span, sink))
         });
         for (share, _) in &mut shares {
             completed.append(&mut share.completed);
         }
         drop(shares);
-        // Gather: every disk sums what the sweep would have scattered onto it, in its order.
+        // Gather: every disk sums what the one-thread sweep would have scattered onto it from
+        // earlier spans (the pairs `k` below the first of its own span's), then its partial.
         let (pf, rf) = (&scratch.pair[..], &scratch.row[..]);
         let (bs, bl) = (&below_start[..], &below[..]);
         let start = sweep.start;
@@ -396,18 +499,17 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
                     for (o, f) in fs.iter_mut().enumerate() {
                         let i = c * chunk + o;
                         let f = &mut f.0;
+                        let own = start[i - i % span];
                         for &k in &bl[bs[i] as usize..bs[i + 1] as usize] {
+                            if k >= own {
+                                break;
+                            }
                             let p = pf[k as usize];
                             f[0] -= p[0];
                             f[1] -= p[1];
                             f[2] -= p[2];
                         }
-                        if start[i] != start[i + 1] {
-                            let r = rf[i];
-                            f[0] += r[0];
-                            f[1] += r[1];
-                            f[2] += r[2];
-                        }
+                        add(f, rf[i]);
                     }
                 })
         });

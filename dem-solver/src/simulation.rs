@@ -179,10 +179,7 @@ impl Simulation {
     /// Threads the work of a step is actually split over for the current disks (at most
     /// [`Simulation::threads`]; fewer when the layer is small for the grain).
     pub fn threads_used(&self) -> usize {
-        self.parallel
-            .threads_for(self.disks.len())
-            .min(self.disks.len().div_ceil(pairs::BLOCK_ROWS))
-            .max(1)
+        pairs::threads_for(&self.parallel, self.disks.len()).max(1)
     }
 
     /// Give rigid wall `wall` (scene order) its own Coulomb coefficient against the disks,

@@ -1,6 +1,7 @@
 //! The thread count changes the speed, never the bits: a falling layer with friction, rolling
 //! resistance, a tangential dashpot, side walls and a moving boundary ends bit-identical on 1, 2
-//! and 3 threads; and the scene's `threads` is validated.
+//! and 3 threads, with spans of one block and of several; and the scene's `threads` is
+//! validated.
 
 mod common;
 use common::*;
@@ -8,7 +9,7 @@ use dem_solver::Simulation;
 use dem_solver::boundary::Feature;
 use dem_solver::contact::Body;
 use dem_solver::contact_law::ContactModel;
-use dem_solver::pairs::BLOCK_ROWS;
+use dem_solver::pairs::{BLOCK_ROWS, span_rows};
 
 const WIDTH: f64 = 0.06;
 
@@ -67,13 +68,13 @@ fn fingerprint(s: &Simulation) -> Vec<u64> {
     v
 }
 
-/// A dense layer of 280 disks, spinning, pressed down (g = 50 m/s^2) onto the moving boundary in
-/// a box, run for 80 windows with `threads` threads; returns it with the most contacts seen at
-/// the end of a window.
-fn run(model: ContactModel, threads: usize) -> (Simulation, usize) {
+/// A dense layer of 28 disks by `rows`, spinning, pressed down (g = 50 m/s^2) onto the moving
+/// boundary in a box, run for 80 windows with `threads` threads; returns it with the most
+/// contacts seen at the end of a window.
+fn run(model: ContactModel, threads: usize, rows: usize) -> (Simulation, usize) {
     // A hexagonal lattice of disks a little wider than its pitch: every disk touches its six
     // neighbours from the first step, so the sums over several contacts per disk are tested.
-    let layer: Vec<_> = (0..28 * 10)
+    let layer: Vec<_> = (0..28 * rows)
         .map(|k| {
             let (i, j, f) = (k % 28, k / 28, k as f64);
             let r = 1.0e-3 * (1.002 + 0.002 * (2.3 * f).sin());
@@ -89,7 +90,7 @@ fn run(model: ContactModel, threads: usize) -> (Simulation, usize) {
             )
         })
         .collect();
-    let walls = [([0.0, -0.01], [0.0, 0.05]), ([WIDTH, -0.01], [WIDTH, 0.05])];
+    let walls = [([0.0, -0.01], [0.0, 0.1]), ([WIDTH, -0.01], [WIDTH, 0.1])];
     let mut s = sim(&layer, model, &walls, [0.0, -50.0]);
     s.set_threads(threads).unwrap();
     assert_eq!(s.threads(), threads);
@@ -107,13 +108,15 @@ fn run(model: ContactModel, threads: usize) -> (Simulation, usize) {
     (s, most)
 }
 
-fn assert_thread_count_independent(model: ContactModel) {
-    let (one, most) = run(model, 1);
+fn assert_thread_count_independent(model: ContactModel, rows: usize) {
+    let (one, most) = run(model, 1, rows);
     // The layer spans several blocks per thread, so 2 and 3 threads really split the rows.
+    let n = one.disks.len();
+    assert!(n > 4 * BLOCK_ROWS, "{n} disks");
     assert!(
-        one.disks.len() > 4 * BLOCK_ROWS,
-        "{} disks",
-        one.disks.len()
+        n.div_ceil(span_rows(n)) >= 3,
+        "{n} disks in spans of {}",
+        span_rows(n)
     );
     // The run exercises what could differ: many contacts, on every kind of body, contacts that
     // end, rebuilds that reorder the disks.
@@ -135,7 +138,7 @@ fn assert_thread_count_independent(model: ContactModel) {
     assert!(one.broad.rebuilds > 3, "{} rebuilds", one.broad.rebuilds);
     let reference = fingerprint(&one);
     for threads in [2, 3] {
-        let other = fingerprint(&run(model, threads).0);
+        let other = fingerprint(&run(model, threads, rows).0);
         assert!(other == reference, "{threads} threads differ from one");
     }
 }
@@ -144,12 +147,22 @@ fn assert_thread_count_independent(model: ContactModel) {
 fn linear_layer_with_friction_rolling_and_a_moving_boundary_is_identical_on_1_2_3_threads() {
     let mut model = with_rolling(linear(1e4, 0.4, 0.5, 2.0 / 7.0), 0.1);
     model.tangential_damping = 0.2;
-    assert_thread_count_independent(model);
+    assert_thread_count_independent(model, 10);
 }
 
 #[test]
 fn hertz_layer_with_friction_and_a_moving_boundary_is_identical_on_1_2_3_threads() {
-    assert_thread_count_independent(hertz(1e8, 0.3, 0.5, 0.4));
+    assert_thread_count_independent(hertz(1e8, 0.3, 0.5, 0.4), 10);
+}
+
+#[test]
+fn a_layer_in_spans_of_several_blocks_is_identical_on_1_2_3_threads() {
+    // 1120 disks: spans of two blocks, so pairs inside a span, pairs to the next span and the
+    // blocks' dissipation sums within a span all take part.
+    assert!(span_rows(28 * 40) > BLOCK_ROWS);
+    let mut model = with_rolling(linear(1e4, 0.4, 0.5, 2.0 / 7.0), 0.1);
+    model.tangential_damping = 0.2;
+    assert_thread_count_independent(model, 40);
 }
 
 #[test]
