@@ -254,13 +254,15 @@ fn measure(
             "{name:>5}: {n:>6} disks, {steps} steps, {} thread(s): median {rate:.3e} particle-steps/s \
              wall-clock ({lo:.3e} to {hi:.3e}), {:.1} ns per particle-step, {:.2} cores busy \
              ({:.3e} per CPU-second), \
-             {:.0} B/disk, {:.2} listed pairs and {:.2} contacts per disk, {} rebuilds",
+             {:.0} B/disk, {:.2} listed pairs ({:.0} % leave their span) and {:.2} contacts per \
+             disk, {} rebuilds",
             threads[k],
             1e9 / rate,
             median(&mut cpu[k]),
             median(&mut per_cpu[k]),
             s.memory_bytes() as f64 / n as f64,
             s.broad.pairs.len() as f64 / n as f64,
+            100.0 * span_crossing(&s.broad.pairs),
             s.contact_count() as f64 / n as f64,
             s.broad.rebuilds
         );
@@ -339,4 +341,20 @@ fn main() {
             kib as f64 / 1024.0
         );
     }
+}
+
+/// The share of listed pairs whose second disk lies in a later span than the first: the pairs
+/// the threaded sweep buffers and gathers (`pairs::span_rows`).
+fn span_crossing(p: &dem_solver::contact::PairList) -> f64 {
+    let n = p.rows();
+    let span = dem_solver::pairs::span_rows(n);
+    let crossing = (0..n)
+        .flat_map(|i| {
+            let end = (i / span + 1) * span;
+            p.j[p.start[i] as usize..p.start[i + 1] as usize]
+                .iter()
+                .filter(move |&&j| j as usize >= end)
+        })
+        .count();
+    crossing as f64 / p.len().max(1) as f64
 }
