@@ -51,6 +51,18 @@ pub enum Integration {
     },
 }
 
+impl Integration {
+    /// How much later than its middle the integration takes the force held over a step, in
+    /// steps (fem-solver's `Scheme::force_lag`): `1/2 - alpha_f` for generalized-alpha, none
+    /// for the exact step.
+    pub fn force_lag(&self) -> f64 {
+        match *self {
+            Integration::Exact => 0.0,
+            Integration::GeneralizedAlpha { rho_inf } => 0.5 - rho_inf / (rho_inf + 1.0),
+        }
+    }
+}
+
 /// Every key of `[beam]` the modal beam accepts.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]

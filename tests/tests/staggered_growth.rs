@@ -14,7 +14,8 @@
 //! plate's support (`u = -M / m`): the contact stiffness over the step decides, not the mass
 //! ratio. The DEM-first scheme hands over the force of the same window and has no such term.
 
-use coordinator::Mode;
+use coordinator::post::study::coupling_delay_windows;
+use coordinator::{CouplingScheme, Mode};
 use gleb_tests::{Series, run_scene, temp_dir};
 
 /// Coupling step of every run, s.
@@ -328,6 +329,54 @@ fn the_guard_stops_a_staggered_run_where_the_growth_predicts() {
                 "m {m}, kc {kc}: stopped at step {step} ({}), predicted {predicted:.1}",
                 stability["first_violation"]["metric"]
             );
+        }
+    }
+}
+
+/// The beam's integrator adds its own lag to the exchange's: the force it integrates is the
+/// window's average, the force at the window's middle, and generalized-alpha balances it at its
+/// `1 - alpha_f` point, `1/2 - alpha_f` of a window later (`fem_solver::TimeScheme::force_lag`;
+/// 1/2 at `rho_inf` = 0, the gleb scenes' beam). So the global mode is damped by a delay of that
+/// many windows with the implicit scheme and DEM first, and one more with serial beam first and
+/// parallel: the study's `coupling_damping_ratio` (`coordinator::post::study`).
+#[test]
+fn the_beams_force_timing_adds_to_the_exchange_delay_in_every_scheme() {
+    // Tolerance 0.05 windows (3 % of the largest delay; the neglected terms as above): measured
+    // within 0.041 (m = 4, beam first at rho_inf = 0: 1.459 windows against 1.5).
+    let unit = |s: &System| {
+        let w2 = s.mode().0;
+        -(s.m / (PLATE_MASS + s.m)) * w2 * DT * DT / 2.0
+    };
+    for rho in [None, Some(0.5), Some(0.0)] {
+        let lag = rho.map_or(0.0, |r| {
+            fem_solver::TimeScheme::GeneralizedAlpha { rho_inf: r }.force_lag()
+        });
+        for scheme in [
+            CouplingScheme::SerialBeamFirst,
+            CouplingScheme::Parallel,
+            CouplingScheme::Implicit,
+            CouplingScheme::SerialDemFirst,
+        ] {
+            for m in [0.3, 1.0, 4.0] {
+                let system = System {
+                    zeta: 0.215,
+                    global: true,
+                    rho_inf: rho,
+                    ..System::elastic(m, 1e6)
+                };
+                let u = system.mode().1;
+                let c = 2.0 * system.zeta * (system.kc * m).sqrt();
+                let dashpot = -c * (1.0 - u).powi(2) * DT / (2.0 * (PLATE_MASS + m * u * u));
+                let measured = system.measured_growth(scheme.name(), 2000);
+                let windows = (measured - dashpot) / unit(&system);
+                let predicted = coupling_delay_windows(scheme, lag);
+                assert!(
+                    (windows - predicted).abs() < 0.05,
+                    "{} at rho_inf {rho:?}, m = {m}: the global mode decays as a delay of \
+                     {windows:.3} windows, predicted {predicted}",
+                    scheme.name()
+                );
+            }
         }
     }
 }

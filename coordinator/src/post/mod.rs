@@ -59,8 +59,9 @@ pub fn finish(scene: &Scene, out: &Path) -> Result<Value, String> {
         }),
         _ => None,
     };
+    let force_lag = crate::registry::facts(crate::registry::Role::Beam, scene).force_lag;
     let figures = match study_of(scene).map_err(|e| e.to_string())? {
-        Some(s) => study::figures(&s, &scene.table, out, own)
+        Some(s) => study::figures(&s, &scene.table, out, own, force_lag)
             .unwrap_or_else(|e| json!({ "study": s.name(), "error": e })),
         None => Value::Null,
     };

@@ -180,12 +180,14 @@ pub struct OwnFrequency<'a> {
 }
 
 /// Compute the study's figures from the run in `dir`; `table` is the resolved scene; `own` the
-/// beam's own mass-loaded frequency, when it can compute one.
+/// beam's own mass-loaded frequency, when it can compute one; `force_lag` when its integrator
+/// takes the window-averaged force (registry `Facts::force_lag`), when it says.
 pub fn figures(
     study: &Study,
     table: &toml::Table,
     dir: &Path,
     own: Option<OwnFrequency>,
+    force_lag: Option<f64>,
 ) -> Result<Value, String> {
     let (beam, reference) = reference_beam(table)?;
     let g = table
@@ -293,7 +295,7 @@ pub fn figures(
         }
         Study::FreeVibration { release_time, .. } => {
             let (bare, loaded) = mass_loaded(own.as_ref(), &beam, layer_mass / length, &mut out)?;
-            coupling_damping(table, &beam, layer_mass, loaded, &mut out);
+            coupling_damping(table, &beam, layer_mass, loaded, force_lag, &mut out);
             // Skip the first few samples after the release: the load drops within one step.
             let start = release_time + 2.0 * (t.get(1).copied().unwrap_or(0.0) - t[0]).abs();
             let (mut tv, mut wv): (Vec<f64>, Vec<f64>) = t
@@ -340,7 +342,7 @@ pub fn figures(
             }
             let (_, loaded) = mass_loaded(own.as_ref(), &beam, layer_mass / length, &mut out)?;
             resonance::figures(&beam.loads, dir, *window, loaded, g, &mut out)?;
-            coupling_damping(table, &beam, layer_mass, loaded, &mut out);
+            coupling_damping(table, &beam, layer_mass, loaded, force_lag, &mut out);
         }
     }
     Ok(Value::Object(out))
@@ -376,19 +378,33 @@ fn mass_loaded(
     Ok((bare, loaded))
 }
 
-/// The damping ratio the coupling scheme itself adds to the mass-loaded mode, a model error of
-/// the staggered exchange from its closed form. Serial beam first and parallel hand the beam the
-/// layer's force of the window before: a layer riding on the beam pushes with `-m a(t - dt) =
-/// -m a + m dt da/dt`, and at frequency `omega` that extra term is a dashpot `m omega^2 dt`, a
-/// damping ratio `(m / (m + M)) omega dt / 2` (`share` = m / (m + M), the layer's share of the
-/// moving mass). It is first order in the step and adds to the layer's own dissipation, so a
-/// resonance peak and a fitted damping ratio read it too (docs/report.md, "Forced vibration").
-/// The implicit scheme converges the exchange within each step: none. DEM first hands over the
-/// force of the same window against a predicted motion: not derived here, `None`.
+/// By how many windows the force the beam integrates lags the layer's motion under `scheme`:
+/// the exchange's own delay (serial beam first and parallel hand the beam the force of the window
+/// before: one; the implicit scheme and DEM first hand over the same window's: none) plus the
+/// beam's `force_lag`, the time after the window's middle at which its integrator takes the
+/// window-averaged force (registry `Facts::force_lag`: 1/2 for generalized-alpha at `rho_inf` =
+/// 0). Measured on the dummies' global mode for every scheme (`tests/tests/staggered_growth.rs`).
+pub fn coupling_delay_windows(scheme: CouplingScheme, force_lag: f64) -> f64 {
+    let exchange = match scheme {
+        CouplingScheme::SerialBeamFirst | CouplingScheme::Parallel => 1.0,
+        CouplingScheme::Implicit | CouplingScheme::SerialDemFirst => 0.0,
+    };
+    exchange + force_lag
+}
+
+/// The coupling's damping of the mass-loaded mode (`coupling_damping_ratio`) and what it rests
+/// on. A layer riding on the beam pushes with `-m a`; handed over `tau` late it pushes with
+/// `-m a(t - tau) = -m a + m tau da/dt`, at the mode's frequency `omega` a dashpot
+/// `m omega^2 tau`: a damping ratio `(m / (m + M)) omega tau / 2` (`share` = m / (m + M), the
+/// layer's share of the moving mass), `tau` = [`coupling_delay_windows`] times `dt`. It is first
+/// order in the step and adds to the layer's own dissipation, so a resonance peak and a fitted
+/// damping ratio read it too (docs/report.md, "How wrong these figures are"). `None` when the
+/// beam solver does not say when it takes the window's force (an outside executable).
 fn coupling_damping_of(
     table: &toml::Table,
     share: f64,
     frequency_hz: f64,
+    force_lag: Option<f64>,
 ) -> (Option<f64>, String) {
     let coupling = table
         .get("coupling")
@@ -398,23 +414,31 @@ fn coupling_damping_of(
         return (None, "the scene's [coupling] could not be read".into());
     };
     let name = scheme.name();
-    match scheme {
-        CouplingScheme::Implicit => (
-            Some(0.0),
-            "implicit coupling: the exchange converges within each step".into(),
-        ),
-        CouplingScheme::SerialBeamFirst | CouplingScheme::Parallel => (
-            Some(share * std::f64::consts::PI * frequency_hz * dt),
-            format!(
-                "{name} hands the beam the force of the window before: (m / (m + M)) omega dt / 2 \
-                 at the mass-loaded frequency, m / (m + M) = {share:.3}, dt = {dt:e} s"
-            ),
-        ),
-        CouplingScheme::SerialDemFirst => (
+    let Some(lag) = force_lag else {
+        return (
             None,
-            format!("not derived for {name}: it hands over the force of the same window"),
+            format!(
+                "not known: the beam solver does not say when its integrator takes the window's \
+                 force ({name}, dt = {dt:e} s)"
+            ),
+        );
+    };
+    let windows = coupling_delay_windows(scheme, lag);
+    let exchange = windows - lag;
+    (
+        Some(share * std::f64::consts::PI * frequency_hz * windows * dt),
+        format!(
+            "(m / (m + M)) omega tau / 2 at the mass-loaded frequency, m / (m + M) = {share:.3}, \
+             tau = {windows} dt = {:e} s: {name} hands the beam the force of {} and the beam \
+             takes the window-averaged force {lag} of a window after its middle",
+            windows * dt,
+            if exchange > 0.0 {
+                "the window before"
+            } else {
+                "the same window"
+            }
         ),
-    }
+    )
 }
 
 /// `coupling_damping_ratio` and `coupling_damping_reference` of the run: what the scheme adds to
@@ -424,11 +448,12 @@ fn coupling_damping(
     beam: &BeamConfig,
     layer_mass: f64,
     frequency_hz: f64,
+    force_lag: Option<f64>,
     out: &mut serde_json::Map<String, Value>,
 ) {
     let beam_mass = beam_mass_per_length(beam) * beam.length;
     let share = layer_mass / (layer_mass + beam_mass);
-    let (zeta, why) = coupling_damping_of(table, share, frequency_hz);
+    let (zeta, why) = coupling_damping_of(table, share, frequency_hz, force_lag);
     out.insert("coupling_damping_ratio".into(), json!(zeta));
     out.insert("coupling_damping_reference".into(), json!(why));
 }
@@ -612,5 +637,36 @@ mod tests {
         no_ends["beam"].as_table_mut().unwrap().remove("ends");
         let e = reference_beam(&no_ends).unwrap_err();
         assert!(e.contains("beam.ends"), "{e}");
+    }
+
+    /// The forced study's coupling damping: the exchange's window plus the beam's lag, for the
+    /// gleb scenes' strip (generalized-alpha at rho_inf = 0: half a window); none known for a beam
+    /// that does not say.
+    #[test]
+    fn the_coupling_damping_counts_the_exchange_and_the_beams_force_lag() {
+        let with = |scheme: &str| -> toml::Table {
+            format!("[coupling]\ndt = 1.5e-4\nscheme = \"{scheme}\"\n")
+                .parse()
+                .unwrap()
+        };
+        let unit = 0.88 * std::f64::consts::PI * 44.7 * 1.5e-4;
+        for (scheme, windows) in [
+            ("serial-beam-first", 1.5),
+            ("parallel", 1.5),
+            ("implicit", 0.5),
+            ("serial-dem-first", 0.5),
+        ] {
+            let (zeta, why) = coupling_damping_of(&with(scheme), 0.88, 44.7, Some(0.5));
+            let zeta = zeta.unwrap();
+            assert!(
+                (zeta / (windows * unit) - 1.0).abs() < 1e-12,
+                "{scheme}: {zeta} ({why})"
+            );
+            assert!(why.contains(scheme), "{why}");
+        }
+        let (zeta, _) = coupling_damping_of(&with("implicit"), 0.88, 44.7, Some(0.0));
+        assert_eq!(zeta, Some(0.0));
+        let (zeta, why) = coupling_damping_of(&with("implicit"), 0.88, 44.7, None);
+        assert!(zeta.is_none() && why.contains("not known"), "{why}");
     }
 }

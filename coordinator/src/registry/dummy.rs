@@ -198,9 +198,15 @@ pub const BEAM: Entry = Entry {
     source_id: interface::SOURCE_ID,
     build: build_beam,
     validate: |scene| build_beam(scene, None).map(|_| ()),
-    facts: |scene| Facts {
-        mass: DummyConfig::from_scene(scene).ok().map(|c| c.plate_mass),
-        ..Facts::default()
+    facts: |scene| {
+        let c = DummyConfig::from_scene(scene).ok();
+        Facts {
+            mass: c.as_ref().map(|c| c.plate_mass),
+            // The trapezoidal rule delivers the held force's impulse; generalized-alpha takes it
+            // at its 1 - alpha_f point.
+            force_lag: c.map(|c| c.rho_inf.map_or(0.0, |r| 0.5 - r / (r + 1.0))),
+            ..Facts::default()
+        }
     },
     describe: |scene| describe(scene, Role::Beam),
     mass_loaded_hz: None,

@@ -64,6 +64,7 @@ fn facts(scene: &Scene) -> Facts {
             TimeScheme::GeneralizedAlpha { rho_inf } => rho_inf >= 1.0,
             TimeScheme::CentralDifference => false,
         }),
+        force_lag: Some(coupling.scheme.force_lag()),
         point_loads: Some(beam.loads),
         ..Facts::default()
     }

@@ -77,6 +77,11 @@ pub struct Facts {
     pub first_frequency_hz: Option<f64>,
     /// Whether the beam integrates without numerical dissipation.
     pub undamped: Option<bool>,
+    /// How much later than the window's middle the beam takes the window-averaged force, in
+    /// windows (`1/2 - alpha_f` for generalized-alpha; 0 for a scheme that delivers the held
+    /// force's impulse over the step): what the coupling's damping adds to the exchange's own
+    /// delay.
+    pub force_lag: Option<f64>,
     /// The granular layer's thickness, m.
     pub layer_height: Option<f64>,
     /// DEM steps per coupling step.

@@ -70,6 +70,7 @@ fn facts(scene: &Scene) -> Facts {
             modal_beam::config::Integration::Exact => true,
             modal_beam::config::Integration::GeneralizedAlpha { rho_inf } => rho_inf >= 1.0,
         }),
+        force_lag: Some(beam.config().integration.force_lag()),
         point_loads,
         ..Facts::default()
     }

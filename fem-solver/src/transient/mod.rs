@@ -42,6 +42,20 @@ impl Scheme {
             Scheme::CentralDifference => "central-difference",
         }
     }
+
+    /// How much later than its middle the scheme takes a load held constant over the step, in
+    /// steps: a coupling hands over the window-averaged force, which is the force at the
+    /// window's middle, and generalized-alpha balances it at the `1 - alpha_f` point, half a
+    /// step less `alpha_f` later (1/2 at `rho_inf` = 0). A mode carrying a mass `m` that pushes
+    /// with `-m a` then sees it delayed, a damping ratio `(m / (m + M)) omega lag dt / 2`
+    /// (docs/report.md, "How wrong these figures are"). Newmark's midpoint form and central
+    /// differences deliver the held force's impulse over the step: none.
+    pub fn force_lag(&self) -> f64 {
+        match *self {
+            Scheme::GeneralizedAlpha { rho_inf } => 0.5 - rho_inf / (rho_inf + 1.0),
+            Scheme::Newmark | Scheme::CentralDifference => 0.0,
+        }
+    }
 }
 
 /// Displacements, velocities and accelerations at time `t` (global DOF vectors).
