@@ -203,8 +203,12 @@ pub const BEAM: Entry = Entry {
         Facts {
             mass: c.as_ref().map(|c| c.plate_mass),
             // The trapezoidal rule delivers the held force's impulse; generalized-alpha takes it
-            // at its 1 - alpha_f point.
-            force_lag: c.map(|c| c.rho_inf.map_or(0.0, |r| 0.5 - r / (r + 1.0))),
+            // at its 1 - alpha_f point, as fem-solver's does.
+            force_lag: c.map(|c| {
+                c.rho_inf.map_or(0.0, |rho_inf| {
+                    fem_solver::TimeScheme::GeneralizedAlpha { rho_inf }.force_lag()
+                })
+            }),
             ..Facts::default()
         }
     },
