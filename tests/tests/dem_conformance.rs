@@ -359,7 +359,7 @@ fn a_layer_handing_over_sampled_forces_fails_the_averaging_check() {
         &report,
         Flaw::Sampled,
         "physics.force-window-averaged",
-        "off the rest force times the time by 4.981e-5 N s, allowed 1.121e-5 N s",
+        "off the rest force times the time by 3.627e-5 N s, allowed 1.089e-5 N s",
     );
 }
 

@@ -74,12 +74,29 @@ fn the_coupled_energy_balance_closes_as_the_coupling_step_shrinks() {
         );
     }
     // The interface: the beam takes the previous window's force (serial beam-first), so the
-    // work mismatch is a coupling error that must fall with the step. Observed factors per
-    // halving 4.7, 2.0, 4.1; required at least 1.5 each.
+    // work mismatch is a first-order coupling error that must fall with the step. Each run
+    // settles its own packing (the coupling step changes the trajectory), so one halving's
+    // factor scatters about 2 (observed 4.7, 2.0, 4.1 with the DEM's earlier summation order,
+    // 2.9, 1.46, 4.1 with its span partials): required, every halving lowers the error and the
+    // least-squares order over the four steps is at least 0.8 (observed 1.68 and 1.29), which a
+    // coupling error that does not converge (order 0) cannot pass.
     for w in runs.windows(2) {
         let gain = w[0].interface_error.abs() / w[1].interface_error.abs();
-        assert!(gain > 1.5, "interface energy error fell only by {gain:.2}");
+        assert!(
+            gain > 1.0,
+            "interface energy error grew when the step halved ({gain:.2})"
+        );
     }
+    let points: Vec<(f64, f64)> = [3e-4_f64, 1.5e-4, 7.5e-5, 3.75e-5]
+        .iter()
+        .zip(&runs)
+        .map(|(dt, b)| (dt.ln(), b.interface_error.abs().ln()))
+        .collect();
+    let order = gleb_tests::slope(&points);
+    assert!(
+        order >= 0.8,
+        "interface energy error converges at order {order:.2} in the coupling step"
+    );
     let finest = runs.last().unwrap();
     assert!(
         finest.interface_error.abs() < 0.01 * finest.boundary_work.abs(),

@@ -16,7 +16,7 @@
 
 use coordinator::post::study::coupling_delay_windows;
 use coordinator::{CouplingScheme, Mode};
-use gleb_tests::{Series, run_scene, temp_dir};
+use gleb_tests::{Series, run_scene, slope, temp_dir};
 
 /// Coupling step of every run, s.
 const DT: f64 = 1e-4;
@@ -138,17 +138,6 @@ impl System {
             .collect();
         (slope(&points) / 2.0).exp() - 1.0
     }
-}
-
-/// Least-squares slope of `y` on `x`.
-fn slope(points: &[(f64, f64)]) -> f64 {
-    let n = points.len() as f64;
-    let (mx, my) = points
-        .iter()
-        .fold((0.0, 0.0), |(a, b), (x, y)| (a + x / n, b + y / n));
-    let sxy: f64 = points.iter().map(|(x, y)| (x - mx) * (y - my)).sum();
-    let sxx: f64 = points.iter().map(|(x, _)| (x - mx).powi(2)).sum();
-    sxy / sxx
 }
 
 /// Steps for an energy growth of about `e^8` at the predicted rate: long enough for the
