@@ -26,6 +26,49 @@ pub fn install_interrupt_handler() {
     let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
 }
 
+/// The variable a study (`coordinator sweep`, `accuracy`, `stability`) gives each case's
+/// `coordinator run`: the study's pid. A Ctrl-C reaches every case (they share the study's
+/// process group), a SIGTERM or SIGKILL of the study alone does not; so a run that finds this
+/// variable watches its parent and stops as on Ctrl-C once the study is gone (stopping its
+/// participants and cleaning up), instead of running on, orphaned, to the case's end.
+pub const STUDY_PID_ENV: &str = "GLEB_STUDY_PID";
+
+/// How often a case's run looks for its study.
+const STUDY_WATCH_PERIOD: std::time::Duration = std::time::Duration::from_millis(200);
+
+/// Stop this run, as Ctrl-C does, within [`STUDY_WATCH_PERIOD`] of the study's death (the
+/// process named by [`STUDY_PID_ENV`], the parent; once re-parented, `getppid` differs). Does
+/// nothing without the variable.
+pub fn watch_study() {
+    let Some(study) = std::env::var(STUDY_PID_ENV)
+        .ok()
+        .and_then(|v| v.parse::<u32>().ok())
+    else {
+        return;
+    };
+    let gone = move || {
+        let orphaned = std::os::unix::process::parent_id() != study;
+        if orphaned {
+            eprintln!("the study that started this run (pid {study}) is gone: stopping the run");
+            INTERRUPTED.store(true, Ordering::SeqCst);
+        }
+        orphaned
+    };
+    if gone() {
+        return;
+    }
+    let spawned = std::thread::Builder::new()
+        .name("study-watch".into())
+        .spawn(move || {
+            while !gone() {
+                std::thread::sleep(STUDY_WATCH_PERIOD);
+            }
+        });
+    if let Err(e) = spawned {
+        eprintln!("warning: cannot watch the study that started this run: {e}");
+    }
+}
+
 /// Describe how a process ended.
 pub fn describe(status: ExitStatus) -> String {
     match (status.code(), status.signal()) {

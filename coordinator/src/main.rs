@@ -484,6 +484,7 @@ fn main() -> ExitCode {
                 Err(status) => return status,
             };
             launch::install_interrupt_handler();
+            launch::watch_study();
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(stem(&scene)));
             let one = |mode: Mode, out: PathBuf| {
                 let opts = RunOptions {

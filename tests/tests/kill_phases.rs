@@ -144,3 +144,61 @@ fn a_coordinator_killed_while_a_participant_writes_output_or_terminates_leaves_n
         eprintln!("{what}: participants gone after {gone:?}");
     }
 }
+
+/// A study killed outright (SIGKILL: it can pass nothing on) leaves no case running. Each
+/// case's `coordinator run` watches the study that started it (`launch::watch_study`) and
+/// stops as on Ctrl-C: its participants end and its shared memory goes, within seconds, where
+/// before the case ran on, orphaned, to its end.
+#[test]
+fn a_killed_sweep_leaves_no_case_running() {
+    let exe = coordinator::launch::find_executable("coordinator").unwrap();
+    let out = temp_dir("killed-sweep");
+    let mut sweep = Command::new(exe)
+        .args(["sweep", "dummy-oscillator", "--param", "coupling.dt=1e-4"])
+        // Long enough to be killed mid-case (about 14 s per 100 s simulated); the guard off,
+        // as the dummies' staggered exchange is stopped by it within seconds.
+        .args(["--set", "duration=1000", "--set", "output.interval=1.0"])
+        .args(["--set", "guard.enabled=false"])
+        .args(["--mode", "coupled", "--out"])
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // The case's run, once it has started its participants.
+    let mut run = None;
+    let started = eventually(Duration::from_secs(60), || {
+        run = children_of(sweep.id())
+            .into_iter()
+            .find(|(pid, _)| children_of(*pid).len() >= 2);
+        run.is_some()
+    });
+    assert!(started, "the sweep's case never started its participants");
+    let (run_pid, _) = run.unwrap();
+    let case_dir = std::fs::read_dir(&out)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .find(|p| {
+            p.is_dir()
+                && p.file_name()
+                    .unwrap()
+                    .to_string_lossy()
+                    .starts_with("case000")
+        })
+        .expect("the case's folder");
+    assert!(!processes_of_run(&case_dir).is_empty());
+    sweep.kill().unwrap();
+    sweep.wait().unwrap();
+    let gone = eventually(Duration::from_secs(10), || {
+        processes_of_run(&case_dir).is_empty() && shm_files(run_pid).is_empty()
+    });
+    assert!(
+        gone,
+        "left behind: {:?}, {:?}",
+        processes_of_run(&case_dir),
+        shm_files(run_pid)
+    );
+    let log = std::fs::read_to_string(case_dir.join("run.log")).unwrap_or_default();
+    assert!(log.contains("is gone: stopping the run"), "{log}");
+}

@@ -281,6 +281,8 @@ fn run_case(
     let mut command = Command::new(exe);
     command
         .envs(dem_solver::settle_cache::child_env())
+        // The case stops if this study is killed (`launch::watch_study`).
+        .env(crate::launch::STUDY_PID_ENV, std::process::id().to_string())
         .args(["run", scene, "--quiet", "--mode", &opts.mode, "--out"])
         .arg(&dir);
     let assignments = base_sets.iter().cloned().chain(
