@@ -36,7 +36,7 @@ pub const STUDY_PID_ENV: &str = "GLEB_STUDY_PID";
 /// How often a case's run looks for its study.
 const STUDY_WATCH_PERIOD: std::time::Duration = std::time::Duration::from_millis(200);
 
-/// Stop this run, as Ctrl-C does, within [`STUDY_WATCH_PERIOD`] of the study's death (the
+/// Stop this run, as Ctrl-C does, within 0.2 s (`STUDY_WATCH_PERIOD`) of the study's death (the
 /// process named by [`STUDY_PID_ENV`], the parent; once re-parented, `getppid` differs). Does
 /// nothing without the variable.
 pub fn watch_study() {
