@@ -79,6 +79,14 @@ impl System {
         self.kc * DT * DT * (1.0 - u) / (2.0 * (PLATE_MASS + self.m * u * u))
     }
 
+    /// The contact dashpot's growth per step of the mode the run starts in (negative: it damps):
+    /// `-c (1 - u)^2 dt / (2 (M + m u^2))` with the dummies' dashpot `c = 2 zeta sqrt(kc m)`.
+    fn dashpot_growth(&self) -> f64 {
+        let u = self.mode().1;
+        let c = 2.0 * self.zeta * (self.kc * self.m).sqrt();
+        -c * (1.0 - u).powi(2) * DT / (2.0 * (PLATE_MASS + self.m * u * u))
+    }
+
     fn sets(&self, scheme: &str, steps: usize, guard: bool) -> Vec<String> {
         let mut sets = vec![
             format!("duration={:?}", steps as f64 * DT),
@@ -191,11 +199,9 @@ fn the_force_delay_damps_the_global_mode_as_the_forced_study_says() {
             global: true,
             ..System::elastic(m, 1e6)
         };
-        let (w2, u) = system.mode();
-        let w = w2.sqrt();
+        let w = system.mode().0.sqrt();
         let delay = system.delay_growth();
-        let c = 2.0 * system.zeta * (system.kc * m).sqrt();
-        let dashpot = -c * (1.0 - u).powi(2) * DT / (2.0 * (PLATE_MASS + m * u * u));
+        let dashpot = system.dashpot_growth();
         let measured = system.measured_growth("serial-beam-first", 2000);
         let error = (measured / (delay + dashpot) - 1.0).abs();
         assert!(
@@ -353,11 +359,8 @@ fn the_beams_force_timing_adds_to_the_exchange_delay_in_every_scheme() {
                     rho_inf: rho,
                     ..System::elastic(m, 1e6)
                 };
-                let u = system.mode().1;
-                let c = 2.0 * system.zeta * (system.kc * m).sqrt();
-                let dashpot = -c * (1.0 - u).powi(2) * DT / (2.0 * (PLATE_MASS + m * u * u));
                 let measured = system.measured_growth(scheme.name(), 2000);
-                let windows = (measured - dashpot) / unit(&system);
+                let windows = (measured - system.dashpot_growth()) / unit(&system);
                 let predicted = coupling_delay_windows(scheme, lag);
                 assert!(
                     (windows - predicted).abs() < 0.05,

@@ -424,7 +424,7 @@ fn coupling_damping_of(
         );
     };
     let windows = coupling_delay_windows(scheme, lag);
-    let exchange = windows - lag;
+    let exchange = coupling_delay_windows(scheme, 0.0);
     (
         Some(share * std::f64::consts::PI * frequency_hz * windows * dt),
         format!(
