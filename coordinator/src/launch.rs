@@ -15,6 +15,7 @@ use std::time::Duration;
 
 use interface::LinkError;
 use interface::ipc::{CONNECT_TIMEOUT, Domain, IpcLink, Wait};
+use interface::parent::watch_parent;
 
 use crate::registry::{Launch, Role};
 
@@ -46,27 +47,10 @@ pub fn watch_study() {
     else {
         return;
     };
-    let gone = move || {
-        let orphaned = std::os::unix::process::parent_id() != study;
-        if orphaned {
-            eprintln!("the study that started this run (pid {study}) is gone: stopping the run");
-            INTERRUPTED.store(true, Ordering::SeqCst);
-        }
-        orphaned
-    };
-    if gone() {
-        return;
-    }
-    let spawned = std::thread::Builder::new()
-        .name("study-watch".into())
-        .spawn(move || {
-            while !gone() {
-                std::thread::sleep(STUDY_WATCH_PERIOD);
-            }
-        });
-    if let Err(e) = spawned {
-        eprintln!("warning: cannot watch the study that started this run: {e}");
-    }
+    watch_parent(study, STUDY_WATCH_PERIOD, "study-watch", move || {
+        eprintln!("the study that started this run (pid {study}) is gone: stopping the run");
+        INTERRUPTED.store(true, Ordering::SeqCst);
+    });
 }
 
 /// Describe how a process ended.

@@ -19,6 +19,7 @@ pub mod client;
 pub mod contract;
 pub mod dummy;
 pub mod ipc;
+pub mod parent;
 pub mod route;
 pub mod scene;
 pub mod serve;

@@ -11,6 +11,7 @@ use super::{
 };
 use crate::Participant;
 use crate::client::LinkError;
+use crate::parent::{parent_is, watch_parent};
 use crate::route::{Lookup, PartnerReplies, complete};
 use crate::serve::Server;
 use crate::wire::{CAPABILITY_ROUTES, Header, Kind, latency_ns, wall_clock_ns};
@@ -29,44 +30,28 @@ pub(super) static DOMAIN_FILES: std::sync::Mutex<()> = std::sync::Mutex::new(())
 /// Start a thread that ends this process (status 1) within [`PARENT_WATCH_PERIOD`] of its
 /// coordinator's death, whatever the main thread is doing (building or settling a model,
 /// computing a step, writing output, waiting), and removes the run's shared-memory files on the
-/// way out. The coordinator is the parent process: the one named by [`COORDINATOR_PID_ENV`]
-/// if set, else the parent at the call. When the parent process dies the participant is
-/// re-parented (to init or a subreaper), which `getppid` shows.
-///
-/// A thread rather than `PR_SET_PDEATHSIG`: that signal fires when the *thread* that spawned
-/// the child ends (the coordinator may spawn from a worker thread), and a fatal signal would
-/// leave the shared-memory files behind.
+/// way out ([`crate::parent::watch_parent`]). The coordinator is the parent process: the one
+/// named by [`COORDINATOR_PID_ENV`] if set, else the parent at the call.
 pub fn watch_coordinator(domain: Domain, name: String) {
     let expected = std::env::var(COORDINATOR_PID_ENV)
         .ok()
         .and_then(|v| v.parse::<u32>().ok())
         .unwrap_or_else(std::os::unix::process::parent_id);
-    let gone = move || {
-        // Held until the process ends: the main thread creates no file past this point.
-        let _files = DOMAIN_FILES.lock().unwrap_or_else(|e| e.into_inner());
-        eprintln!(
-            "participant {name}: the coordinator (pid {expected}) is gone; exiting and removing \
+    watch_parent(
+        expected,
+        PARENT_WATCH_PERIOD,
+        "coordinator-watch",
+        move || {
+            // Held until the process ends: the main thread creates no file past this point.
+            let _files = DOMAIN_FILES.lock().unwrap_or_else(|e| e.into_inner());
+            eprintln!(
+                "participant {name}: the coordinator (pid {expected}) is gone; exiting and removing \
              the run's shared memory"
-        );
-        domain.remove_leftovers();
-        std::process::exit(1);
-    };
-    if std::os::unix::process::parent_id() != expected {
-        gone();
-    }
-    let spawned = std::thread::Builder::new()
-        .name("coordinator-watch".into())
-        .spawn(move || {
-            loop {
-                std::thread::sleep(PARENT_WATCH_PERIOD);
-                if std::os::unix::process::parent_id() != expected {
-                    gone();
-                }
-            }
-        });
-    if let Err(e) = spawned {
-        eprintln!("participant: cannot start the coordinator watchdog: {e}");
-    }
+            );
+            domain.remove_leftovers();
+            std::process::exit(1);
+        },
+    );
 }
 
 /// Run `participant` as the process `name` of `domain` until the coordinator sends `Terminate`
@@ -104,7 +89,7 @@ pub fn serve_with<P: Participant>(
     let mut server = Server::with_capabilities(participant, capabilities);
     let parent = std::os::unix::process::parent_id();
     let mut coordinator_alive = || {
-        if std::os::unix::process::parent_id() == parent {
+        if parent_is(parent) {
             Ok(())
         } else {
             Err(LinkError::CoordinatorGone)
