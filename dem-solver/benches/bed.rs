@@ -10,9 +10,12 @@
 //! `cargo bench -p dem-solver --bench bed` (add `-- 1k 10k` to choose beds, `threads=1,2` for
 //! the thread counts, `rounds=5` for the repetitions). The thread counts are measured in
 //! alternating rounds on the same state, so a busy moment of the shared machine falls on all of
-//! them; every round is printed, and the median. Run LAMMPS beside it on the same machine:
-//! `OMP_NUM_THREADS=1 lmp -in in.bench -var tag 10k -var nsteps 2000` in a copy of
-//! `benches/data/` (`mpirun -np 2 lmp ...` for two ranks).
+//! them; every round is printed, and the median. `peer` runs LAMMPS in every round too, right
+//! after our runs, on the same bed and with as many MPI ranks as we have threads
+//! (`OMP_NUM_THREADS=1 lmp -in in.bench -var tag 10k -var nsteps 2000` in a copy of
+//! `benches/data/`, `mpirun -np 2 lmp ...` for two ranks; `lmp` and `mpirun` from the path),
+//! and prints our rate over the peer's per round: the ratio of two runs seconds apart, which
+//! a noisy machine disturbs less than either rate.
 
 use dem_solver::Simulation;
 use dem_solver::body::DiskInit;
@@ -165,6 +168,98 @@ fn bed_100k(threads: usize) -> LammpsBed {
     parse_lammps(&text).expect("the written bed")
 }
 
+/// The LAMMPS peer, run beside our rounds (`peer`): `lmp` on one rank, `mpirun -np N lmp` on
+/// N, in a scratch folder holding the deck and the beds.
+struct Peer {
+    dir: PathBuf,
+}
+
+impl Peer {
+    /// The peer if `lmp` runs here, its folder filled with the deck and the beds we have.
+    fn find() -> Result<Peer, String> {
+        let ok = std::process::Command::new("lmp")
+            .arg("-h")
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .status()
+            .map_err(|e| {
+                format!("cannot run `lmp` ({e}); install LAMMPS, e.g. apt-get install lammps")
+            })?;
+        if !ok.success() {
+            return Err(format!("`lmp -h` failed ({ok})"));
+        }
+        let dir = bed_100k_path().with_file_name("peer");
+        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/data");
+        let mut files: Vec<PathBuf> = [
+            "in.bench",
+            "model.inc",
+            "settled_1k.data",
+            "settled_10k.data",
+        ]
+        .iter()
+        .map(|f| data.join(f))
+        .collect();
+        if bed_100k_path().exists() {
+            files.push(bed_100k_path());
+        }
+        for f in files {
+            let to = dir.join(f.file_name().expect("a file"));
+            std::fs::copy(&f, &to)
+                .map_err(|e| format!("{} -> {}: {e}", f.display(), to.display()))?;
+        }
+        Ok(Peer { dir })
+    }
+
+    /// Particle-steps per second (wall clock) of `steps` steps of bed `tag` on `ranks` ranks:
+    /// steps times atoms over LAMMPS's loop time.
+    fn rate(&self, tag: &str, steps: usize, ranks: usize) -> Result<f64, String> {
+        let mut cmd = if ranks > 1 {
+            let mut c = std::process::Command::new("mpirun");
+            // Open MPI refuses root without this flag; other users need not pass it.
+            if running_as_root() {
+                c.arg("--allow-run-as-root");
+            }
+            c.args(["-np", &ranks.to_string(), "lmp"]);
+            c
+        } else {
+            std::process::Command::new("lmp")
+        };
+        cmd.args(["-in", "in.bench", "-var", "tag", tag, "-var", "nsteps"])
+            .arg(steps.to_string())
+            .args(["-log", "none"])
+            .env("OMP_NUM_THREADS", "1")
+            .current_dir(&self.dir);
+        let out = cmd
+            .output()
+            .map_err(|e| format!("cannot run the peer: {e}"))?;
+        let text = String::from_utf8_lossy(&out.stdout);
+        // "Loop time of 0.159681 on 1 procs for 1000 steps with 1000 atoms"
+        let line = text
+            .lines()
+            .find(|l| l.starts_with("Loop time of"))
+            .ok_or_else(|| format!("no loop time in the peer's output ({})", out.status))?;
+        let w: Vec<&str> = line.split_whitespace().collect();
+        let num = |k: usize| w.get(k).and_then(|v| v.parse::<f64>().ok());
+        match (num(3), num(8), num(11)) {
+            (Some(t), Some(n), Some(atoms)) if t > 0.0 => Ok(n * atoms / t),
+            _ => Err(format!("cannot read the peer's line `{line}`")),
+        }
+    }
+}
+
+/// Whether this process runs as root (`Uid:` in `/proc/self/status`).
+fn running_as_root() -> bool {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("Uid:"))
+                .and_then(|l| l.split_whitespace().nth(1).map(|u| u == "0"))
+        })
+        .unwrap_or(false)
+}
+
 /// CPU time of this process (all its threads), s, from `/proc/self/stat` (clock ticks): the
 /// machine is shared, so wall time alone would count other processes' time slices.
 fn cpu_time() -> f64 {
@@ -197,6 +292,7 @@ fn median(v: &mut [f64]) -> f64 {
 
 /// Run `steps` steps of the bed with every thread count, `rounds` times in turn; print each
 /// round's wall-clock rate and the CPU time, then the medians.
+#[allow(clippy::too_many_arguments)]
 fn measure(
     name: &str,
     disks: &[DiskInit],
@@ -204,6 +300,7 @@ fn measure(
     steps: usize,
     threads: &[usize],
     rounds: usize,
+    peer: Option<&Peer>,
 ) {
     let mut sims: Vec<Simulation> = threads
         .iter()
@@ -224,6 +321,7 @@ fn measure(
     let mut wall = vec![Vec::new(); threads.len()];
     let mut cpu = vec![Vec::new(); threads.len()];
     let mut per_cpu = vec![Vec::new(); threads.len()];
+    let mut ratio = vec![Vec::new(); threads.len()];
     for round in 0..rounds {
         let mut line = format!("{name:>5} round {round}:");
         for (k, s) in sims.iter_mut().enumerate() {
@@ -240,6 +338,18 @@ fn measure(
                 work / w,
                 c / w
             );
+        }
+        if let Some(peer) = peer {
+            for (k, &t) in threads.iter().enumerate() {
+                match peer.rate(name, steps, t) {
+                    Ok(rate) => {
+                        let ours = wall[k][round];
+                        ratio[k].push(ours / rate);
+                        line += &format!("  LAMMPS {t}r {rate:.3e}/s (ours {:.2}x)", ours / rate);
+                    }
+                    Err(e) => line += &format!("  LAMMPS {t}r: {e}"),
+                }
+            }
         }
         println!("{line}");
     }
@@ -265,6 +375,15 @@ fn measure(
             100.0 * span_crossing(&s.broad.pairs),
             s.contact_count() as f64 / n as f64,
             s.broad.rebuilds
+        );
+    }
+    for (k, r) in ratio.iter_mut().enumerate().filter(|(_, r)| !r.is_empty()) {
+        let each: Vec<String> = r.iter().map(|x| format!("{x:.2}")).collect();
+        println!(
+            "{name:>5}: ours on {} thread(s) over LAMMPS on as many ranks, per round {each:?}, median \
+             {:.2}",
+            threads[k],
+            median(r)
         );
     }
     if threads.len() > 1 {
@@ -297,7 +416,20 @@ fn main() {
         .iter()
         .filter(|a| !a.starts_with('-') && !a.contains('='))
         .collect();
-    let want = |k: &str| args.is_empty() || args.iter().any(|a| *a == k);
+    let beds = ["1k", "10k", "100k", "100k-tiles"];
+    let want =
+        |k: &str| !args.iter().any(|a| beds.contains(&a.as_str())) || args.iter().any(|a| *a == k);
+    let peer = if args.iter().any(|a| *a == "peer") {
+        match Peer::find() {
+            Ok(p) => Some(p),
+            Err(e) => {
+                eprintln!("peer: {e}; measuring ours alone");
+                None
+            }
+        }
+    } else {
+        None
+    };
     if want("1k") {
         let b = load("settled_1k.data");
         measure(
@@ -307,6 +439,7 @@ fn main() {
             10_000,
             &threads,
             rounds,
+            peer.as_ref(),
         );
     }
     if want("10k") {
@@ -318,10 +451,13 @@ fn main() {
             2_000,
             &threads,
             rounds,
+            peer.as_ref(),
         );
     }
     if want("100k") {
         let b = bed_100k(*threads.iter().max().unwrap_or(&1));
+        // The peer reads the bed we wrote: find it again now that it exists.
+        let peer = peer.as_ref().and_then(|_| Peer::find().ok());
         measure(
             "100k",
             &b.disks,
@@ -329,11 +465,13 @@ fn main() {
             400,
             &threads,
             rounds,
+            peer.as_ref(),
         );
     }
     if args.iter().any(|a| *a == "100k-tiles") {
         let (d, sides, top) = bed_100k_tiles();
-        measure("100kt", &d, (&sides, top), 400, &threads, rounds);
+        // No data file of the tiles for the peer.
+        measure("100kt", &d, (&sides, top), 400, &threads, rounds, None);
     }
     if let Some(kib) = peak_rss_kib() {
         println!(
