@@ -270,10 +270,17 @@ impl Simulation {
     /// Advance `n` steps of `dt` s. Between two steps the second half kick of one and the first
     /// of the next are one pass (same forces); the state at the end is that of `n` calls of
     /// [`Simulation::step`] up to round-off.
+    ///
+    /// With several threads the steps run inside the pool, so the caller is one of its workers
+    /// and each pass of a step splits among workers that are awake, instead of handing every
+    /// pass from the caller to the pool and back (two wake-ups per pass).
     pub fn advance(&mut self, n: usize, dt: f64) {
-        for k in 0..n {
-            self.step_with(dt, k > 0, k + 1 < n);
-        }
+        let par = self.parallel.clone();
+        par.run(|| {
+            for k in 0..n {
+                self.step_with(dt, k > 0, k + 1 < n);
+            }
+        });
     }
 
     /// One velocity Verlet step of `dt` s.
