@@ -156,13 +156,35 @@ fn cpu_set(cpus: &[usize]) -> CpuSet {
     set
 }
 
-/// Restrict process `pid` to `cpus`.
+/// Restrict process `pid` to `cpus`: every thread it has (`/proc/<pid>/task`; a participant may
+/// have started worker threads before it is placed), and so the threads it starts later, which
+/// inherit the set of the thread that starts them.
 pub fn pin_process(pid: u32, cpus: &[usize]) -> std::io::Result<()> {
-    let pid = i32::try_from(pid)
-        .ok()
-        .and_then(Pid::from_raw)
-        .ok_or_else(|| std::io::Error::other(format!("not a process id: {pid}")))?;
-    sched_setaffinity(Some(pid), &cpu_set(cpus)).map_err(std::io::Error::from)
+    let set = cpu_set(cpus);
+    let pin = |id: u32| {
+        let tid = i32::try_from(id)
+            .ok()
+            .and_then(Pid::from_raw)
+            .ok_or_else(|| std::io::Error::other(format!("not a process id: {id}")))?;
+        sched_setaffinity(Some(tid), &set).map_err(std::io::Error::from)
+    };
+    let tasks: Vec<u32> = std::fs::read_dir(format!("/proc/{pid}/task"))
+        .map(|d| {
+            d.filter_map(|e| e.ok()?.file_name().to_str()?.parse().ok())
+                .collect()
+        })
+        .unwrap_or_default();
+    // The main thread first (its id is the process's), so a thread started meanwhile inherits.
+    pin(pid)?;
+    for tid in tasks.into_iter().filter(|&t| t != pid) {
+        // A thread that ended since the listing is no error.
+        if let Err(e) = pin(tid)
+            && e.raw_os_error() != Some(rustix::io::Errno::SRCH.raw_os_error())
+        {
+            return Err(e);
+        }
+    }
+    Ok(())
 }
 
 /// Restricts the calling thread to some CPUs until dropped, then gives back its former set, so

@@ -216,15 +216,14 @@ impl Peer {
     fn rate(&self, tag: &str, steps: usize, ranks: usize) -> Result<f64, String> {
         let mut cmd = if ranks > 1 {
             let mut c = std::process::Command::new("mpirun");
-            // Open MPI refuses root without this flag; other users need not pass it.
-            if running_as_root() {
-                c.arg("--allow-run-as-root");
-            }
             c.args(["-np", &ranks.to_string(), "lmp"]);
             c
         } else {
             std::process::Command::new("lmp")
         };
+        // Open MPI refuses to run as root without these (other MPIs ignore them).
+        cmd.env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+            .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1");
         cmd.args(["-in", "in.bench", "-var", "tag", tag, "-var", "nsteps"])
             .arg(steps.to_string())
             .args(["-log", "none"])
@@ -238,7 +237,17 @@ impl Peer {
         let line = text
             .lines()
             .find(|l| l.starts_with("Loop time of"))
-            .ok_or_else(|| format!("no loop time in the peer's output ({})", out.status))?;
+            .ok_or_else(|| {
+                // LAMMPS prints its errors on stdout, MPI on stderr.
+                let err = String::from_utf8_lossy(&out.stderr);
+                let mut tail: Vec<&str> = text.lines().chain(err.lines()).rev().take(3).collect();
+                tail.reverse();
+                format!(
+                    "no loop time in the peer's output ({}): {}",
+                    out.status,
+                    tail.join(" | ")
+                )
+            })?;
         let w: Vec<&str> = line.split_whitespace().collect();
         let num = |k: usize| w.get(k).and_then(|v| v.parse::<f64>().ok());
         match (num(3), num(8), num(11)) {
@@ -246,18 +255,6 @@ impl Peer {
             _ => Err(format!("cannot read the peer's line `{line}`")),
         }
     }
-}
-
-/// Whether this process runs as root (`Uid:` in `/proc/self/status`).
-fn running_as_root() -> bool {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("Uid:"))
-                .and_then(|l| l.split_whitespace().nth(1).map(|u| u == "0"))
-        })
-        .unwrap_or(false)
 }
 
 /// CPU time of this process (all its threads), s, from `/proc/self/stat` (clock ticks): the
@@ -292,7 +289,6 @@ fn median(v: &mut [f64]) -> f64 {
 
 /// Run `steps` steps of the bed with every thread count, `rounds` times in turn; print each
 /// round's wall-clock rate and the CPU time, then the medians.
-#[allow(clippy::too_many_arguments)]
 fn measure(
     name: &str,
     disks: &[DiskInit],
@@ -417,6 +413,13 @@ fn main() {
         .filter(|a| !a.starts_with('-') && !a.contains('='))
         .collect();
     let beds = ["1k", "10k", "100k", "100k-tiles"];
+    if let Some(a) = args
+        .iter()
+        .find(|a| !beds.contains(&a.as_str()) && a.as_str() != "peer")
+    {
+        eprintln!("unknown argument `{a}`: beds are {beds:?}, options peer, threads=, rounds=");
+        std::process::exit(2);
+    }
     let want =
         |k: &str| !args.iter().any(|a| beds.contains(&a.as_str())) || args.iter().any(|a| *a == k);
     let peer = if args.iter().any(|a| *a == "peer") {
@@ -457,7 +460,11 @@ fn main() {
     if want("100k") {
         let b = bed_100k(*threads.iter().max().unwrap_or(&1));
         // The peer reads the bed we wrote: find it again now that it exists.
-        let peer = peer.as_ref().and_then(|_| Peer::find().ok());
+        let peer = peer.as_ref().and_then(|_| {
+            Peer::find()
+                .map_err(|e| eprintln!("peer: {e}; measuring ours alone"))
+                .ok()
+        });
         measure(
             "100k",
             &b.disks,

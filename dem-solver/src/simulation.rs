@@ -271,16 +271,21 @@ impl Simulation {
     /// of the next are one pass (same forces); the state at the end is that of `n` calls of
     /// [`Simulation::step`] up to round-off.
     ///
-    /// With several threads the steps run inside the pool, so the caller is one of its workers
-    /// and each pass of a step splits among workers that are awake, instead of handing every
-    /// pass from the caller to the pool and back (two wake-ups per pass).
+    /// When the work splits among threads, the steps run on one of the pool's workers, so each
+    /// pass of a step splits among workers that are awake, instead of being handed from the
+    /// caller to the pool and back (two wake-ups per pass). A layer kept on one thread runs on
+    /// the caller, on the CPU its placement chose.
     pub fn advance(&mut self, n: usize, dt: f64) {
-        let par = self.parallel.clone();
-        par.run(|| {
+        let pool = (self.threads_used() > 1).then(|| self.parallel.clone());
+        let mut steps = || {
             for k in 0..n {
                 self.step_with(dt, k > 0, k + 1 < n);
             }
-        });
+        };
+        match pool {
+            Some(par) => par.run(steps),
+            None => steps(),
+        }
     }
 
     /// One velocity Verlet step of `dt` s.

@@ -48,10 +48,15 @@ mod tests {
     fn a_parent_that_is_not_ours_is_gone_at_once_on_the_calling_thread() {
         let (tx, rx) = mpsc::channel();
         let here = std::thread::current().id();
-        // Pid 0 is never a parent.
-        watch_parent(0, Duration::from_millis(1), "test-watch", move || {
-            tx.send(std::thread::current().id()).unwrap();
-        });
+        // No process has this id.
+        watch_parent(
+            u32::MAX,
+            Duration::from_millis(10),
+            "test-watch",
+            move || {
+                tx.send(std::thread::current().id()).unwrap();
+            },
+        );
         assert_eq!(rx.try_recv(), Ok(here));
     }
 
@@ -59,7 +64,7 @@ mod tests {
     fn a_living_parent_is_not_reported() {
         let (tx, rx) = mpsc::channel::<()>();
         let parent = std::os::unix::process::parent_id();
-        watch_parent(parent, Duration::from_millis(1), "test-watch", move || {
+        watch_parent(parent, Duration::from_millis(10), "test-watch", move || {
             let _ = tx.send(());
         });
         assert!(rx.recv_timeout(Duration::from_millis(50)).is_err());

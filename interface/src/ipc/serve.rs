@@ -45,8 +45,8 @@ pub fn watch_coordinator(domain: Domain, name: String) {
             // Held until the process ends: the main thread creates no file past this point.
             let _files = DOMAIN_FILES.lock().unwrap_or_else(|e| e.into_inner());
             eprintln!(
-                "participant {name}: the coordinator (pid {expected}) is gone; exiting and removing \
-             the run's shared memory"
+                "participant {name}: the coordinator (pid {expected}) is gone; exiting and \
+                 removing the run's shared memory"
             );
             domain.remove_leftovers();
             std::process::exit(1);
