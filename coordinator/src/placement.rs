@@ -215,6 +215,41 @@ impl Drop for ThreadPin {
 mod tests {
     use super::*;
 
+    /// The CPUs thread `task` of this process may run on, from `/proc`.
+    fn allowed(task: &str) -> String {
+        let status = std::fs::read_to_string(format!("/proc/self/task/{task}/status")).unwrap();
+        let line = status
+            .lines()
+            .find(|l| l.starts_with("Cpus_allowed_list:"))
+            .unwrap();
+        line.split_whitespace().nth(1).unwrap().to_string()
+    }
+
+    /// A process is pinned with all its threads, those started before the pinning too (a
+    /// participant's worker pool is started before the coordinator places it).
+    #[test]
+    fn pinning_a_process_pins_every_thread_it_has() {
+        let before = available();
+        let first = before[0];
+        let (tx, rx) = std::sync::mpsc::channel();
+        let (stop_tx, stop_rx) = std::sync::mpsc::channel::<()>();
+        let helper = std::thread::spawn(move || {
+            // "<pid>/task/<tid>"
+            let me = std::fs::read_link("/proc/thread-self").unwrap();
+            tx.send(me.file_name().unwrap().to_string_lossy().into_owned())
+                .unwrap();
+            let _ = stop_rx.recv();
+        });
+        let tid = rx.recv().unwrap();
+        pin_process(std::process::id(), &[first]).unwrap();
+        let pinned = allowed(&tid);
+        // Give the process back its CPUs before asserting, so a failure leaves nothing pinned.
+        pin_process(std::process::id(), &before).unwrap();
+        stop_tx.send(()).unwrap();
+        helper.join().unwrap();
+        assert_eq!(pinned, first.to_string(), "thread {tid}");
+    }
+
     /// A plan as (coordinator, beam, DEM) CPUs and waits.
     fn shape(p: &Plan) -> ([&[usize]; 3], [Waiting; 3]) {
         (
