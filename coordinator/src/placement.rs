@@ -168,14 +168,15 @@ pub fn pin_process(pid: u32, cpus: &[usize]) -> std::io::Result<()> {
             .ok_or_else(|| std::io::Error::other(format!("not a process id: {id}")))?;
         sched_setaffinity(Some(tid), &set).map_err(std::io::Error::from)
     };
+    // The main thread first (its id is the process's), so a thread it starts meanwhile
+    // inherits; then every thread listed.
+    pin(pid)?;
     let tasks: Vec<u32> = std::fs::read_dir(format!("/proc/{pid}/task"))
         .map(|d| {
             d.filter_map(|e| e.ok()?.file_name().to_str()?.parse().ok())
                 .collect()
         })
         .unwrap_or_default();
-    // The main thread first (its id is the process's), so a thread started meanwhile inherits.
-    pin(pid)?;
     for tid in tasks.into_iter().filter(|&t| t != pid) {
         // A thread that ended since the listing is no error.
         if let Err(e) = pin(tid)
