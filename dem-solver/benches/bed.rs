@@ -191,24 +191,24 @@ impl Peer {
         let dir = bed_100k_path().with_file_name("peer");
         std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/data");
-        let mut files: Vec<PathBuf> = [
+        let peer = Peer { dir };
+        for f in [
             "in.bench",
             "model.inc",
             "settled_1k.data",
             "settled_10k.data",
-        ]
-        .iter()
-        .map(|f| data.join(f))
-        .collect();
-        if bed_100k_path().exists() {
-            files.push(bed_100k_path());
+        ] {
+            peer.add(&data.join(f))?;
         }
-        for f in files {
-            let to = dir.join(f.file_name().expect("a file"));
-            std::fs::copy(&f, &to)
-                .map_err(|e| format!("{} -> {}: {e}", f.display(), to.display()))?;
-        }
-        Ok(Peer { dir })
+        Ok(peer)
+    }
+
+    /// Put `file` (a deck or a bed) in the peer's folder.
+    fn add(&self, file: &Path) -> Result<(), String> {
+        let to = self.dir.join(file.file_name().expect("a file"));
+        std::fs::copy(file, &to)
+            .map(|_| ())
+            .map_err(|e| format!("{} -> {}: {e}", file.display(), to.display()))
     }
 
     /// Particle-steps per second (wall clock) of `steps` steps of bed `tag` on `ranks` ranks:
@@ -459,11 +459,11 @@ fn main() {
     }
     if want("100k") {
         let b = bed_100k(*threads.iter().max().unwrap_or(&1));
-        // The peer reads the bed we wrote: find it again now that it exists.
-        let peer = peer.as_ref().and_then(|_| {
-            Peer::find()
+        // The peer reads the bed we wrote (or read from the cache).
+        let peer = peer.as_ref().filter(|p| {
+            p.add(&bed_100k_path())
                 .map_err(|e| eprintln!("peer: {e}; measuring ours alone"))
-                .ok()
+                .is_ok()
         });
         measure(
             "100k",
@@ -472,7 +472,7 @@ fn main() {
             400,
             &threads,
             rounds,
-            peer.as_ref(),
+            peer,
         );
     }
     if args.iter().any(|a| *a == "100k-tiles") {
