@@ -356,17 +356,22 @@ fn measure(
             hi = hi.max(*r);
         }
         let rate = median(&mut wall[k]);
+        let mem = s.memory();
         println!(
             "{name:>5}: {n:>6} disks, {steps} steps, {} thread(s): median {rate:.3e} particle-steps/s \
              wall-clock ({lo:.3e} to {hi:.3e}), {:.1} ns per particle-step, {:.2} cores busy \
              ({:.3e} per CPU-second), \
-             {:.0} B/disk, {:.2} listed pairs ({:.0} % leave their span) and {:.2} contacts per \
+             {:.0} B/disk (disks {:.0}, pairs {:.0}, sweep scratch {:.0}, other {:.0}), {:.2} listed pairs ({:.0} % leave their span) and {:.2} contacts per \
              disk, {} rebuilds",
             threads[k],
             1e9 / rate,
             median(&mut cpu[k]),
             median(&mut per_cpu[k]),
-            s.memory_bytes() as f64 / n as f64,
+            mem.total() as f64 / n as f64,
+            mem.disks as f64 / n as f64,
+            mem.pairs as f64 / n as f64,
+            mem.sweep_scratch as f64 / n as f64,
+            mem.other as f64 / n as f64,
             s.broad.pairs.len() as f64 / n as f64,
             100.0 * span_crossing(&s.broad.pairs),
             s.contact_count() as f64 / n as f64,

@@ -9,7 +9,7 @@
 
 use crate::body::DiskSet;
 use crate::boundary::SegmentSet;
-use crate::contact::{BoundaryContact, Carried, PairList};
+use crate::contact::{BoundaryContact, PairList};
 use serde::{Deserialize, Serialize};
 
 /// Disks near one boundary's segments: `segments[lo..hi]` are the candidates of `disk` in `set`.
@@ -58,7 +58,6 @@ struct Scratch {
     order: Vec<u32>,
     inverse: Vec<u32>,
     cell_start: Vec<u32>,
-    carried: Vec<Carried>,
     cand: Vec<(u32, u8, u32)>,
 }
 
@@ -144,7 +143,6 @@ impl BroadPhase {
             + s.order.capacity()
             + s.inverse.capacity()
             + s.cell_start.capacity())
-            + std::mem::size_of::<Carried>() * s.carried.capacity()
             + std::mem::size_of::<(u32, u8, u32)>() * s.cand.capacity()
     }
 
@@ -176,8 +174,7 @@ impl BroadPhase {
         let n = disks.len();
         let s = &mut self.scratch;
         // 1. History of the pairs in contact, by scene indices.
-        self.pairs
-            .save_active(&disks.id, self.extra, &mut s.carried);
+        let carried = self.pairs.save_active(&disks.id, self.extra);
 
         // 2. Sort the disks by cell (counting sort, stable).
         let rmax = disks.packed.iter().map(|p| p.radius).fold(0.0, f64::max);
@@ -251,7 +248,7 @@ impl BroadPhase {
 
         // 4. Carry the history over by key.
         p.j.shrink_to_fit();
-        p.carry_over(&disks.id, self.extra, &s.carried);
+        p.carry_over(&disks.id, self.extra, &carried, crate::pairs::span_rows(n));
 
         // 5. Boundary candidates: disks within radius + skin of a segment.
         s.cand.clear();

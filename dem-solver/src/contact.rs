@@ -8,6 +8,7 @@
 
 use crate::boundary::Feature;
 use serde::{Deserialize, Serialize};
+use std::ops::Range;
 
 /// Bookkeeping of a contact, for reports: when it began and its peaks (single precision: a
 /// report, not state the motion uses).
@@ -103,9 +104,11 @@ pub struct History {
 }
 
 /// The Verlet half list in CSR form with each pair's state: the neighbours `j > i` of slot `i`
-/// are `j[start[i]..start[i + 1]]`; the state arrays run parallel to `j`. `below` is the
-/// transpose: the pairs `k` in which slot `j` is the second disk are
-/// `below[below_start[j]..below_start[j + 1]]`, in increasing `k` (so in increasing first disk),
+/// are `j[start[i]..start[i + 1]]`; the state arrays run parallel to `j`. The rows are cut
+/// into spans (see `crate::pairs`); the pairs whose second disk lies past their first's span
+/// (its *crossings*) are numbered in list order, and `below` is their transpose: the numbers
+/// of the crossings in which slot `j` is the second disk are
+/// `below[below_start[j]..below_start[j + 1]]`, increasing (so by increasing first disk),
 /// which lets a disk gather its forces in the order a sequential sweep would scatter them.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct PairList {
@@ -120,7 +123,9 @@ pub struct PairList {
     pub extra: Vec<Extra>,
     /// Offsets into `below`, one more than the number of disks.
     pub below_start: Vec<u32>,
-    /// Pair indices by second disk.
+    /// Number of the first crossing of each span, one more than the number of spans.
+    pub cross_start: Vec<u32>,
+    /// Crossing numbers by second disk.
     pub below: Vec<u32>,
 }
 
@@ -130,6 +135,14 @@ pub struct Carried {
     key: u64,
     state: PairState,
     extra: Extra,
+}
+
+/// `v` cleared and refilled with `len` copies of `value`, its capacity exactly `len`.
+fn fit<T: Clone>(v: &mut Vec<T>, len: usize, value: T) {
+    v.clear();
+    v.shrink_to(len);
+    v.reserve_exact(len);
+    v.resize(len, value);
 }
 
 #[inline]
@@ -154,10 +167,12 @@ impl PairList {
         self.start.len().saturating_sub(1)
     }
 
-    /// The state of every pair in contact into `out`, keyed by the scene indices `id` of the
-    /// slots the list was built with, sorted by key. `extra`: whether pairs keep [`Extra`].
-    pub fn save_active(&self, id: &[u32], extra: bool, out: &mut Vec<Carried>) {
-        out.clear();
+    /// The state of every pair in contact, keyed by the scene indices `id` of the slots the
+    /// list was built with, sorted by key. `extra`: whether pairs keep [`Extra`]. A fresh
+    /// vector each rebuild: kept as scratch it would hold a contact's worth of bytes per disk
+    /// between rebuilds, for one allocation saved per rebuild.
+    pub fn save_active(&self, id: &[u32], extra: bool) -> Vec<Carried> {
+        let mut out = Vec::new();
         for i in 0..self.rows() {
             for k in self.start[i] as usize..self.start[i + 1] as usize {
                 let state = self.state[k];
@@ -175,18 +190,18 @@ impl PairList {
             }
         }
         out.sort_unstable_by_key(|c| c.key);
+        out
     }
 
     /// After `start` and `j` were rebuilt (slots now named by `id`): every pair idle except
     /// those in `carried` (from [`PairList::save_active`]), which get their state back; and the
-    /// transpose `below`.
-    pub fn carry_over(&mut self, id: &[u32], extra: bool, carried: &[Carried]) {
+    /// crossings of spans of `span` rows (`below`, `cross_start`).
+    pub fn carry_over(&mut self, id: &[u32], extra: bool, carried: &[Carried], span: usize) {
         let m = self.j.len();
-        self.state.clear();
-        self.state.resize(m, PairState::IDLE);
-        self.extra.clear();
-        self.extra
-            .resize(if extra { m } else { 0 }, Extra::default());
+        // Exactly `m` slots: a list that grows between rebuilds would otherwise double its
+        // capacity, and the state is most of a disk's memory.
+        fit(&mut self.state, m, PairState::IDLE);
+        fit(&mut self.extra, if extra { m } else { 0 }, Extra::default());
         if !carried.is_empty() {
             for i in 0..self.rows() {
                 for k in self.start[i] as usize..self.start[i + 1] as usize {
@@ -200,26 +215,50 @@ impl PairList {
                 }
             }
         }
-        self.transpose();
+        self.transpose_crossings(span);
     }
 
-    /// Build `below` from `start` and `j` (counting sort by second disk, stable in `k`).
-    fn transpose(&mut self) {
+    /// The pairs of a row that cross its span: those with `j` past the span's last row, a
+    /// suffix of the row since its neighbours increase.
+    fn crossing(&self, i: usize, span: usize) -> Range<usize> {
+        let end = (i / span + 1) * span;
+        let (lo, hi) = (self.start[i] as usize, self.start[i + 1] as usize);
+        let first = lo + self.j[lo..hi].partition_point(|&j| (j as usize) < end);
+        first..hi
+    }
+
+    /// Number the pairs that cross their span in list order (`cross_start`) and transpose
+    /// them by second disk (`below_start`, `below`; a counting sort, stable in `k`).
+    fn transpose_crossings(&mut self, span: usize) {
         let n = self.rows();
+        let span = span.max(1);
         self.below_start.clear();
         self.below_start.resize(n + 1, 0);
-        for &j in &self.j {
-            self.below_start[j as usize + 1] += 1;
+        self.cross_start.clear();
+        self.cross_start.push(0);
+        let mut crossings = 0u32;
+        for i in 0..n {
+            for k in self.crossing(i, span) {
+                self.below_start[self.j[k] as usize + 1] += 1;
+            }
+            crossings += self.crossing(i, span).len() as u32;
+            if (i + 1) % span == 0 || i + 1 == n {
+                self.cross_start.push(crossings);
+            }
         }
         for c in 0..n {
             self.below_start[c + 1] += self.below_start[c];
         }
-        self.below.clear();
-        self.below.resize(self.j.len(), 0);
+        fit(&mut self.below, crossings as usize, 0);
         let mut fill = self.below_start.clone();
-        for (k, &j) in self.j.iter().enumerate() {
-            self.below[fill[j as usize] as usize] = k as u32;
-            fill[j as usize] += 1;
+        let mut number = 0u32;
+        for i in 0..n {
+            for k in self.crossing(i, span) {
+                let j = self.j[k] as usize;
+                self.below[fill[j] as usize] = number;
+                fill[j] += 1;
+                number += 1;
+            }
         }
     }
 }

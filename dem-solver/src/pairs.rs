@@ -7,8 +7,9 @@
 //! the disk's own row sum. One thread keeps the partial of the current span in a small local
 //! array and scatters the pairs that leave the span straight onto their second disk (Newton's
 //! third law). Several threads own whole spans: they keep the partials in a per-disk buffer and
-//! write only the pairs that leave their span to a per-pair buffer, which every disk then
-//! gathers over the transpose of the list ([`PairList::below`]) before adding its partial.
+//! write only the pairs that leave their span (the list's crossings, numbered at each rebuild)
+//! to a buffer of crossings, which every disk then gathers over their transpose
+//! ([`PairList::below`]) before adding its partial.
 //! Both paths therefore add the same numbers in the same order, and the threaded path buffers
 //! only the few pairs that cross a span. The energy dissipated is summed per block of
 //! [`BLOCK_ROWS`] rows and the blocks in order, and finished contacts are logged in row order,
@@ -79,11 +80,11 @@ impl Geometry {
 trait Sink {
     /// A span of rows `rows` begins: its partials start from zero.
     fn begin(&mut self, rows: Range<usize>);
-    /// Pair `k` (first disk `i`, second `j`) is in contact: force `(fx, fy)` on `i`, torque
-    /// `tj` on `j`.
-    fn pair(&mut self, k: usize, j: usize, fx: f64, fy: f64, tj: f64);
-    /// Pair `k` (second disk `j`) is not in contact.
-    fn idle(&mut self, k: usize, j: usize);
+    /// The next pair (first disk `i`, second `j`) is in contact: force `(fx, fy)` on `i`,
+    /// torque `tj` on `j`.
+    fn pair(&mut self, j: usize, fx: f64, fy: f64, tj: f64);
+    /// The next pair (second disk `j`) is not in contact.
+    fn idle(&mut self, j: usize);
     /// The sums of row `i` (a row with at least one pair): force and torque on `i`.
     fn row(&mut self, i: usize, sum: [f64; 3]);
     /// The span ends.
@@ -122,7 +123,7 @@ impl Sink for Scatter<'_> {
         self.rows = rows;
     }
     #[inline(always)]
-    fn pair(&mut self, _: usize, j: usize, fx: f64, fy: f64, tj: f64) {
+    fn pair(&mut self, j: usize, fx: f64, fy: f64, tj: f64) {
         if j < self.rows.end {
             react(&mut self.partial[j - self.rows.start], fx, fy, tj);
         } else {
@@ -130,7 +131,7 @@ impl Sink for Scatter<'_> {
         }
     }
     #[inline(always)]
-    fn idle(&mut self, _: usize, _: usize) {}
+    fn idle(&mut self, _: usize) {}
     #[inline(always)]
     fn row(&mut self, i: usize, sum: [f64; 3]) {
         add(&mut self.partial[i - self.rows.start], sum);
@@ -147,13 +148,22 @@ impl Sink for Scatter<'_> {
 }
 
 /// Several threads: the partials in this thread's rows of a per-disk buffer, the pairs that
-/// leave the span in a per-pair buffer (offsets of this thread's share).
+/// leave the span (this thread's crossings, met in their numbering's order) in a buffer of
+/// crossings.
 struct Buffer<'a> {
-    pair: &'a mut [[f64; 3]],
-    k0: usize,
+    crossing: &'a mut [[f64; 3]],
+    next: usize,
     partial: &'a mut [[f64; 3]],
     i0: usize,
     end: usize,
+}
+
+impl Buffer<'_> {
+    #[inline(always)]
+    fn cross(&mut self, value: [f64; 3]) {
+        self.crossing[self.next] = value;
+        self.next += 1;
+    }
 }
 
 impl Sink for Buffer<'_> {
@@ -163,20 +173,20 @@ impl Sink for Buffer<'_> {
         self.end = rows.end;
     }
     #[inline(always)]
-    fn pair(&mut self, k: usize, j: usize, fx: f64, fy: f64, tj: f64) {
+    fn pair(&mut self, j: usize, fx: f64, fy: f64, tj: f64) {
         if j < self.end {
             react(&mut self.partial[j - self.i0], fx, fy, tj);
         } else {
             // The torque is stored negated and subtracted at the gather: `a - (-t)` is `a + t`
             // to the bit, and an idle pair's `+0.0` then leaves the sum as it is, signed zeros
             // too.
-            self.pair[k - self.k0] = [fx, fy, -tj];
+            self.cross([fx, fy, -tj]);
         }
     }
     #[inline(always)]
-    fn idle(&mut self, k: usize, j: usize) {
+    fn idle(&mut self, j: usize) {
         if j >= self.end {
-            self.pair[k - self.k0] = [0.0; 3];
+            self.cross([0.0; 3]);
         }
     }
     #[inline(always)]
@@ -278,7 +288,7 @@ impl<L: NormalLaw> Sweep<'_, L> {
                         &mut none
                     };
                     if r2 >= rsum * rsum {
-                        sink.idle(k, j);
+                        sink.idle(j);
                         if st.active() {
                             let inv_r = 1.0 / r2.sqrt();
                             let h = History {
@@ -338,7 +348,7 @@ impl<L: NormalLaw> Sweep<'_, L> {
                     fxi += fxk;
                     fyi += fyk;
                     ti += -a.radius * ft + moment;
-                    sink.pair(k, j, fxk, fyk, -b.radius * ft - moment);
+                    sink.pair(j, fxk, fyk, -b.radius * ft - moment);
                 }
                 sink.row(i, [fxi, fyi, ti]);
             }
@@ -347,12 +357,12 @@ impl<L: NormalLaw> Sweep<'_, L> {
     }
 }
 
-/// Scratch of the sweeps: one thread's span partials; the threaded path's per-pair and per-disk
-/// forces; per-block dissipation.
+/// Scratch of the sweeps: one thread's span partials; the threaded path's forces per crossing
+/// (pair that leaves its span) and per disk; per-block dissipation.
 #[derive(Debug, Clone, Default)]
 pub struct PairScratch {
     partial: Vec<[f64; 3]>,
-    pair: Vec<[f64; 3]>,
+    crossing: Vec<[f64; 3]>,
     row: Vec<[f64; 3]>,
     dissipation: Vec<Dissipation>,
 }
@@ -360,7 +370,7 @@ pub struct PairScratch {
 impl PairScratch {
     /// Heap bytes.
     pub fn bytes(&self) -> usize {
-        24 * (self.partial.capacity() + self.pair.capacity() + self.row.capacity())
+        24 * (self.partial.capacity() + self.crossing.capacity() + self.row.capacity())
             + std::mem::size_of::<Dissipation>() * self.dissipation.capacity()
     }
 }
@@ -397,6 +407,7 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
         state,
         extra,
         below_start,
+        cross_start,
         below,
     } = &mut bp.pairs;
     let sweep = Sweep {
@@ -431,8 +442,15 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
         sweep.run::<ROLL, EXTRA, _>(&mut share, span, &mut sink);
         *completed = share.completed;
     } else {
-        let m = nj.len();
-        scratch.pair.resize(m, [0.0; 3]);
+        let m = below.len();
+        // Grown to exactly what the list needs (every slot is written by the sweep).
+        scratch
+            .crossing
+            .reserve_exact(m.saturating_sub(scratch.crossing.len()));
+        scratch.crossing.resize(m, [0.0; 3]);
+        scratch
+            .row
+            .reserve_exact(n.saturating_sub(scratch.row.len()));
         scratch.row.resize(n, [0.0; 3]);
         // Split every array at the same row boundaries (whole spans, balanced by pairs).
         let bounds = split_rows(sweep.start, span, threads);
@@ -440,7 +458,7 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
         let extra_on = !extra.is_empty();
         let (mut st, mut ex, mut ds) =
             (&mut state[..], &mut extra[..], &mut scratch.dissipation[..]);
-        let (mut pf, mut rf) = (&mut scratch.pair[..m], &mut scratch.row[..n]);
+        let (mut pf, mut rf) = (&mut scratch.crossing[..m], &mut scratch.row[..n]);
         for w in bounds.windows(2) {
             let (r0, r1) = (w[0], w[1]);
             let (k0, k1) = (sweep.start[r0] as usize, sweep.start[r1] as usize);
@@ -454,7 +472,8 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
             ex = rest;
             let (dd, rest) = std::mem::take(&mut ds).split_at_mut((r1 - r0).div_ceil(BLOCK_ROWS));
             ds = rest;
-            let (p, rest) = std::mem::take(&mut pf).split_at_mut(k1 - k0);
+            let crossings = (cross_start[r1.div_ceil(span)] - cross_start[r0 / span]) as usize;
+            let (p, rest) = std::mem::take(&mut pf).split_at_mut(crossings);
             pf = rest;
             let (r, rest) = std::mem::take(&mut rf).split_at_mut(r1 - r0);
             rf = rest;
@@ -468,8 +487,8 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
                     completed: Vec::new(),
                 },
                 Buffer {
-                    pair: p,
-                    k0,
+                    crossing: p,
+                    next: 0,
                     partial: r,
                     i0: r0,
                     end: r0,
@@ -486,10 +505,9 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
         }
         drop(shares);
         // Gather: every disk sums what the one-thread sweep would have scattered onto it from
-        // earlier spans (the pairs `k` below the first of its own span's), then its partial.
-        let (pf, rf) = (&scratch.pair[..], &scratch.row[..]);
+        // earlier spans (the crossings where it is second, in order), then its partial.
+        let (pf, rf) = (&scratch.crossing[..], &scratch.row[..]);
         let (bs, bl) = (&below_start[..], &below[..]);
-        let start = sweep.start;
         let chunk = n.div_ceil(threads);
         par.run(|| {
             force[..n]
@@ -499,12 +517,8 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
                     for (o, f) in fs.iter_mut().enumerate() {
                         let i = c * chunk + o;
                         let f = &mut f.0;
-                        let own = start[i - i % span];
-                        for &k in &bl[bs[i] as usize..bs[i + 1] as usize] {
-                            if k >= own {
-                                break;
-                            }
-                            let p = pf[k as usize];
+                        for &c in &bl[bs[i] as usize..bs[i + 1] as usize] {
+                            let p = pf[c as usize];
                             f[0] -= p[0];
                             f[1] -= p[1];
                             f[2] -= p[2];

@@ -103,6 +103,27 @@ pub struct Simulation {
     pair_scratch: PairScratch,
 }
 
+/// Heap bytes of a [`Simulation`] by part (see [`Simulation::memory`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Memory {
+    /// The disks' arrays.
+    pub disks: usize,
+    /// The pair list with its histories and the transpose of its crossings.
+    pub pairs: usize,
+    /// The pair sweep's scratch: span partials, and with several threads a force per listed
+    /// pair and per disk.
+    pub sweep_scratch: usize,
+    /// Reference positions, boundary candidates and contacts, the list build's scratch.
+    pub other: usize,
+}
+
+impl Memory {
+    /// All parts.
+    pub fn total(&self) -> usize {
+        self.disks + self.pairs + self.sweep_scratch + self.other
+    }
+}
+
 impl Simulation {
     /// A simulation of `disks` (cylinders of `depth`, m) under `gravity` (m/s^2) with rigid
     /// `walls` (segment end points, m) and a broad-phase `skin` (m).
@@ -577,30 +598,36 @@ impl Simulation {
     /// by the capacity of every array: the memory the solver needs, without the allocator's
     /// overhead.
     pub fn memory_bytes(&self) -> usize {
+        self.memory().total()
+    }
+
+    /// [`Simulation::memory_bytes`] by part.
+    pub fn memory(&self) -> Memory {
         fn v<T>(x: &Vec<T>) -> usize {
             x.capacity() * std::mem::size_of::<T>()
         }
         let d = &self.disks;
-        let disks =
-            v(&d.packed) + v(&d.force) + v(&d.theta) + v(&d.density) + v(&d.mass) + v(&d.id);
         let b = &self.broad;
         let p = &b.pairs;
-        let pairs = v(&p.start)
-            + v(&p.j)
-            + v(&p.state)
-            + v(&p.extra)
-            + v(&p.below_start)
-            + v(&p.below)
-            + self.pair_scratch.bytes();
-        let rest = v(&b.ref_x)
-            + v(&b.ref_y)
-            + v(&b.groups)
-            + v(&b.segments)
-            + b.scratch_bytes()
-            + v(&self.boundary_contacts)
-            + v(&self.contacts_next)
-            + v(&self.completed);
-        disks + pairs + rest
+        Memory {
+            disks: v(&d.packed) + v(&d.force) + v(&d.theta) + v(&d.density) + v(&d.mass) + v(&d.id),
+            pairs: v(&p.start)
+                + v(&p.j)
+                + v(&p.state)
+                + v(&p.extra)
+                + v(&p.below_start)
+                + v(&p.cross_start)
+                + v(&p.below),
+            sweep_scratch: self.pair_scratch.bytes(),
+            other: v(&b.ref_x)
+                + v(&b.ref_y)
+                + v(&b.groups)
+                + v(&b.segments)
+                + b.scratch_bytes()
+                + v(&self.boundary_contacts)
+                + v(&self.contacts_next)
+                + v(&self.completed),
+        }
     }
 
     /// Index of each disk's slot, by scene index.

@@ -9,8 +9,10 @@
 use serde::{Serialize, de::DeserializeOwned};
 
 const MAGIC: &[u8; 4] = b"GLEB";
-/// 2: the header holds the body's length and checksum (1 had neither).
-const FORMAT: u32 = 2;
+/// 2: the header holds the body's length and checksum (1 had neither). 3: the DEM's pair list
+/// transposes only the pairs that cross a span (2 held the whole list's transpose, which a
+/// format-3 build would misread as crossings).
+const FORMAT: u32 = 3;
 /// Magic, format, body length, checksum.
 const HEADER_LEN: usize = 24;
 
@@ -156,7 +158,7 @@ mod tests {
         refuse(&flipped, "corrupted: checksum");
         let mut old = b.clone();
         old[4] = 1;
-        refuse(&old, "snapshot format 1, this build reads format 2");
+        refuse(&old, "snapshot format 1, this build reads format 3");
         refuse(b"GLE", "no GLEB tag");
     }
 }
