@@ -237,6 +237,46 @@ impl<L: NormalLaw> Sweep<'_, L> {
         }
     }
 
+    /// A listed pair's contact has just ended: book its last energies, log it, reset its
+    /// state. Rare (a few pairs per thousand steps), so kept out of the sweep's loop, whose
+    /// registers it would otherwise share.
+    #[cold]
+    #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
+    fn separate<const ROLL: bool>(
+        &self,
+        (a, b): (&Packed, &Packed),
+        [dx, dy, r2, rsum]: [f64; 4],
+        m_eff: f64,
+        (id_a, id_b): (u32, u32),
+        st: &mut PairState,
+        ex: &mut Extra,
+        acc: &mut Dissipation,
+        completed: &mut Vec<CompletedContact>,
+    ) {
+        let inv_r = 1.0 / r2.sqrt();
+        let h = History {
+            spring: st.spring,
+            dashpot_n: st.dashpot,
+            extra: *ex,
+        };
+        let (nx, ny) = (dx * inv_r, dy * inv_r);
+        let (dvx, dvy) = (a.vx - b.vx, a.vy - b.vy);
+        let vn = dvx * nx + dvy * ny;
+        let vt = dvy * nx - dvx * ny - (a.radius * a.omega + b.radius * b.omega);
+        let r_eff = a.radius * b.radius / rsum;
+        let vel = [vn, vt, a.omega - b.omega];
+        book_separation::<L, ROLL>(self.law, self.c, &h, m_eff, r_eff, vel, self.dt, acc);
+        completed.push(CompletedContact::new(
+            Body::Disk(id_a),
+            Body::Disk(id_b),
+            &st.track,
+            self.time,
+        ));
+        *st = PairState::IDLE;
+        *ex = Extra::default();
+    }
+
     /// Forces of the pairs of `rows` (whole blocks of `share`) into `sink`.
     #[inline(always)]
     fn run_span<const ROLL: bool, const EXTRA: bool, S: Sink>(
@@ -290,28 +330,17 @@ impl<L: NormalLaw> Sweep<'_, L> {
                     if r2 >= rsum * rsum {
                         sink.idle(j);
                         if st.active() {
-                            let inv_r = 1.0 / r2.sqrt();
-                            let h = History {
-                                spring: st.spring,
-                                dashpot_n: st.dashpot,
-                                extra: *ex,
-                            };
-                            let (nx, ny) = (dx * inv_r, dy * inv_r);
-                            let (dvx, dvy) = (a.vx - b.vx, a.vy - b.vy);
-                            let vn = dvx * nx + dvy * ny;
-                            let vt =
-                                dvy * nx - dvx * ny - (a.radius * a.omega + b.radius * b.omega);
-                            let r_eff = a.radius * b.radius / rsum;
-                            let vel = [vn, vt, a.omega - b.omega];
-                            book_separation::<L, ROLL>(law, c, &h, m_eff, r_eff, vel, dt, &mut acc);
-                            share.completed.push(CompletedContact::new(
-                                Body::Disk(self.id[i]),
-                                Body::Disk(self.id[j]),
-                                &st.track,
-                                time,
-                            ));
-                            *st = PairState::IDLE;
-                            *ex = Extra::default();
+                            let ended = (self.id[i], self.id[j]);
+                            self.separate::<ROLL>(
+                                (&a, b),
+                                [dx, dy, r2, rsum],
+                                m_eff,
+                                ended,
+                                st,
+                                ex,
+                                &mut acc,
+                                &mut share.completed,
+                            );
                         }
                         continue;
                     }
