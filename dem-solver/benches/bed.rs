@@ -73,12 +73,20 @@ fn bed_100k_tiles() -> (Vec<DiskInit>, Vec<f64>, f64) {
     (disks, sides, b.yhi)
 }
 
-/// Most steps (of twice the bench's step) the 100k bed is settled for: the bed's slowest
-/// elastic mode (its height breathing on the floor, period about 2.5) is hardly damped by the
-/// peer's contact dashpot, so 1e-6 per disk would take far longer; after these 15,000 steps
-/// (6.75 time units) the disks are packed as in the 10k bed (1.7 contacts per disk) and the
-/// kinetic energy left is that mode's.
-const SETTLE_100K_STEPS: u64 = 15_000;
+/// Most steps (of twice the bench's step) the 100k bed is settled for.
+const SETTLE_100K_STEPS: u64 = 60_000;
+
+/// Viscous drag on every disk while the 100k bed settles (velocities and spins decay at this
+/// rate, 1/time unit; none in the bench itself), as LAMMPS's `fix viscous` settles a bed. The
+/// bed's slowest elastic mode, its height breathing on the floor (period about 2.5), is hardly
+/// damped by the peer's contact dashpot (0.2 % of critical), so without drag it swings at 1e-2
+/// to 0.2 per disk for as long as we waited; this drag gives it 0.4 of critical, and leaves the
+/// contacts' own dynamics (rate 350) to the dashpot.
+const SETTLE_100K_DRAG: f64 = 2.0;
+
+/// First line of the cached bed: a cache written by another settling procedure is remade.
+const BED_100K_TITLE: &str =
+    "LAMMPS data file: a 2D bed settled by dem-solver's bench (drag 2 until 1e-6 per disk)";
 
 /// Where the settled 100k bed is cached.
 fn bed_100k_path() -> PathBuf {
@@ -93,8 +101,8 @@ fn bed_100k_path() -> PathBuf {
 /// shortest round-trip form, so both codes read the same values.
 fn lammps_data(disks: &[DiskInit], xhi: f64, yhi: f64) -> String {
     let mut t = format!(
-        "LAMMPS data file: a 2D bed poured and settled by dem-solver's bench\n\n{} atoms\n1 atom \
-         types\n\n0 {xhi} xlo xhi\n0 {yhi} ylo yhi\n-0.5 0.5 zlo zhi\n\nAtoms # sphere\n\n",
+        "{BED_100K_TITLE}\n\n{} atoms\n1 atom types\n\n0 {xhi} xlo xhi\n0 {yhi} ylo yhi\n-0.5 0.5 \
+         zlo zhi\n\nAtoms # sphere\n\n",
         disks.len()
     );
     for (k, d) in disks.iter().enumerate() {
@@ -118,13 +126,15 @@ fn lammps_data(disks: &[DiskInit], xhi: f64, yhi: f64) -> String {
 
 /// The settled 100k bed: from the cache, else ten copies of the settled 10k bed side by side
 /// in one box 1771 wide (walls at its ends only, floor at 0), settled again with the peer's
-/// model on `threads` threads at twice the bench's step (1/25 of the shortest contact, a third
-/// of the stable limit) until the kinetic energy per disk is below 1e-6, as the peer's beds
-/// were, or for [`SETTLE_100K_STEPS`]; then cached. (A pour of 100k disks from a lattice at rest in a box of the 10k bed's
+/// model and a drag ([`SETTLE_100K_DRAG`]) on `threads` threads at twice the bench's step (1/25
+/// of the shortest contact, a third of the stable limit) until the kinetic energy per disk is
+/// below 1e-6, as the peer's beds were; then cached. (A pour of 100k disks from a lattice at rest in a box of the 10k bed's
 /// aspect did not come to rest in reasonable time: see docs/dem-solver.md.)
 fn bed_100k(threads: usize) -> LammpsBed {
     let path = bed_100k_path();
-    if let Ok(text) = std::fs::read_to_string(&path) {
+    if let Ok(text) = std::fs::read_to_string(&path)
+        && text.lines().next() == Some(BED_100K_TITLE)
+    {
         return parse_lammps(&text).expect("cached 100k bed");
     }
     let b = load("settled_10k.data");
@@ -145,8 +155,17 @@ fn bed_100k(threads: usize) -> LammpsBed {
         "100k: settling {count} disks in one box {width} wide (cached at {})",
         path.display()
     );
+    // The drag, applied every 10 steps as the exact decay over them.
+    let decay = (-SETTLE_100K_DRAG * 10.0 * dt).exp();
     loop {
-        sim.advance(1000, dt);
+        for _ in 0..100 {
+            sim.advance(10, dt);
+            for p in &mut sim.disks.packed {
+                p.vx *= decay;
+                p.vy *= decay;
+                p.omega *= decay;
+            }
+        }
         sim.completed = Vec::new();
         let (t, r) = sim.disks.kinetic_energy();
         let ke = (t + r) / n;
@@ -157,9 +176,13 @@ fn bed_100k(threads: usize) -> LammpsBed {
             clock.elapsed().as_secs_f64()
         );
         assert!(sim.disks.is_finite(), "settling blew up");
-        if ke < 1e-6 || sim.steps >= SETTLE_100K_STEPS {
+        if ke < 1e-6 {
             break;
         }
+        assert!(
+            sim.steps < SETTLE_100K_STEPS,
+            "the 100k bed did not settle below 1e-6 per disk in {SETTLE_100K_STEPS} steps"
+        );
     }
     let settled = snapshot(&sim);
     let text = lammps_data(&settled, width, b.yhi);
