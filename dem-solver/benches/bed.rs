@@ -1,8 +1,9 @@
 //! Throughput on the LAMMPS peer's settled 2D beds (`benches/data/`, see its README) with the
 //! peer's exact model: particle-steps per second and per CPU-second, memory per disk, for 1k,
 //! 10k and 100k disks. The 100k bed is ten copies of the settled 10k bed side by side in one box
-//! (walls at its ends only), settled again here until the kinetic energy per disk is below 1e-6
-//! as the peer's beds were, and cached as a LAMMPS data file,
+//! (walls at its ends only), settled again here (with a drag on every disk, as LAMMPS's `fix
+//! viscous` settles a bed) until the kinetic energy per disk is below 1e-6 as the peer's beds
+//! were, and cached as a LAMMPS data file,
 //! `target/dem-beds/settled_100k.data`, so LAMMPS runs the very same bed (`in.bench -var tag
 //! 100k` in a folder with that file); `100k-tiles` is the former stand-in, ten copies of the
 //! settled 10k bed in ten boxes side by side.
