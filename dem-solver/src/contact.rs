@@ -8,7 +8,6 @@
 
 use crate::boundary::Feature;
 use serde::{Deserialize, Serialize};
-use std::ops::Range;
 
 /// Bookkeeping of a contact, for reports: when it began and its peaks (single precision: a
 /// report, not state the motion uses).
@@ -218,30 +217,22 @@ impl PairList {
         self.transpose_crossings(span);
     }
 
-    /// The pairs of a row that cross its span: those with `j` past the span's last row, a
-    /// suffix of the row since its neighbours increase.
-    fn crossing(&self, i: usize, span: usize) -> Range<usize> {
-        let end = (i / span + 1) * span;
-        let (lo, hi) = (self.start[i] as usize, self.start[i + 1] as usize);
-        let first = lo + self.j[lo..hi].partition_point(|&j| (j as usize) < end);
-        first..hi
-    }
-
     /// Number the pairs that cross their span in list order (`cross_start`) and transpose
     /// them by second disk (`below_start`, `below`; a counting sort, stable in `k`).
     fn transpose_crossings(&mut self, span: usize) {
         let n = self.rows();
         let span = span.max(1);
+        let (start, j) = (&self.start, &self.j);
         self.below_start.clear();
         self.below_start.resize(n + 1, 0);
         self.cross_start.clear();
         self.cross_start.push(0);
         let mut crossings = 0u32;
         for i in 0..n {
-            for k in self.crossing(i, span) {
-                self.below_start[self.j[k] as usize + 1] += 1;
+            for k in crossing(start, j, i, span) {
+                self.below_start[j[k] as usize + 1] += 1;
+                crossings += 1;
             }
-            crossings += self.crossing(i, span).len() as u32;
             if (i + 1) % span == 0 || i + 1 == n {
                 self.cross_start.push(crossings);
             }
@@ -253,14 +244,26 @@ impl PairList {
         let mut fill = self.below_start.clone();
         let mut number = 0u32;
         for i in 0..n {
-            for k in self.crossing(i, span) {
-                let j = self.j[k] as usize;
-                self.below[fill[j] as usize] = number;
-                fill[j] += 1;
+            for k in crossing(start, j, i, span) {
+                let second = j[k] as usize;
+                self.below[fill[second] as usize] = number;
+                fill[second] += 1;
                 number += 1;
             }
         }
     }
+}
+
+/// The pairs `k` of row `i` of the list (`start`, `j`) that cross the row's span of `span`
+/// rows (their second disk lies past the span's last row), in list order.
+fn crossing<'a>(
+    start: &'a [u32],
+    j: &'a [u32],
+    i: usize,
+    span: usize,
+) -> impl Iterator<Item = usize> + 'a {
+    let end = (i / span + 1) * span;
+    (start[i] as usize..start[i + 1] as usize).filter(move |&k| j[k] as usize >= end)
 }
 
 /// One of the two bodies of a contact, for reports.
