@@ -397,7 +397,7 @@ fn measure(
             mem.sweep_scratch as f64 / n as f64,
             mem.other as f64 / n as f64,
             s.broad.pairs.len() as f64 / n as f64,
-            100.0 * span_crossing(&s.broad.pairs),
+            100.0 * s.broad.pairs.crossings() as f64 / s.broad.pairs.len().max(1) as f64,
             s.contact_count() as f64 / n as f64,
             s.broad.rebuilds
         );
@@ -515,20 +515,4 @@ fn main() {
             kib as f64 / 1024.0
         );
     }
-}
-
-/// The share of listed pairs whose second disk lies in a later span than the first: the pairs
-/// the threaded sweep buffers and gathers (`pairs::span_rows`).
-fn span_crossing(p: &dem_solver::contact::PairList) -> f64 {
-    let n = p.rows();
-    let span = dem_solver::pairs::span_rows(n);
-    let crossing = (0..n)
-        .flat_map(|i| {
-            let end = (i / span + 1) * span;
-            p.j[p.start[i] as usize..p.start[i + 1] as usize]
-                .iter()
-                .filter(move |&&j| j as usize >= end)
-        })
-        .count();
-    crossing as f64 / p.len().max(1) as f64
 }

@@ -156,6 +156,11 @@ impl PairList {
         self.j.len()
     }
 
+    /// Number of listed pairs that cross their span (the threaded sweep buffers these).
+    pub fn crossings(&self) -> usize {
+        self.below.len()
+    }
+
     /// Whether the list is empty.
     pub fn is_empty(&self) -> bool {
         self.j.is_empty()

@@ -404,6 +404,13 @@ impl PairScratch {
     }
 }
 
+/// `v` at length `len`, grown to exactly that capacity if it must grow (the contents are
+/// stale: the sweep writes every slot).
+fn resize_exact(v: &mut Vec<[f64; 3]>, len: usize) {
+    v.reserve_exact(len.saturating_sub(v.len()));
+    v.resize(len, [0.0; 3]);
+}
+
 /// Threads the pair sweep of `n` disks uses on `par`: no more than there are spans.
 pub fn threads_for(par: &Parallel, n: usize) -> usize {
     par.threads_for(n).min(n.div_ceil(span_rows(n)))
@@ -472,15 +479,8 @@ pub fn pair_forces<L: NormalLaw, const ROLL: bool, const EXTRA: bool>(
         *completed = share.completed;
     } else {
         let m = below.len();
-        // Grown to exactly what the list needs (every slot is written by the sweep).
-        scratch
-            .crossing
-            .reserve_exact(m.saturating_sub(scratch.crossing.len()));
-        scratch.crossing.resize(m, [0.0; 3]);
-        scratch
-            .row
-            .reserve_exact(n.saturating_sub(scratch.row.len()));
-        scratch.row.resize(n, [0.0; 3]);
+        resize_exact(&mut scratch.crossing, m);
+        resize_exact(&mut scratch.row, n);
         // Split every array at the same row boundaries (whole spans, balanced by pairs).
         let bounds = split_rows(sweep.start, span, threads);
         let mut shares = Vec::with_capacity(threads);

@@ -110,8 +110,8 @@ pub struct Memory {
     pub disks: usize,
     /// The pair list with its histories and the transpose of its crossings.
     pub pairs: usize,
-    /// The pair sweep's scratch: span partials, and with several threads a force per listed
-    /// pair and per disk.
+    /// The pair sweep's scratch: span partials, and with several threads a force per crossing
+    /// (listed pair that leaves its span) and per disk.
     pub sweep_scratch: usize,
     /// Reference positions, boundary candidates and contacts, the list build's scratch.
     pub other: usize,
